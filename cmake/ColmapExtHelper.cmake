@@ -1,0 +1,17 @@
+# One-line helpers to add a library or a gtest of the project, after COLMAP's
+# cmake/CMakeHelper.cmake (COLMAP_ADD_LIBRARY, COLMAP_ADD_TEST).
+
+# colmap_ext_add_library(NAME SOURCES ... LINK libs ...)
+function(colmap_ext_add_library name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;LINK" ${ARGN})
+  add_library(${name} STATIC ${ARG_SOURCES})
+  target_link_libraries(${name} PUBLIC ${ARG_LINK})
+endfunction()
+
+# colmap_ext_add_test(NAME SOURCES ... LINK libs ...): a gtest run by ctest.
+function(colmap_ext_add_test name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;LINK" ${ARGN})
+  add_executable(${name} ${ARG_SOURCES})
+  target_link_libraries(${name} PRIVATE ${ARG_LINK} GTest::gtest GTest::gtest_main)
+  add_test(NAME ${name} COMMAND ${name})
+endfunction()

@@ -1,0 +1,144 @@
+#include "retrieval/codebook.h"
+
+#include <cstdint>
+#include <cstring>
+#include <fstream>
+#include <stdexcept>
+
+#include <faiss/Clustering.h>
+#include <faiss/IndexFlat.h>
+
+#include "util/logging.h"
+
+namespace colmap_ext {
+namespace retrieval {
+
+using colmap::__CheckOptionImpl;
+using colmap::__CheckOptionOpImpl;
+namespace {
+
+constexpr char kMagic[] = "COLMAP_EXT_CODEBOOK";
+constexpr uint32_t kVersion = 1;
+
+}  // namespace
+
+bool CodebookOptions::Check() const {
+  CHECK_OPTION_GT(num_words, 1);
+  CHECK_OPTION_GT(num_iterations, 0);
+  CHECK_OPTION_GT(max_points_per_word, 0);
+  return true;
+}
+
+struct Codebook::SearchIndex {
+  explicit SearchIndex(const FloatMatrix& words) : flat(words.cols()) {
+    flat.add(words.rows(), words.data());
+  }
+  faiss::IndexFlatL2 flat;
+};
+
+Codebook::Codebook() = default;
+
+Codebook::Codebook(FloatMatrix words) : words_(std::move(words)) {
+  if (words_.rows() > 0) {
+    index_ = std::make_shared<const SearchIndex>(words_);
+  }
+}
+
+Codebook Codebook::Train(const CodebookOptions& options,
+                         const FloatMatrix& descriptors) {
+  if (descriptors.rows() < options.num_words) {
+    throw std::invalid_argument(
+        "codebook training needs at least as many descriptors as words (" +
+        std::to_string(descriptors.rows()) + " descriptors for " +
+        std::to_string(options.num_words) +
+        " words); use more images (codebook_image_fraction), more features "
+        "per image (codebook_features_per_image) or fewer words (num_words)");
+  }
+  faiss::ClusteringParameters params;
+  params.niter = options.num_iterations;
+  params.seed = options.seed;
+  params.max_points_per_centroid = options.max_points_per_word;
+  params.verbose = false;
+  const int dim = static_cast<int>(descriptors.cols());
+  faiss::Clustering clustering(dim, options.num_words, params);
+  faiss::IndexFlatL2 assigner(dim);
+  clustering.train(descriptors.rows(), descriptors.data(), assigner);
+  FloatMatrix words(options.num_words, dim);
+  std::memcpy(words.data(), clustering.centroids.data(),
+              sizeof(float) * words.size());
+  return Codebook(std::move(words));
+}
+
+Codebook Codebook::Read(const std::string& path) {
+  std::ifstream file(path, std::ios::binary);
+  if (!file) {
+    throw std::runtime_error("cannot open codebook file " + path);
+  }
+  char magic[sizeof(kMagic)] = {};
+  uint32_t version = 0;
+  int32_t num_words = 0;
+  int32_t dim = 0;
+  file.read(magic, sizeof(kMagic));
+  file.read(reinterpret_cast<char*>(&version), sizeof(version));
+  file.read(reinterpret_cast<char*>(&num_words), sizeof(num_words));
+  file.read(reinterpret_cast<char*>(&dim), sizeof(dim));
+  if (!file || std::memcmp(magic, kMagic, sizeof(kMagic)) != 0) {
+    throw std::runtime_error(path +
+                             " is not a colmap_ext codebook file; delete it "
+                             "or pass another --VladHnswMatching.codebook_path");
+  }
+  if (version != kVersion) {
+    throw std::runtime_error(
+        path + " is a codebook of format version " + std::to_string(version) +
+        ", this build reads version " + std::to_string(kVersion) +
+        "; retrain it by passing a new --VladHnswMatching.codebook_path");
+  }
+  if (num_words <= 0 || dim <= 0) {
+    throw std::runtime_error(path + " has an empty or corrupt codebook header");
+  }
+  FloatMatrix words(num_words, dim);
+  file.read(reinterpret_cast<char*>(words.data()),
+            sizeof(float) * words.size());
+  if (!file) {
+    throw std::runtime_error(path + " is truncated: expected " +
+                             std::to_string(num_words) + " words of dimension " +
+                             std::to_string(dim));
+  }
+  return Codebook(std::move(words));
+}
+
+void Codebook::Write(const std::string& path) const {
+  std::ofstream file(path, std::ios::binary | std::ios::trunc);
+  const uint32_t version = kVersion;
+  const int32_t num_words = NumWords();
+  const int32_t dim = Dimension();
+  file.write(kMagic, sizeof(kMagic));
+  file.write(reinterpret_cast<const char*>(&version), sizeof(version));
+  file.write(reinterpret_cast<const char*>(&num_words), sizeof(num_words));
+  file.write(reinterpret_cast<const char*>(&dim), sizeof(dim));
+  file.write(reinterpret_cast<const char*>(words_.data()),
+             sizeof(float) * words_.size());
+  if (!file) {
+    throw std::runtime_error("cannot write codebook file " + path);
+  }
+}
+
+std::vector<int> Codebook::Assign(const FloatMatrix& descriptors) const {
+  if (!index_) {
+    throw std::logic_error("Codebook::Assign on an empty codebook");
+  }
+  if (descriptors.cols() != Dimension()) {
+    throw std::invalid_argument(
+        "descriptor dimension " + std::to_string(descriptors.cols()) +
+        " does not match the codebook's " + std::to_string(Dimension()));
+  }
+  const faiss::Index::idx_t n = descriptors.rows();
+  std::vector<float> distances(n);
+  std::vector<faiss::Index::idx_t> labels(n);
+  index_->flat.search(n, descriptors.data(), 1, distances.data(),
+                      labels.data());
+  return std::vector<int>(labels.begin(), labels.end());
+}
+
+}  // namespace retrieval
+}  // namespace colmap_ext

@@ -1,0 +1,117 @@
+#include "retrieval/global_index.h"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+#include <faiss/IndexFlat.h>
+#include <faiss/IndexHNSW.h>
+
+#include "util/logging.h"
+
+namespace colmap_ext {
+namespace retrieval {
+
+using colmap::__CheckOptionImpl;
+using colmap::__CheckOptionOpImpl;
+
+bool GlobalIndexOptions::Check() const {
+  CHECK_OPTION(type == "hnsw" || type == "exact");
+  CHECK_OPTION_GE(hnsw_m, 2);
+  CHECK_OPTION_GT(hnsw_ef_construction, 0);
+  CHECK_OPTION_GT(hnsw_ef_search, 0);
+  return true;
+}
+
+namespace {
+
+class FaissGlobalIndex : public GlobalIndex {
+ public:
+  explicit FaissGlobalIndex(const GlobalIndexOptions& options)
+      : options_(options) {}
+
+  void Build(const FloatMatrix& vectors) override {
+    num_vectors_ = static_cast<int>(vectors.rows());
+    dim_ = static_cast<int>(vectors.cols());
+    index_ = MakeIndex(dim_);
+    index_->add(vectors.rows(), vectors.data());
+  }
+
+  std::vector<std::vector<Neighbor>> SearchAll(
+      const int num_neighbors) const override {
+    std::vector<std::vector<Neighbor>> result(num_vectors_);
+    const int k = std::min(num_neighbors, num_vectors_ - 1);
+    if (k <= 0) {
+      return result;
+    }
+    // One more than asked, since every query finds itself.
+    const int k_search = k + 1;
+    if (auto* hnsw = dynamic_cast<faiss::IndexHNSW*>(index_.get())) {
+      hnsw->hnsw.efSearch = std::max(options_.hnsw_ef_search, k_search);
+    }
+    // Queries are the indexed vectors, read back from the index in batches so
+    // that no second copy of all vectors is held.
+    constexpr int kBatchSize = 1024;
+    std::vector<float> queries(static_cast<size_t>(kBatchSize) * dim_);
+    std::vector<float> distances(static_cast<size_t>(kBatchSize) * k_search);
+    std::vector<faiss::Index::idx_t> labels(distances.size());
+    for (int first = 0; first < num_vectors_; first += kBatchSize) {
+      const int n = std::min(kBatchSize, num_vectors_ - first);
+      index_->reconstruct_n(first, n, queries.data());
+      index_->search(n, queries.data(), k_search, distances.data(),
+                     labels.data());
+      for (int b = 0; b < n; ++b) {
+        result[first + b] = CollectNeighbors(first + b, k, k_search,
+                                             &distances[size_t(b) * k_search],
+                                             &labels[size_t(b) * k_search]);
+      }
+    }
+    return result;
+  }
+
+ private:
+  static std::vector<Neighbor> CollectNeighbors(const int query, const int k,
+                                                const int k_search,
+                                                const float* distances,
+                                                const faiss::Index::idx_t* labels) {
+    std::vector<Neighbor> neighbors;
+    neighbors.reserve(k);
+    for (int j = 0; j < k_search && static_cast<int>(neighbors.size()) < k;
+         ++j) {
+      if (labels[j] < 0 || labels[j] == query) {
+        continue;
+      }
+      neighbors.push_back({static_cast<int>(labels[j]),
+                           std::sqrt(std::max(distances[j], 0.f))});
+    }
+    return neighbors;
+  }
+
+  std::unique_ptr<faiss::Index> MakeIndex(const int dim) const {
+    if (options_.type == "exact") {
+      return std::make_unique<faiss::IndexFlatL2>(dim);
+    }
+    auto hnsw = std::make_unique<faiss::IndexHNSWFlat>(dim, options_.hnsw_m);
+    hnsw->hnsw.efConstruction = options_.hnsw_ef_construction;
+    hnsw->hnsw.efSearch = options_.hnsw_ef_search;
+    return hnsw;
+  }
+
+  GlobalIndexOptions options_;
+  std::unique_ptr<faiss::Index> index_;
+  int num_vectors_ = 0;
+  int dim_ = 0;
+};
+
+}  // namespace
+
+std::unique_ptr<GlobalIndex> GlobalIndex::Create(
+    const GlobalIndexOptions& options) {
+  if (!options.Check()) {
+    throw std::invalid_argument("invalid global index options");
+  }
+  return std::make_unique<FaissGlobalIndex>(options);
+}
+
+}  // namespace retrieval
+}  // namespace colmap_ext

@@ -1,0 +1,51 @@
+// Nearest-neighbour index over global (VLAD) descriptors (paper Sec.
+// III.C.2). The backend (faiss HNSW or exact search) stays in the .cc file.
+#pragma once
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "retrieval/types.h"
+
+namespace colmap_ext {
+namespace retrieval {
+
+struct GlobalIndexOptions {
+  // "hnsw" (graph index, paper) or "exact" (brute-force L2 search).
+  std::string type = "hnsw";
+  // HNSW friend number M: maximum connections per vertex (paper: 32).
+  int hnsw_m = 32;
+  // HNSW candidate-list size while building the graph (faiss default 40).
+  int hnsw_ef_construction = 40;
+  // HNSW candidate-list size while searching; must be >= the neighbours asked.
+  int hnsw_ef_search = 320;
+
+  [[nodiscard]] bool Check() const;
+};
+
+// The neighbours of one query, nearest first: database row and Euclidean
+// (not squared) distance.
+struct Neighbor {
+  int id = -1;
+  float distance = 0;
+};
+
+class GlobalIndex {
+ public:
+  virtual ~GlobalIndex() = default;
+
+  // Throws std::invalid_argument for an unknown type.
+  static std::unique_ptr<GlobalIndex> Create(const GlobalIndexOptions& options);
+
+  // Indexes every row of `vectors` (row i gets id i).
+  virtual void Build(const FloatMatrix& vectors) = 0;
+
+  // For each indexed vector, its `num_neighbors` nearest other indexed
+  // vectors (fewer when the index is smaller), excluding itself.
+  virtual std::vector<std::vector<Neighbor>> SearchAll(
+      int num_neighbors) const = 0;
+};
+
+}  // namespace retrieval
+}  // namespace colmap_ext

@@ -1,0 +1,252 @@
+#include "retrieval/pair_retriever.h"
+
+#include <omp.h>
+
+#include <algorithm>
+#include <cmath>
+#include <deque>
+#include <future>
+#include <memory>
+#include <numeric>
+#include <random>
+#include <set>
+
+#include "retrieval/vlad.h"
+#include "util/logging.h"
+#include "util/threading.h"
+#include "util/timer.h"
+
+namespace colmap_ext {
+namespace retrieval {
+
+using colmap::__CheckOptionImpl;
+using colmap::__CheckOptionOpImpl;
+namespace {
+
+// PCA output dimension of the "auto" preset for large surveys.
+constexpr int kAutoPcaDim = 256;
+
+}  // namespace
+
+bool PairRetrieverOptions::Check() const {
+  CHECK_OPTION_GT(codebook_image_fraction, 0.0);
+  CHECK_OPTION_LE(codebook_image_fraction, 1.0);
+  CHECK_OPTION_GT(codebook_features_per_image, 0);
+  CHECK_OPTION_GT(max_num_features, 0);
+  CHECK_OPTION(index_preset == "auto" || index_preset == "paper" ||
+               index_preset == "custom");
+  CHECK_OPTION_GT(auto_exact_max_images, 0);
+  CHECK_OPTION_GE(index.hnsw_ef_search, selection.num_neighbors);
+  return codebook.Check() && pca.Check() && index.Check() &&
+         selection.Check();
+}
+
+PairRetriever::PairRetriever(const PairRetrieverOptions& options,
+                             FeatureSource* source, std::function<bool()> stop)
+    : options_(options), source_(source), stop_(std::move(stop)) {
+  CHECK(options_.Check());
+  CHECK_NOTNULL(source_);
+}
+
+void PairRetriever::SetCodebook(Codebook codebook) {
+  codebook_ = std::move(codebook);
+}
+
+ImageIndexPairs PairRetriever::Run() {
+  if (source_->NumImages() < 2) {
+    throw std::invalid_argument(
+        "retrieval needs at least 2 images with features, the database has " +
+        std::to_string(source_->NumImages()));
+  }
+  if (codebook_.NumWords() == 0) {
+    TrainCodebook();
+  }
+  ComputeGlobalDescriptors();
+  BuildIndex();
+  return SelectPairs();
+}
+
+void PairRetriever::CheckStop() const {
+  if (stop_ && stop_()) {
+    throw Interrupted();
+  }
+}
+
+std::vector<int> PairRetriever::SampleImages(const int count) const {
+  std::vector<int> images(source_->NumImages());
+  std::iota(images.begin(), images.end(), 0);
+  std::mt19937 rng(options_.seed);
+  std::shuffle(images.begin(), images.end(), rng);
+  images.resize(std::min<size_t>(count, images.size()));
+  std::sort(images.begin(), images.end());
+  return images;
+}
+
+FloatMatrix PairRetriever::ReadTopScale(const int index,
+                                        const int max_num_features) {
+  CheckStop();
+  colmap::Timer timer;
+  timer.Start();
+  FloatMatrix descriptors =
+      source_->ReadTopScaleDescriptors(index, max_num_features);
+  timings_.read_seconds += timer.ElapsedSeconds();
+  return descriptors;
+}
+
+void PairRetriever::TrainCodebook() {
+  colmap::Timer timer;
+  timer.Start();
+  const int num_images = source_->NumImages();
+  const int num_train = std::max(
+      1, static_cast<int>(std::ceil(options_.codebook_image_fraction *
+                                    num_images)));
+  std::vector<FloatMatrix> per_image;
+  Eigen::Index total = 0;
+  for (const int image : SampleImages(num_train)) {
+    per_image.push_back(
+        ReadTopScale(image, options_.codebook_features_per_image));
+    total += per_image.back().rows();
+  }
+  const int dim = per_image.empty() ? 0 : per_image.front().cols();
+  FloatMatrix training(total, dim);
+  Eigen::Index row = 0;
+  for (const FloatMatrix& m : per_image) {
+    training.middleRows(row, m.rows()) = m;
+    row += m.rows();
+  }
+  per_image.clear();
+  codebook_ = Codebook::Train(options_.codebook, training);
+  timings_.codebook_seconds = timer.ElapsedSeconds();
+  LOG(INFO) << "Codebook: " << codebook_.NumWords() << " words from "
+            << training.rows() << " descriptors of " << num_train
+            << " images in " << timings_.codebook_seconds << " s";
+}
+
+FloatMatrix PairRetriever::ComputeVlads(const std::vector<int>& images,
+                                        const PcaProjection* pca) {
+  const int out_dim = pca ? pca->OutputDimension()
+                          : codebook_.NumWords() * codebook_.Dimension();
+  FloatMatrix vlads(images.size(), out_dim);
+  const int num_threads = colmap::GetEffectiveNumThreads(options_.num_threads);
+  colmap::ThreadPool pool(num_threads);
+  // Bounded look-ahead: the reader stays at most this many images ahead of
+  // the workers, which bounds the descriptors held in memory.
+  const size_t max_in_flight = 2 * static_cast<size_t>(num_threads);
+  std::deque<std::future<void>> in_flight;
+  for (size_t i = 0; i < images.size(); ++i) {
+    auto descriptors = std::make_shared<FloatMatrix>(
+        ReadTopScale(images[i], options_.max_num_features));
+    in_flight.push_back(pool.AddTask([this, i, descriptors, pca, &vlads]() {
+      // One image per worker; faiss and BLAS must not spawn more threads.
+      omp_set_num_threads(1);
+      Eigen::VectorXf vlad = ComputeVlad(codebook_, *descriptors);
+      if (pca) {
+        vlads.row(i) = pca->Apply(vlad.transpose()).row(0);
+      } else {
+        vlads.row(i) = vlad.transpose();
+      }
+    }));
+    while (in_flight.size() >= max_in_flight) {
+      in_flight.front().get();
+      in_flight.pop_front();
+    }
+  }
+  for (auto& f : in_flight) {
+    f.get();
+  }
+  return vlads;
+}
+
+PcaOptions PairRetriever::EffectivePcaOptions() const {
+  PcaOptions pca = options_.pca;
+  if (options_.index_preset == "paper") {
+    pca.dim = 0;
+  } else if (options_.index_preset == "auto") {
+    const bool small = source_->NumImages() <= options_.auto_exact_max_images;
+    pca.dim = small ? 0 : (pca.dim > 0 ? pca.dim : kAutoPcaDim);
+  }
+  return pca;
+}
+
+GlobalIndexOptions PairRetriever::EffectiveIndexOptions() const {
+  GlobalIndexOptions index = options_.index;
+  if (options_.index_preset == "paper") {
+    index.type = "hnsw";
+  } else if (options_.index_preset == "auto") {
+    const bool small = source_->NumImages() <= options_.auto_exact_max_images;
+    index.type = small ? "exact" : "hnsw";
+  }
+  return index;
+}
+
+void PairRetriever::ComputeGlobalDescriptors() {
+  colmap::Timer timer;
+  timer.Start();
+  const int num_images = source_->NumImages();
+  const PcaOptions pca_options = EffectivePcaOptions();
+  if (!pca_options.Enabled()) {
+    std::vector<int> all(num_images);
+    std::iota(all.begin(), all.end(), 0);
+    descriptors_ = ComputeVlads(all, nullptr);
+  } else {
+    // Learn the projection on a sample, then project everything; the
+    // sample's VLADs are not computed twice.
+    const std::vector<int> sample =
+        SampleImages(pca_options.max_training_vectors);
+    const FloatMatrix raw_sample = ComputeVlads(sample, nullptr);
+    const PcaProjection pca = PcaProjection::Train(pca_options, raw_sample);
+    const FloatMatrix projected_sample = pca.Apply(raw_sample);
+    std::vector<char> in_sample(num_images, 0);
+    for (const int image : sample) in_sample[image] = 1;
+    std::vector<int> rest;
+    for (int image = 0; image < num_images; ++image) {
+      if (!in_sample[image]) rest.push_back(image);
+    }
+    descriptors_.resize(num_images, pca.OutputDimension());
+    for (size_t i = 0; i < sample.size(); ++i) {
+      descriptors_.row(sample[i]) = projected_sample.row(i);
+    }
+    const FloatMatrix projected_rest = ComputeVlads(rest, &pca);
+    for (size_t i = 0; i < rest.size(); ++i) {
+      descriptors_.row(rest[i]) = projected_rest.row(i);
+    }
+  }
+  timings_.vlad_seconds = timer.ElapsedSeconds();
+  LOG(INFO) << "VLAD: " << num_images << " descriptors of dimension "
+            << descriptors_.cols() << " in " << timings_.vlad_seconds << " s";
+}
+
+void PairRetriever::BuildIndex() {
+  colmap::Timer timer;
+  timer.Start();
+  const GlobalIndexOptions index_options = EffectiveIndexOptions();
+  index_ = GlobalIndex::Create(index_options);
+  index_->Build(descriptors_);
+  timings_.index_seconds = timer.ElapsedSeconds();
+  LOG(INFO) << "Index: " << index_options.type << " over "
+            << descriptors_.rows() << " vectors in " << timings_.index_seconds
+            << " s";
+}
+
+ImageIndexPairs PairRetriever::SelectPairs() {
+  colmap::Timer timer;
+  timer.Start();
+  const std::vector<std::vector<Neighbor>> neighbors =
+      index_->SearchAll(options_.selection.num_neighbors);
+  std::set<std::pair<int, int>> pairs;
+  num_kept_.assign(neighbors.size(), 0);
+  for (size_t query = 0; query < neighbors.size(); ++query) {
+    const int keep = NumPairsToKeep(options_.selection, neighbors[query]);
+    num_kept_[query] = keep;
+    for (int j = 0; j < keep; ++j) {
+      const int a = static_cast<int>(query);
+      const int b = neighbors[query][j].id;
+      pairs.emplace(std::min(a, b), std::max(a, b));
+    }
+  }
+  timings_.search_seconds = timer.ElapsedSeconds();
+  return ImageIndexPairs(pairs.begin(), pairs.end());
+}
+
+}  // namespace retrieval
+}  // namespace colmap_ext

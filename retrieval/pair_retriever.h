@@ -1,0 +1,112 @@
+// Match-pair retrieval of the paper (Sec. III.B-III.C, Algorithm 1 lines
+// 3-6): codebook -> VLAD -> graph index -> adaptive selection. Each stage is
+// a named method; Run() only strings them together.
+#pragma once
+
+#include <functional>
+#include <stdexcept>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "retrieval/codebook.h"
+#include "retrieval/feature_source.h"
+#include "retrieval/global_index.h"
+#include "retrieval/pair_selection.h"
+#include "retrieval/pca_projection.h"
+
+namespace colmap_ext {
+namespace retrieval {
+
+struct PairRetrieverOptions {
+  // Fraction p of the images, chosen at random (seeded), whose features train
+  // the codebook (paper: 20 %). Range (0, 1].
+  double codebook_image_fraction = 0.2;
+  // Largest-scale features h per training image (paper: 1,500), > 0.
+  int codebook_features_per_image = 1500;
+  // Largest-scale features aggregated into each VLAD (paper: 8,192), > 0.
+  int max_num_features = 8192;
+  // "auto" picks the index by survey size (see README: exact search on raw
+  // VLAD up to auto_exact_max_images, PCA-whitened VLAD in HNSW above);
+  // "paper" is raw VLAD in HNSW; "custom" uses index/pca below as given.
+  std::string index_preset = "auto";
+  // Largest survey (images) for which "auto" searches raw VLAD exactly, > 0.
+  int auto_exact_max_images = 2000;
+  // Worker threads for VLAD aggregation; <= 0 uses all cores.
+  int num_threads = -1;
+  // Seed of the training-image sample.
+  int seed = 1;
+
+  CodebookOptions codebook;
+  PcaOptions pca;
+  GlobalIndexOptions index;
+  PairSelectionOptions selection;
+
+  [[nodiscard]] bool Check() const;
+};
+
+// Thrown when the stop callback asks the retrieval to end early.
+struct Interrupted : std::runtime_error {
+  Interrupted() : std::runtime_error("interrupted") {}
+};
+
+struct RetrievalTimings {
+  double codebook_seconds = 0;
+  double vlad_seconds = 0;  // includes reading the descriptors
+  double read_seconds = 0;  // descriptor reads within codebook + vlad
+  double index_seconds = 0;
+  double search_seconds = 0;
+};
+
+// Image pairs as indices into the FeatureSource, first < second, sorted,
+// without duplicates.
+using ImageIndexPairs = std::vector<std::pair<int, int>>;
+
+class PairRetriever {
+ public:
+  // `stop`, if set, is polled between images; when it returns true the
+  // retrieval throws Interrupted.
+  PairRetriever(const PairRetrieverOptions& options, FeatureSource* source,
+                std::function<bool()> stop = nullptr);
+
+  // Uses this codebook instead of training one.
+  void SetCodebook(Codebook codebook);
+  const Codebook& GetCodebook() const { return codebook_; }
+
+  // The whole retrieval. Throws std::invalid_argument for unusable input.
+  ImageIndexPairs Run();
+
+  // The stages, in order.
+  void TrainCodebook();
+  void ComputeGlobalDescriptors();
+  void BuildIndex();
+  ImageIndexPairs SelectPairs();
+
+  // Index and PCA options after resolving index_preset for this survey.
+  GlobalIndexOptions EffectiveIndexOptions() const;
+  PcaOptions EffectivePcaOptions() const;
+
+  const RetrievalTimings& Timings() const { return timings_; }
+  const FloatMatrix& GlobalDescriptors() const { return descriptors_; }
+  // Neighbours kept per image, after SelectPairs().
+  const std::vector<int>& NumPairsPerImage() const { return num_kept_; }
+
+ private:
+  std::vector<int> SampleImages(int count) const;
+  FloatMatrix ReadTopScale(int index, int max_num_features);
+  FloatMatrix ComputeVlads(const std::vector<int>& images,
+                           const PcaProjection* pca);
+  void CheckStop() const;
+
+  PairRetrieverOptions options_;
+  FeatureSource* source_;
+  std::function<bool()> stop_;
+  Codebook codebook_;
+  FloatMatrix descriptors_;
+  std::unique_ptr<GlobalIndex> index_;
+  std::vector<int> num_kept_;
+  RetrievalTimings timings_;
+};
+
+}  // namespace retrieval
+}  // namespace colmap_ext

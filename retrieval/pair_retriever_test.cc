@@ -1,0 +1,159 @@
+#include "retrieval/pair_retriever.h"
+
+#include <random>
+#include <set>
+
+#include <gtest/gtest.h>
+
+namespace colmap_ext {
+namespace retrieval {
+namespace {
+
+// A strip of images along a line of world points: image i sees the points
+// [i * step, i * step + window), each as a noisy copy of the point's random
+// descriptor. Images closer than window / step overlap.
+class StripSource : public FeatureSource {
+ public:
+  StripSource(int num_images, int step, int window, unsigned seed)
+      : num_images_(num_images), step_(step), window_(window), rng_(seed) {
+    std::uniform_real_distribution<float> uniform(0, 100);
+    points_.resize((num_images - 1) * step + window, 32);
+    for (Eigen::Index i = 0; i < points_.size(); ++i) {
+      points_.data()[i] = uniform(rng_);
+    }
+  }
+  int NumImages() const override { return num_images_; }
+  FloatMatrix ReadTopScaleDescriptors(int index, int max_num) override {
+    ++reads_;
+    std::normal_distribution<float> noise(0, 3);
+    const int n = std::min(window_, max_num);
+    FloatMatrix d(n, points_.cols());
+    for (int r = 0; r < n; ++r) {
+      for (int c = 0; c < d.cols(); ++c) {
+        d(r, c) = points_(index * step_ + r, c) + noise(rng_);
+      }
+    }
+    return d;
+  }
+  double SharedFraction(int a, int b) const {
+    return std::max(0.0, 1.0 - static_cast<double>(std::abs(a - b)) * step_ / window_);
+  }
+  int reads_ = 0;
+
+ private:
+  int num_images_, step_, window_;
+  std::mt19937 rng_;
+  FloatMatrix points_;
+};
+
+PairRetrieverOptions SmallOptions() {
+  PairRetrieverOptions options;
+  options.codebook.num_words = 16;
+  options.codebook_image_fraction = 0.5;
+  options.codebook_features_per_image = 200;
+  options.num_threads = 2;
+  return options;
+}
+
+// Precision against any overlap; recall of the pairs that share >= 50 % of
+// their points (the weakly overlapping ones need not all be found).
+void ExpectGoodPairs(const StripSource& source, const ImageIndexPairs& pairs) {
+  int strong_pairs = 0, found_strong = 0, found_true = 0;
+  for (int a = 0; a < source.NumImages(); ++a) {
+    for (int b = a + 1; b < source.NumImages(); ++b) {
+      strong_pairs += source.SharedFraction(a, b) >= 0.5;
+    }
+  }
+  for (const auto& p : pairs) {
+    EXPECT_LT(p.first, p.second);
+    found_true += source.SharedFraction(p.first, p.second) > 0;
+    found_strong += source.SharedFraction(p.first, p.second) >= 0.5;
+  }
+  ASSERT_FALSE(pairs.empty());
+  EXPECT_GE(static_cast<double>(found_true) / pairs.size(), 0.9);
+  EXPECT_GE(static_cast<double>(found_strong) / strong_pairs, 0.9);
+}
+
+TEST(PairRetriever, FindsOverlappingImagesWithEveryPreset) {
+  for (const std::string preset : {"auto", "paper"}) {
+    StripSource source(40, 40, 200, 1);
+    PairRetrieverOptions options = SmallOptions();
+    options.index_preset = preset;
+    PairRetriever retriever(options, &source);
+    const ImageIndexPairs pairs = retriever.Run();
+    ExpectGoodPairs(source, pairs);
+    EXPECT_EQ(retriever.GlobalDescriptors().cols(), 16 * 32);
+    const std::set<std::pair<int, int>> unique(pairs.begin(), pairs.end());
+    EXPECT_EQ(unique.size(), pairs.size());
+  }
+}
+
+TEST(PairRetriever, PcaReducedHnsw) {
+  StripSource source(60, 40, 200, 2);
+  PairRetrieverOptions options = SmallOptions();
+  options.index_preset = "custom";
+  options.index.type = "hnsw";
+  options.pca.dim = 32;
+  options.pca.eigen_power = 0;
+  PairRetriever retriever(options, &source);
+  ExpectGoodPairs(source, retriever.Run());
+  EXPECT_EQ(retriever.GlobalDescriptors().cols(), 32);
+}
+
+TEST(PairRetriever, FixedModeKeepsTopN) {
+  StripSource source(20, 40, 200, 3);
+  PairRetrieverOptions options = SmallOptions();
+  options.selection.mode = "fixed";
+  options.selection.fixed_num_neighbors = 3;
+  PairRetriever retriever(options, &source);
+  retriever.Run();
+  for (int kept : retriever.NumPairsPerImage()) EXPECT_EQ(kept, 3);
+}
+
+TEST(PairRetriever, GivenCodebookSkipsTraining) {
+  StripSource source(20, 40, 200, 4);
+  PairRetrieverOptions options = SmallOptions();
+  PairRetriever first(options, &source);
+  first.Run();
+  const int reads_with_training = source.reads_;
+  StripSource again(20, 40, 200, 4);
+  PairRetriever second(options, &again);
+  second.SetCodebook(first.GetCodebook());
+  second.Run();
+  EXPECT_EQ(again.reads_, 20);
+  EXPECT_GT(reads_with_training, 20);
+}
+
+TEST(PairRetriever, StopCallbackInterrupts) {
+  StripSource source(20, 40, 200, 5);
+  int polls = 0;
+  PairRetriever retriever(SmallOptions(), &source,
+                          [&polls]() { return ++polls > 5; });
+  EXPECT_THROW(retriever.Run(), Interrupted);
+}
+
+TEST(PairRetriever, TooFewImages) {
+  StripSource source(1, 40, 200, 6);
+  PairRetriever retriever(SmallOptions(), &source);
+  EXPECT_THROW(retriever.Run(), std::invalid_argument);
+}
+
+TEST(PairRetrieverOptions, Check) {
+  PairRetrieverOptions options;
+  EXPECT_TRUE(options.Check());
+  options.codebook_image_fraction = 0;
+  EXPECT_FALSE(options.Check());
+  options = PairRetrieverOptions();
+  options.index_preset = "fast";
+  EXPECT_FALSE(options.Check());
+  options = PairRetrieverOptions();
+  options.index.hnsw_ef_search = 100;  // < 300 neighbours
+  EXPECT_FALSE(options.Check());
+  options = PairRetrieverOptions();
+  options.max_num_features = 0;
+  EXPECT_FALSE(options.Check());
+}
+
+}  // namespace
+}  // namespace retrieval
+}  // namespace colmap_ext
