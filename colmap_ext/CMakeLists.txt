@@ -1,1 +1,21 @@
+colmap_ext_add_library(colmap_ext_commands
+  SOURCES commands.cc database_check.cc database_feature_source.cc
+          interrupt.cc pair_matching.cc vlad_hnsw_matcher.cc
+          vlad_hnsw_options.cc
+  LINK colmap_ext_retrieval SQLite::SQLite3 ${COLMAP_LIBRARIES})
 
+# The `colmap` executable: COLMAP's own exe/*.cc (those not in libcolmap),
+# with our commands registered by patches/0001.
+set(COLMAP_EXE_DIR ${COLMAP_SOURCE_DIR}/src/exe)
+add_executable(colmap_exe
+  ${COLMAP_EXE_DIR}/colmap.cc ${COLMAP_EXE_DIR}/database.cc
+  ${COLMAP_EXE_DIR}/gui.cc ${COLMAP_EXE_DIR}/image.cc
+  ${COLMAP_EXE_DIR}/model.cc ${COLMAP_EXE_DIR}/mvs.cc
+  ${COLMAP_EXE_DIR}/vocab_tree.cc)
+target_compile_definitions(colmap_exe PRIVATE COLMAP_EXT_ENABLED OPENMP_ENABLED)
+target_link_libraries(colmap_exe PRIVATE colmap_ext_commands ${COLMAP_LIBRARIES})
+set_target_properties(colmap_exe PROPERTIES OUTPUT_NAME colmap
+                      RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
+
+colmap_ext_add_test(vlad_hnsw_options_test SOURCES vlad_hnsw_options_test.cc
+                    LINK colmap_ext_commands)

@@ -33,11 +33,16 @@ bool PairRetrieverOptions::Check() const {
   CHECK_OPTION_LE(codebook_image_fraction, 1.0);
   CHECK_OPTION_GT(codebook_features_per_image, 0);
   CHECK_OPTION_GT(max_num_features, 0);
-  CHECK_OPTION(index_preset == "auto" || index_preset == "paper" ||
-               index_preset == "custom");
-  CHECK_OPTION_GT(auto_exact_max_images, 0);
+  CHECK_OPTION(index_type == "auto" || index_type == "hnsw" ||
+               index_type == "exact");
+  CHECK_OPTION_GE(pca_dim, -1);
+  CHECK_OPTION_GT(auto_max_exact_images, 0);
   CHECK_OPTION_GE(index.hnsw_ef_search, selection.num_neighbors);
-  return codebook.Check() && pca.Check() && index.Check() &&
+  GlobalIndexOptions resolved_index = index;
+  resolved_index.type = "hnsw";
+  PcaOptions resolved_pca = pca;
+  resolved_pca.dim = std::max(pca_dim, 0);
+  return codebook.Check() && resolved_pca.Check() && resolved_index.Check() &&
          selection.Check();
 }
 
@@ -115,7 +120,9 @@ void PairRetriever::TrainCodebook() {
     row += m.rows();
   }
   per_image.clear();
-  codebook_ = Codebook::Train(options_.codebook, training);
+  CodebookOptions codebook_options = options_.codebook;
+  codebook_options.seed = options_.seed;
+  codebook_ = Codebook::Train(codebook_options, training);
   timings_.codebook_seconds = timer.ElapsedSeconds();
   LOG(INFO) << "Codebook: " << codebook_.NumWords() << " words from "
             << training.rows() << " descriptors of " << num_train
@@ -159,21 +166,21 @@ FloatMatrix PairRetriever::ComputeVlads(const std::vector<int>& images,
 
 PcaOptions PairRetriever::EffectivePcaOptions() const {
   PcaOptions pca = options_.pca;
-  if (options_.index_preset == "paper") {
-    pca.dim = 0;
-  } else if (options_.index_preset == "auto") {
-    const bool small = source_->NumImages() <= options_.auto_exact_max_images;
-    pca.dim = small ? 0 : (pca.dim > 0 ? pca.dim : kAutoPcaDim);
+  if (options_.pca_dim >= 0) {
+    pca.dim = options_.pca_dim;
+  } else {
+    const bool small = source_->NumImages() <= options_.auto_max_exact_images;
+    pca.dim = small ? 0 : kAutoPcaDim;
   }
   return pca;
 }
 
 GlobalIndexOptions PairRetriever::EffectiveIndexOptions() const {
   GlobalIndexOptions index = options_.index;
-  if (options_.index_preset == "paper") {
-    index.type = "hnsw";
-  } else if (options_.index_preset == "auto") {
-    const bool small = source_->NumImages() <= options_.auto_exact_max_images;
+  if (options_.index_type != "auto") {
+    index.type = options_.index_type;
+  } else {
+    const bool small = source_->NumImages() <= options_.auto_max_exact_images;
     index.type = small ? "exact" : "hnsw";
   }
   return index;

@@ -26,18 +26,23 @@ struct PairRetrieverOptions {
   int codebook_features_per_image = 1500;
   // Largest-scale features aggregated into each VLAD (paper: 8,192), > 0.
   int max_num_features = 8192;
-  // "auto" picks the index by survey size (see README: exact search on raw
-  // VLAD up to auto_exact_max_images, PCA-whitened VLAD in HNSW above);
-  // "paper" is raw VLAD in HNSW; "custom" uses index/pca below as given.
-  std::string index_preset = "auto";
-  // Largest survey (images) for which "auto" searches raw VLAD exactly, > 0.
-  int auto_exact_max_images = 2000;
+  // "hnsw" (paper), "exact", or "auto": exact search up to
+  // auto_max_exact_images images, HNSW above (measured; see README).
+  std::string index_type = "auto";
+  // PCA-whitened reduction of the VLADs before indexing: 0 keeps the raw
+  // VLAD (paper), > 0 reduces to that many dimensions, -1 (auto) keeps raw
+  // VLAD up to auto_max_exact_images images and reduces to 256 above.
+  int pca_dim = -1;
+  // Survey size (images) up to which "auto" uses exact search on raw VLAD.
+  int auto_max_exact_images = 2000;
   // Worker threads for VLAD aggregation; <= 0 uses all cores.
   int num_threads = -1;
-  // Seed of the training-image sample.
+  // Seed of the training-image sample, the PCA sample and k-means (it
+  // overrides codebook.seed).
   int seed = 1;
 
   CodebookOptions codebook;
+  // pca.dim and index.type are set from pca_dim and index_type above.
   PcaOptions pca;
   GlobalIndexOptions index;
   PairSelectionOptions selection;
@@ -82,7 +87,7 @@ class PairRetriever {
   void BuildIndex();
   ImageIndexPairs SelectPairs();
 
-  // Index and PCA options after resolving index_preset for this survey.
+  // Index and PCA options after resolving "auto" for this survey.
   GlobalIndexOptions EffectiveIndexOptions() const;
   PcaOptions EffectivePcaOptions() const;
 

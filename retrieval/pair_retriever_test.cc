@@ -57,7 +57,8 @@ PairRetrieverOptions SmallOptions() {
 
 // Precision against any overlap; recall of the pairs that share >= 50 % of
 // their points (the weakly overlapping ones need not all be found).
-void ExpectGoodPairs(const StripSource& source, const ImageIndexPairs& pairs) {
+void ExpectGoodPairs(const StripSource& source, const ImageIndexPairs& pairs,
+                     double min_precision = 0.9) {
   int strong_pairs = 0, found_strong = 0, found_true = 0;
   for (int a = 0; a < source.NumImages(); ++a) {
     for (int b = a + 1; b < source.NumImages(); ++b) {
@@ -70,15 +71,16 @@ void ExpectGoodPairs(const StripSource& source, const ImageIndexPairs& pairs) {
     found_strong += source.SharedFraction(p.first, p.second) >= 0.5;
   }
   ASSERT_FALSE(pairs.empty());
-  EXPECT_GE(static_cast<double>(found_true) / pairs.size(), 0.9);
+  EXPECT_GE(static_cast<double>(found_true) / pairs.size(), min_precision);
   EXPECT_GE(static_cast<double>(found_strong) / strong_pairs, 0.9);
 }
 
-TEST(PairRetriever, FindsOverlappingImagesWithEveryPreset) {
-  for (const std::string preset : {"auto", "paper"}) {
+TEST(PairRetriever, FindsOverlappingImagesWithEveryIndex) {
+  for (const std::string type : {"auto", "hnsw", "exact"}) {
     StripSource source(40, 40, 200, 1);
     PairRetrieverOptions options = SmallOptions();
-    options.index_preset = preset;
+    options.index_type = type;
+    options.pca_dim = 0;
     PairRetriever retriever(options, &source);
     const ImageIndexPairs pairs = retriever.Run();
     ExpectGoodPairs(source, pairs);
@@ -91,13 +93,31 @@ TEST(PairRetriever, FindsOverlappingImagesWithEveryPreset) {
 TEST(PairRetriever, PcaReducedHnsw) {
   StripSource source(60, 40, 200, 2);
   PairRetrieverOptions options = SmallOptions();
-  options.index_preset = "custom";
-  options.index.type = "hnsw";
-  options.pca.dim = 32;
+  options.index_type = "hnsw";
+  options.pca_dim = 32;
   options.pca.eigen_power = 0;
   PairRetriever retriever(options, &source);
   ExpectGoodPairs(source, retriever.Run());
   EXPECT_EQ(retriever.GlobalDescriptors().cols(), 32);
+}
+
+TEST(PairRetriever, AutoSwitchesToPcaHnswForLargeSurveys) {
+  StripSource source(400, 40, 200, 7);
+  PairRetrieverOptions options = SmallOptions();
+  options.codebook_image_fraction = 0.1;
+  options.auto_max_exact_images = 100;
+  PairRetriever retriever(options, &source);
+  EXPECT_EQ(retriever.EffectiveIndexOptions().type, "hnsw");
+  EXPECT_EQ(retriever.EffectivePcaOptions().dim, 256);
+  // This 16-word toy VLAD (512-D) loses more to a 100-D whitening than real
+  // 32,768-D VLADs do, hence the lower precision bound.
+  ExpectGoodPairs(source, retriever.Run(), 0.75);
+  // Whitened: capped at a quarter of the 400 training vectors.
+  EXPECT_EQ(retriever.GlobalDescriptors().cols(), 100);
+  options.auto_max_exact_images = 400;
+  PairRetriever small(options, &source);
+  EXPECT_EQ(small.EffectiveIndexOptions().type, "exact");
+  EXPECT_EQ(small.EffectivePcaOptions().dim, 0);
 }
 
 TEST(PairRetriever, FixedModeKeepsTopN) {
@@ -144,7 +164,10 @@ TEST(PairRetrieverOptions, Check) {
   options.codebook_image_fraction = 0;
   EXPECT_FALSE(options.Check());
   options = PairRetrieverOptions();
-  options.index_preset = "fast";
+  options.index_type = "fast";
+  EXPECT_FALSE(options.Check());
+  options = PairRetrieverOptions();
+  options.pca_dim = -2;
   EXPECT_FALSE(options.Check());
   options = PairRetrieverOptions();
   options.index.hnsw_ef_search = 100;  // < 300 neighbours

@@ -39,10 +39,12 @@ PcaProjection PcaProjection::Train(const PcaOptions& options,
                                 std::to_string(sample.rows()));
   }
   const int input_dim = static_cast<int>(sample.cols());
-  // Directions beyond the sample's rank carry no variance; whitening them
-  // would only amplify noise.
-  const int out_dim = std::min<int>(
-      {options.dim, static_cast<int>(sample.rows()) - 1, input_dim});
+  // Directions beyond the sample's rank carry no variance, and whitening
+  // amplifies the poorly estimated small ones: whitened outputs are capped at
+  // a quarter of the sample size.
+  const int n = static_cast<int>(sample.rows());
+  const int max_dim = options.eigen_power < 0 ? std::max(1, n / 4) : n - 1;
+  const int out_dim = std::min<int>({options.dim, max_dim, input_dim});
   PcaProjection projection;
   projection.transform_ = std::make_unique<Transform>(
       input_dim, out_dim, static_cast<float>(options.eigen_power));

@@ -15,8 +15,9 @@ struct PcaOptions {
   int dim = 0;
   // Eigenvalue power: -0.5 whitens, 0 is a plain projection. Range [-1, 0].
   double eigen_power = -0.5;
-  // Vectors (a seeded random sample of the images) the PCA is learnt from;
-  // the output dimension is capped at this number - 1. >= 2.
+  // Vectors (a seeded random sample of the images) the PCA is learnt from,
+  // >= 2. The output dimension is capped at the sample size - 1, and at a
+  // quarter of it when whitening.
   int max_training_vectors = 2000;
 
   [[nodiscard]] bool Check() const;

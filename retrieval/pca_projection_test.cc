@@ -46,8 +46,10 @@ TEST(PcaProjection, DimensionIsCappedByTheSample) {
   FloatMatrix data = FloatMatrix::Random(10, 50);
   PcaOptions options;
   options.dim = 256;
-  const PcaProjection pca = PcaProjection::Train(options, data);
-  EXPECT_EQ(pca.OutputDimension(), 9);
+  options.eigen_power = 0;
+  EXPECT_EQ(PcaProjection::Train(options, data).OutputDimension(), 9);
+  options.eigen_power = -0.5;
+  EXPECT_EQ(PcaProjection::Train(options, data).OutputDimension(), 2);
   EXPECT_THROW(PcaProjection::Train(options, FloatMatrix::Random(1, 50)),
                std::invalid_argument);
 }

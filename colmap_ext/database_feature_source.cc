@@ -1,0 +1,42 @@
+#include "colmap_ext/database_feature_source.h"
+
+#include <algorithm>
+#include <stdexcept>
+
+#include "feature/utils.h"
+
+namespace colmap_ext {
+
+DatabaseFeatureSource::DatabaseFeatureSource(const colmap::Database* database)
+    : database_(database) {
+  std::vector<colmap::Image> all = database_->ReadAllImages();
+  std::sort(all.begin(), all.end(),
+            [](const colmap::Image& a, const colmap::Image& b) {
+              return a.ImageId() < b.ImageId();
+            });
+  for (colmap::Image& image : all) {
+    if (database_->NumDescriptorsForImage(image.ImageId()) == 0) {
+      skipped_.push_back(image.Name());
+    } else {
+      images_.push_back(std::move(image));
+    }
+  }
+}
+
+retrieval::FloatMatrix DatabaseFeatureSource::ReadTopScaleDescriptors(
+    const int index, const int max_num_features) {
+  const colmap::image_t image_id = images_.at(index).ImageId();
+  colmap::FeatureKeypoints keypoints = database_->ReadKeypoints(image_id);
+  colmap::FeatureDescriptors descriptors = database_->ReadDescriptors(image_id);
+  if (keypoints.size() != static_cast<size_t>(descriptors.rows())) {
+    throw std::runtime_error(
+        "image " + images_[index].Name() + " has " +
+        std::to_string(keypoints.size()) + " keypoints but " +
+        std::to_string(descriptors.rows()) +
+        " descriptors; re-run colmap feature_extractor on it");
+  }
+  colmap::ExtractTopScaleFeatures(&keypoints, &descriptors, max_num_features);
+  return descriptors.cast<float>();
+}
+
+}  // namespace colmap_ext

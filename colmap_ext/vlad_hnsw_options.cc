@@ -1,0 +1,98 @@
+#include "colmap_ext/vlad_hnsw_options.h"
+
+namespace colmap_ext {
+
+using colmap::__CheckOptionImpl;
+
+bool VladHnswMatchingOptions::Check() const {
+  CHECK_OPTION(!retrieval_only || !match_list_path.empty());
+  return retrieval.Check();
+}
+
+namespace {
+
+void AddCodebookOptions(colmap::OptionManager* m,
+                        retrieval::PairRetrieverOptions* r) {
+  m->AddDefaultOption("VladHnswMatching.num_words", &r->codebook.num_words,
+                      "visual words k of the codebook (paper: 256)");
+  m->AddDefaultOption("VladHnswMatching.codebook_image_fraction",
+                      &r->codebook_image_fraction,
+                      "fraction p of images that train the codebook, (0, 1]");
+  m->AddDefaultOption("VladHnswMatching.codebook_features_per_image",
+                      &r->codebook_features_per_image,
+                      "largest-scale features h per training image");
+  m->AddDefaultOption("VladHnswMatching.codebook_num_iterations",
+                      &r->codebook.num_iterations, "Lloyd k-means iterations");
+  m->AddDefaultOption("VladHnswMatching.codebook_max_points_per_word",
+                      &r->codebook.max_points_per_word,
+                      "k-means subsamples to this many descriptors per word");
+  m->AddDefaultOption("VladHnswMatching.seed", &r->seed,
+                      "seed of the training-image sample, PCA and k-means");
+}
+
+void AddIndexOptions(colmap::OptionManager* m,
+                     retrieval::PairRetrieverOptions* r) {
+  m->AddDefaultOption("VladHnswMatching.max_num_features",
+                      &r->max_num_features,
+                      "largest-scale features aggregated per VLAD");
+  m->AddDefaultOption("VladHnswMatching.index_type", &r->index_type,
+                      "auto, hnsw (paper) or exact");
+  m->AddDefaultOption("VladHnswMatching.auto_max_exact_images",
+                      &r->auto_max_exact_images,
+                      "auto: exact search on raw VLAD up to this many images");
+  m->AddDefaultOption("VladHnswMatching.hnsw_m", &r->index.hnsw_m,
+                      "HNSW friend number M (paper: 32)");
+  m->AddDefaultOption("VladHnswMatching.hnsw_ef_construction",
+                      &r->index.hnsw_ef_construction,
+                      "HNSW candidate list while building");
+  m->AddDefaultOption("VladHnswMatching.hnsw_ef_search",
+                      &r->index.hnsw_ef_search,
+                      "HNSW candidate list while searching, >= num_neighbors");
+  m->AddDefaultOption("VladHnswMatching.pca_dim", &r->pca_dim,
+                      "PCA dimension: -1 auto, 0 raw VLAD (paper), > 0 reduce");
+  m->AddDefaultOption("VladHnswMatching.pca_eigen_power", &r->pca.eigen_power,
+                      "PCA eigenvalue power: -0.5 whitens, 0 projects");
+  m->AddDefaultOption("VladHnswMatching.pca_max_training_vectors",
+                      &r->pca.max_training_vectors,
+                      "VLADs sampled to learn the PCA");
+}
+
+void AddSelectionOptions(colmap::OptionManager* m,
+                         retrieval::PairRetrieverOptions* r) {
+  m->AddDefaultOption("VladHnswMatching.selection", &r->selection.mode,
+                      "adaptive (paper) or fixed");
+  m->AddDefaultOption("VladHnswMatching.num_neighbors",
+                      &r->selection.num_neighbors,
+                      "neighbours retrieved per image for the fit (paper: 300)");
+  m->AddDefaultOption("VladHnswMatching.std_multiplier",
+                      &r->selection.std_multiplier,
+                      "k of the separation line mean + k * std");
+  m->AddDefaultOption("VladHnswMatching.min_num_pairs",
+                      &r->selection.min_num_pairs,
+                      "adaptive: keep at least this many pairs per image");
+  m->AddDefaultOption("VladHnswMatching.fixed_num_neighbors",
+                      &r->selection.fixed_num_neighbors,
+                      "fixed: pairs kept per image");
+  m->AddDefaultOption("VladHnswMatching.num_threads", &r->num_threads,
+                      "VLAD threads; -1 uses all cores");
+}
+
+}  // namespace
+
+void AddVladHnswMatchingOptions(colmap::OptionManager* manager,
+                                VladHnswMatchingOptions* options) {
+  AddCodebookOptions(manager, &options->retrieval);
+  AddIndexOptions(manager, &options->retrieval);
+  AddSelectionOptions(manager, &options->retrieval);
+  manager->AddDefaultOption("VladHnswMatching.codebook_path",
+                            &options->codebook_path,
+                            "codebook file: read if it exists, else written");
+  manager->AddDefaultOption("VladHnswMatching.match_list_path",
+                            &options->match_list_path,
+                            "also write the pairs here (matches_importer format)");
+  manager->AddDefaultOption("VladHnswMatching.retrieval_only",
+                            &options->retrieval_only,
+                            "only write match_list_path; do not match");
+}
+
+}  // namespace colmap_ext

@@ -1,0 +1,61 @@
+#include "colmap_ext/vlad_hnsw_options.h"
+
+#include <fstream>
+
+#include <gtest/gtest.h>
+
+namespace colmap_ext {
+namespace {
+
+TEST(VladHnswMatchingOptions, DefaultsAreThePapers) {
+  const VladHnswMatchingOptions options;
+  EXPECT_TRUE(options.Check());
+  const auto& r = options.retrieval;
+  EXPECT_EQ(r.codebook.num_words, 256);
+  EXPECT_DOUBLE_EQ(r.codebook_image_fraction, 0.2);
+  EXPECT_EQ(r.codebook_features_per_image, 1500);
+  EXPECT_EQ(r.max_num_features, 8192);
+  EXPECT_EQ(r.index.hnsw_m, 32);
+  EXPECT_EQ(r.selection.num_neighbors, 300);
+  EXPECT_EQ(r.selection.mode, "adaptive");
+  EXPECT_EQ(r.selection.fixed_num_neighbors, 30);
+}
+
+TEST(VladHnswMatchingOptions, RetrievalOnlyNeedsAMatchList) {
+  VladHnswMatchingOptions options;
+  options.retrieval_only = true;
+  EXPECT_FALSE(options.Check());
+  options.match_list_path = "pairs.txt";
+  EXPECT_TRUE(options.Check());
+}
+
+TEST(VladHnswMatchingOptions, RegisteredUnderTheSectionName) {
+  const std::string ini = testing::TempDir() + "/vlad_options.ini";
+  std::ofstream(ini) << "database_path=db.db\n"
+                        "[VladHnswMatching]\nnum_words=64\nhnsw_m=16\n"
+                        "selection=fixed\nfixed_num_neighbors=12\n"
+                        "index_type=hnsw\npca_dim=0\n";
+  colmap::OptionManager manager;
+  VladHnswMatchingOptions options;
+  manager.AddDatabaseOptions();
+  AddVladHnswMatchingOptions(&manager, &options);
+  ASSERT_TRUE(manager.Read(ini));
+  EXPECT_EQ(options.retrieval.codebook.num_words, 64);
+  EXPECT_EQ(options.retrieval.index.hnsw_m, 16);
+  EXPECT_EQ(options.retrieval.selection.mode, "fixed");
+  EXPECT_EQ(options.retrieval.selection.fixed_num_neighbors, 12);
+  EXPECT_EQ(options.retrieval.index_type, "hnsw");
+  EXPECT_EQ(options.retrieval.pca_dim, 0);
+}
+
+TEST(VladHnswMatchingOptions, CommandLineOutOfRangeFailsCheck) {
+  colmap::OptionManager manager;
+  VladHnswMatchingOptions options;
+  AddVladHnswMatchingOptions(&manager, &options);
+  const char* argv[] = {"colmap", "--VladHnswMatching.std_multiplier", "-2"};
+  manager.Parse(3, const_cast<char**>(argv));
+  EXPECT_FALSE(options.Check());
+}
+
+}  // namespace
+}  // namespace colmap_ext
