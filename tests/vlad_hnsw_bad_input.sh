@@ -1,0 +1,124 @@
+#!/usr/bin/env bash
+# Bad input to vlad_hnsw_matcher: a clear message, a non-zero exit and the
+# database byte-identical; plus the codebook and retrieval-only paths.
+source "$(dirname "$0")/lib.sh"
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+make_survey "$work" 2 5 5
+db=$work/db.db
+
+# expect_error NAME TEXT DB_OR_EMPTY ARGS...: the command fails, says TEXT,
+# and leaves DB (if given) byte-identical.
+expect_error() {
+  local name=$1 text=$2 target=$3; shift 3
+  local before="" status=0
+  [[ -n "$target" && -f "$target" ]] && before=$(sha "$target")
+  "$COLMAP" vlad_hnsw_matcher "$@" >"$work/out.log" 2>&1 || status=$?
+  if [[ $status -eq 0 ]]; then
+    fail "$name: exit status 0"; return
+  fi
+  if ! grep -q -- "$text" "$work/out.log"; then
+    fail "$name: no '$text' in output:"; cat "$work/out.log"; return
+  fi
+  if [[ -n "$before" && "$before" != "$(sha "$target")" ]]; then
+    fail "$name: $target changed"; return
+  fi
+  pass "$name (exit $status)"
+}
+
+expect_error "missing database" "does not exist" "" \
+  --database_path "$work/missing.db"
+check "missing database is not created" test ! -e "$work/missing.db"
+
+echo "just some text, not a database at all, long enough for a header" >"$work/text.db"
+expect_error "text file as database" "not an SQLite database" "$work/text.db" \
+  --database_path "$work/text.db"
+
+sqlite3 "$work/foreign.db" "CREATE TABLE survey(x INTEGER); INSERT INTO survey VALUES (1);"
+expect_error "foreign SQLite database" "is not a COLMAP database" "$work/foreign.db" \
+  --database_path "$work/foreign.db"
+
+"$COLMAP" database_creator --database_path "$work/empty.db" >/dev/null 2>&1
+expect_error "database without images" "0 image(s) with descriptors" "$work/empty.db" \
+  --database_path "$work/empty.db"
+
+cp "$db" "$work/nodesc.db"
+sqlite3 "$work/nodesc.db" "DELETE FROM descriptors;"
+expect_error "images without descriptors" "0 image(s) with descriptors" "$work/nodesc.db" \
+  --database_path "$work/nodesc.db"
+
+cp "$db" "$work/somedesc.db"
+sqlite3 "$work/somedesc.db" "DELETE FROM descriptors WHERE image_id = 1;"
+before=$(sha "$work/somedesc.db")
+"$COLMAP" vlad_hnsw_matcher --database_path "$work/somedesc.db" \
+  --VladHnswMatching.retrieval_only 1 \
+  --VladHnswMatching.match_list_path "$work/some.txt" >"$work/out.log" 2>&1
+check "an image without descriptors is skipped with a warning" \
+  grep -q "1 image(s) have no descriptors" "$work/out.log"
+check "retrieval-only leaves the database byte-identical" \
+  test "$before" = "$(sha "$work/somedesc.db")"
+check "retrieval-only writes the match list" test -s "$work/some.txt"
+
+expect_error "fewer training descriptors than words" "at least as many descriptors as words" "$db" \
+  --database_path "$db" --VladHnswMatching.num_words 100000
+expect_error "fraction out of range" "codebook_image_fraction" "$db" \
+  --database_path "$db" --VladHnswMatching.codebook_image_fraction 1.5
+expect_error "unknown index type" "index_type" "$db" \
+  --database_path "$db" --VladHnswMatching.index_type ivf
+expect_error "ef_search below the neighbours asked" "hnsw_ef_search" "$db" \
+  --database_path "$db" --VladHnswMatching.hnsw_ef_search 10
+expect_error "retrieval-only without a match list" "retrieval_only" "$db" \
+  --database_path "$db" --VladHnswMatching.retrieval_only 1
+expect_error "not a number" "Failed to parse options" "$db" \
+  --database_path "$db" --VladHnswMatching.num_words many
+
+echo "garbage" >"$work/garbage.codebook"
+expect_error "codebook of the wrong format" "is not a colmap_ext codebook" "$db" \
+  --database_path "$db" --VladHnswMatching.codebook_path "$work/garbage.codebook"
+python3 - "$work/dim64.codebook" <<'PY'
+import struct, sys
+with open(sys.argv[1], "wb") as f:
+    f.write(b"COLMAP_EXT_CODEBOOK\0" + struct.pack("<Iii", 1, 4, 64))
+    f.write(struct.pack("<256f", *([0.5] * 256)))
+PY
+expect_error "codebook of the wrong dimension" "dimension 64" "$db" \
+  --database_path "$db" --VladHnswMatching.codebook_path "$work/dim64.codebook"
+python3 - "$work/v9.codebook" <<'PY'
+import struct, sys
+with open(sys.argv[1], "wb") as f:
+    f.write(b"COLMAP_EXT_CODEBOOK\0" + struct.pack("<Iii", 9, 4, 128))
+PY
+expect_error "codebook of a newer format version" "format version 9" "$db" \
+  --database_path "$db" --VladHnswMatching.codebook_path "$work/v9.codebook"
+
+# Codebook: trained and written once, read by the next run.
+"$COLMAP" vlad_hnsw_matcher --database_path "$db" --VladHnswMatching.retrieval_only 1 \
+  --VladHnswMatching.match_list_path "$work/a.txt" \
+  --VladHnswMatching.codebook_path "$work/survey.codebook" >"$work/out.log" 2>&1
+check "codebook written" grep -q "Codebook: written to" "$work/out.log"
+"$COLMAP" vlad_hnsw_matcher --database_path "$db" --VladHnswMatching.retrieval_only 1 \
+  --VladHnswMatching.match_list_path "$work/b.txt" \
+  --VladHnswMatching.codebook_path "$work/survey.codebook" >"$work/out.log" 2>&1
+check "codebook read back" grep -q "Codebook: read 256 words" "$work/out.log"
+check "same codebook, same pairs" cmp -s "$work/a.txt" "$work/b.txt"
+
+# Ctrl-C while matching: exit 130, nothing written.
+before=$(sha "$db")
+"$COLMAP" vlad_hnsw_matcher --database_path "$db" --VladHnswMatching.selection fixed \
+  --VladHnswMatching.fixed_num_neighbors 9 --SiftMatching.num_threads 1 \
+  >"$work/int.log" 2>&1 &
+pid=$!
+for _ in $(seq 600); do
+  grep -q "Matching block" "$work/int.log" && break
+  sleep 0.1
+done
+kill -INT "$pid"
+status=0
+wait "$pid" || status=$?
+check "interrupted run exits 130" test "$status" -eq 130
+check "interrupted run says nothing was written" grep -q "nothing was written" "$work/int.log"
+check "interrupted run leaves the database byte-identical" test "$before" = "$(sha "$db")"
+check "interrupted run leaves no matches" \
+  test "$(sqlite3 "$db" 'SELECT COUNT(*) FROM matches;')" -eq 0
+
+finish

@@ -1,0 +1,82 @@
+#!/usr/bin/env python3
+"""Match-pair bookkeeping for the benchmark scripts (standard library only).
+
+  pair_metrics.py truth DB [MIN_INLIERS]   pairs with >= MIN_INLIERS (15)
+                                           verified inliers, "name1 name2"
+  pair_metrics.py retriever LOG [TOP_K]    pairs from vocab_tree_retriever's
+                                           output (self matches dropped)
+  pair_metrics.py score PAIRS TRUTH        "pairs precision recall"
+"""
+import re
+import sqlite3
+import sys
+
+PAIR_ID_FACTOR = 2147483647
+
+
+def canonical(a, b):
+    return (a, b) if a < b else (b, a)
+
+
+def read_pairs(path):
+    pairs = set()
+    with open(path) as f:
+        for line in f:
+            parts = line.split()
+            if len(parts) == 2 and parts[0] != parts[1]:
+                pairs.add(canonical(*parts))
+    return pairs
+
+
+def truth(db, min_inliers=15):
+    con = sqlite3.connect(f"file:{db}?mode=ro", uri=True)
+    names = dict(con.execute("SELECT image_id, name FROM images"))
+    pairs = set()
+    for pair_id, rows in con.execute("SELECT pair_id, rows FROM two_view_geometries"):
+        if rows >= min_inliers:
+            id2 = pair_id % PAIR_ID_FACTOR
+            id1 = (pair_id - id2) // PAIR_ID_FACTOR
+            pairs.add(canonical(names[id1], names[id2]))
+    return pairs
+
+
+def retriever(log, top_k=None):
+    pairs, query, rank = set(), None, 0
+    query_re = re.compile(r"Querying for image (\S+) \[")
+    result_re = re.compile(r"image_id=\d+, image_name=(\S+), score=")
+    with open(log) as f:
+        for line in f:
+            m = query_re.search(line)
+            if m:
+                query, rank = m.group(1), 0
+                continue
+            m = result_re.search(line)
+            if m and query and m.group(1) != query:
+                rank += 1
+                if top_k is None or rank <= top_k:
+                    pairs.add(canonical(query, m.group(1)))
+    return pairs
+
+
+def main(argv):
+    if len(argv) >= 2 and argv[0] == "truth":
+        pairs = truth(argv[1], int(argv[2]) if len(argv) > 2 else 15)
+    elif len(argv) >= 2 and argv[0] == "retriever":
+        pairs = retriever(argv[1], int(argv[2]) if len(argv) > 2 else None)
+    elif len(argv) == 3 and argv[0] == "score":
+        found, true = read_pairs(argv[1]), read_pairs(argv[2])
+        hits = len(found & true)
+        precision = hits / len(found) if found else 0.0
+        recall = hits / len(true) if true else 0.0
+        print(f"{len(found)} {precision:.3f} {recall:.3f}")
+        return 0
+    else:
+        print(__doc__, file=sys.stderr)
+        return 2
+    for a, b in sorted(pairs):
+        print(a, b)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))

@@ -1,0 +1,42 @@
+# Helpers shared by the end-to-end test scripts (sourced, not run).
+# Needs COLMAP and SYNTHETIC_VIEWS in the environment (ctest sets them).
+set -euo pipefail
+
+: "${COLMAP:?set COLMAP to the built colmap binary}"
+: "${SYNTHETIC_VIEWS:?set SYNTHETIC_VIEWS to the built synthetic_views}"
+
+num_passed=0
+num_failed=0
+
+pass() { echo "PASS: $*"; num_passed=$((num_passed + 1)); }
+fail() { echo "FAIL: $*"; num_failed=$((num_failed + 1)); }
+
+# check NAME COMMAND...: the command's exit status decides.
+check() {
+  local name=$1; shift
+  if "$@"; then pass "$name"; else fail "$name"; fi
+}
+
+# Prints the closing line ctest-independent runners read, and sets the exit code.
+finish() {
+  echo "$num_passed passed, $num_failed failed"
+  [[ $num_failed -eq 0 ]]
+}
+
+# make_survey DIR ROWS COLS SEED: renders a survey and extracts SIFT features
+# into DIR/db.db with the built colmap (CPU, one camera).
+make_survey() {
+  local dir=$1 rows=$2 cols=$3 seed=$4
+  "$SYNTHETIC_VIEWS" --output "$dir/survey" --rows "$rows" --cols "$cols" \
+    --seed "$seed" >/dev/null
+  "$COLMAP" feature_extractor --database_path "$dir/db.db" \
+    --image_path "$dir/survey/images" --SiftExtraction.use_gpu 0 \
+    --ImageReader.single_camera 1 >"$dir/feature_extractor.log" 2>&1
+}
+
+# verified_pairs DB: pair ids with >= 15 verified inliers, sorted.
+verified_pairs() {
+  sqlite3 "$1" "SELECT pair_id FROM two_view_geometries WHERE rows >= 15 ORDER BY pair_id;"
+}
+
+sha() { sha256sum "$1" | cut -d' ' -f1; }
