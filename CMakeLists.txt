@@ -31,5 +31,6 @@ link_directories(${COLMAP_LINK_DIRS})
 add_compile_options(-Wall)
 
 add_subdirectory(retrieval)
+add_subdirectory(parallel_sfm)
 add_subdirectory(colmap_ext)
 add_subdirectory(tests)

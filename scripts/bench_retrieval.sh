@@ -7,7 +7,9 @@
 # usage: scripts/bench_retrieval.sh DATABASE [WORKDIR]
 # env:   COLMAP_STOCK (default /usr/bin/colmap), COLMAP_OURS (default
 #        build/colmap), TOP_K vocab-tree images per query (default 30),
-#        VOCAB_WORDS vocabulary size (default 65536, COLMAP's default)
+#        VOCAB_WORDS vocabulary size (default 65536, COLMAP's default),
+#        TRUTH_DB a copy of DATABASE already exhaustively matched (skips that
+#        step; its time is then not reported)
 set -euo pipefail
 
 root=$(cd "$(dirname "$0")/.." && pwd)
@@ -36,11 +38,15 @@ peak_mib() { echo $(( $(cut -d' ' -f2 "$work/$1.time") / 1024 )); }
 
 fresh_copy() { rm -f "$work/$1.db"*; cp "$db" "$work/$1.db"; }
 
-echo "[bench] ground truth: exhaustive_matcher" >&2
-fresh_copy truth
-timed exhaustive "$ours" exhaustive_matcher --database_path "$work/truth.db" \
-  --SiftMatching.use_gpu 0
-$metrics truth "$work/truth.db" >"$work/truth.pairs"
+if [[ -n "${TRUTH_DB:-}" ]]; then
+  $metrics truth "$TRUTH_DB" >"$work/truth.pairs"
+else
+  echo "[bench] ground truth: exhaustive_matcher" >&2
+  fresh_copy truth
+  timed exhaustive "$ours" exhaustive_matcher --database_path "$work/truth.db" \
+    --SiftMatching.use_gpu 0
+  $metrics truth "$work/truth.db" >"$work/truth.pairs"
+fi
 
 echo "[bench] vocab_tree_builder ($vocab_words words)" >&2
 fresh_copy vocab
@@ -82,7 +88,7 @@ row "vlad_hnsw_matcher retrieval-only (adaptive)" ours_retrieval "$work/ours.pai
 row "vlad_hnsw_matcher retrieval-only (top $top_k)" ours_fixed "$work/ours_fixed.pairs"
 row "vocab_tree_matcher (top $top_k, with matching)" vocab_matcher ""
 row "vlad_hnsw_matcher (adaptive, with matching)" ours_matcher ""
-row "exhaustive_matcher (ground truth)" exhaustive ""
+[[ -f "$work/exhaustive.time" ]] && row "exhaustive_matcher (ground truth)" exhaustive ""
 ratio=$(python3 -c "print(f'{$(seconds vocab_retriever) / max($(seconds ours_retrieval), 1e-3):.1f}')")
 echo "Retrieval speed-up over vocab_tree_retriever: ${ratio}x"
 grep -h '^Elapsed: read' "$work/ours_retrieval.log" | sed 's/^/ours: /'

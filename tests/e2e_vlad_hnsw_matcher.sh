@@ -18,7 +18,7 @@ cat "$work/vlad.log" | grep -E '^(Retrieval|Elapsed|Matching):' || true
 verified_pairs "$work/exhaustive.db" >"$work/exhaustive.pairs"
 verified_pairs "$work/db.db" >"$work/vlad.pairs"
 num_exhaustive=$(wc -l <"$work/exhaustive.pairs")
-num_common=$(comm -12 "$work/exhaustive.pairs" "$work/vlad.pairs" | wc -l)
+num_common=$(LC_ALL=C comm -12 "$work/exhaustive.pairs" "$work/vlad.pairs" | wc -l)
 num_retrieved=$(wc -l <"$work/pairs.txt")
 echo "exhaustive verified pairs: $num_exhaustive, ours verified: $(wc -l <"$work/vlad.pairs"), common: $num_common, retrieved: $num_retrieved"
 check "exhaustive_matcher verifies pairs at all" test "$num_exhaustive" -gt "$num_images"

@@ -36,7 +36,7 @@ make_survey() {
 
 # verified_pairs DB: pair ids with >= 15 verified inliers, sorted.
 verified_pairs() {
-  sqlite3 "$1" "SELECT pair_id FROM two_view_geometries WHERE rows >= 15 ORDER BY pair_id;"
+  sqlite3 "$1" "SELECT pair_id FROM two_view_geometries WHERE rows >= 15;" | LC_ALL=C sort
 }
 
 sha() { sha256sum "$1" | cut -d' ' -f1; }

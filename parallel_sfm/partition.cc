@@ -1,0 +1,278 @@
+#include "parallel_sfm/partition.h"
+
+#include <Eigen/Eigenvalues>
+#include <Eigen/SparseCore>
+#include <Spectra/MatOp/SparseSymMatProd.h>
+#include <Spectra/SymEigsSolver.h>
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <unordered_map>
+
+#include "base/graph_cut.h"
+#include "util/logging.h"
+
+namespace colmap_ext {
+namespace parallel_sfm {
+
+using colmap::__CheckOptionImpl;
+using colmap::__CheckOptionOpImpl;
+
+bool PartitionOptions::Check() const {
+  CHECK_OPTION_GE(max_cluster_size, 2);
+  CHECK_OPTION_GE(image_overlap, 0);
+  CHECK_OPTION(method == "spectral" || method == "metis");
+  return true;
+}
+
+namespace {
+
+// Below this size the dense eigensolver is used.
+constexpr int kMaxDenseSize = 300;
+
+// Position of each graph vertex in `vertices`, -1 outside.
+std::vector<int> LocalIndex(const ViewGraph& graph,
+                            const std::vector<int>& vertices) {
+  std::vector<int> local(graph.NumVertices(), -1);
+  for (size_t i = 0; i < vertices.size(); ++i) local[vertices[i]] = static_cast<int>(i);
+  return local;
+}
+
+// Local degrees (edges inside `vertices` only).
+std::vector<double> LocalDegrees(const ViewGraph& graph,
+                                 const std::vector<int>& vertices,
+                                 const std::vector<int>& local) {
+  std::vector<double> degrees(vertices.size(), 0);
+  for (size_t i = 0; i < vertices.size(); ++i) {
+    for (const auto& [v, w] : graph.Neighbors(vertices[i])) {
+      if (local[v] >= 0) degrees[i] += w;
+    }
+  }
+  return degrees;
+}
+
+// Second eigenvector of D^-1/2 W D^-1/2 (the Fiedler vector of the
+// normalized Laplacian), mapped back by D^-1/2.
+Eigen::VectorXd FiedlerVector(const ViewGraph& graph,
+                              const std::vector<int>& vertices) {
+  const int n = static_cast<int>(vertices.size());
+  const std::vector<int> local = LocalIndex(graph, vertices);
+  const std::vector<double> degrees = LocalDegrees(graph, vertices, local);
+  std::vector<Eigen::Triplet<double>> triplets;
+  for (int i = 0; i < n; ++i) {
+    for (const auto& [v, w] : graph.Neighbors(vertices[i])) {
+      const int j = local[v];
+      if (j >= 0) {
+        triplets.emplace_back(i, j, w / std::sqrt(degrees[i] * degrees[j]));
+      }
+    }
+  }
+  Eigen::SparseMatrix<double> m(n, n);
+  m.setFromTriplets(triplets.begin(), triplets.end());
+  Eigen::VectorXd fiedler;
+  if (n <= kMaxDenseSize) {
+    const Eigen::MatrixXd dense(m);
+    Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> solver(dense);
+    fiedler = solver.eigenvectors().col(n - 2);  // ascending eigenvalues
+  } else {
+    Spectra::SparseSymMatProd<double> op(m);
+    Spectra::SymEigsSolver<Spectra::SparseSymMatProd<double>> eigs(
+        op, 2, std::min(n, 40));
+    eigs.init();
+    eigs.compute(Spectra::SortRule::LargestAlge, 2000, 1e-8);
+    if (eigs.info() != Spectra::CompInfo::Successful) {
+      throw std::runtime_error("the sparse eigensolver did not converge");
+    }
+    fiedler = eigs.eigenvectors().col(1);  // descending eigenvalues
+  }
+  for (int i = 0; i < n; ++i) fiedler(i) /= std::sqrt(degrees[i]);
+  return fiedler;
+}
+
+// The prefix of `order` (split point) with the smallest normalized cut.
+std::vector<int> BestSweepCut(const ViewGraph& graph,
+                              const std::vector<int>& vertices,
+                              const std::vector<int>& order) {
+  const int n = static_cast<int>(vertices.size());
+  const std::vector<int> local = LocalIndex(graph, vertices);
+  const std::vector<double> degrees = LocalDegrees(graph, vertices, local);
+  const double total = std::accumulate(degrees.begin(), degrees.end(), 0.0);
+  std::vector<char> in_a(n, 0);
+  double cut = 0, vol_a = 0, best = std::numeric_limits<double>::infinity();
+  int best_size = 1;
+  for (int k = 0; k + 1 < n; ++k) {
+    const int i = order[k];
+    double to_a = 0;
+    for (const auto& [v, w] : graph.Neighbors(vertices[i])) {
+      if (local[v] >= 0 && in_a[local[v]]) to_a += w;
+    }
+    in_a[i] = 1;
+    cut += degrees[i] - 2 * to_a;
+    vol_a += degrees[i];
+    const double vol_b = total - vol_a;
+    if (vol_a <= 0 || vol_b <= 0) continue;
+    const double ncut = cut / vol_a + cut / vol_b;
+    if (ncut < best) {
+      best = ncut;
+      best_size = k + 1;
+    }
+  }
+  std::vector<int> labels(n, 1);
+  for (int k = 0; k < best_size; ++k) labels[order[k]] = 0;
+  return labels;
+}
+
+std::vector<int> SpectralBipartition(const ViewGraph& graph,
+                                     const std::vector<int>& vertices) {
+  const Eigen::VectorXd fiedler = FiedlerVector(graph, vertices);
+  std::vector<int> order(vertices.size());
+  std::iota(order.begin(), order.end(), 0);
+  std::sort(order.begin(), order.end(),
+            [&](int a, int b) { return fiedler(a) < fiedler(b); });
+  return BestSweepCut(graph, vertices, order);
+}
+
+std::vector<int> MetisBipartition(const ViewGraph& graph,
+                                  const std::vector<int>& vertices) {
+  const std::vector<int> local = LocalIndex(graph, vertices);
+  std::vector<std::pair<int, int>> edges;
+  std::vector<int> weights;
+  for (const ViewGraphEdge& e : graph.Edges()) {
+    if (local[e.image1] >= 0 && local[e.image2] >= 0) {
+      edges.emplace_back(local[e.image1], local[e.image2]);
+      // METIS takes integer weights.
+      weights.push_back(std::max(1, static_cast<int>(std::lround(1000 * e.weight))));
+    }
+  }
+  const auto labels_map = colmap::ComputeNormalizedMinGraphCut(edges, weights, 2);
+  std::vector<int> labels(vertices.size(), 0);
+  for (const auto& [v, label] : labels_map) labels[v] = label;
+  return labels;
+}
+
+// Vertex sets of the connected parts of the sub-graph on `vertices`.
+std::vector<std::vector<int>> LocalComponents(const ViewGraph& graph,
+                                              const std::vector<int>& vertices) {
+  const std::vector<int> local = LocalIndex(graph, vertices);
+  std::vector<int> seen(vertices.size(), 0);
+  std::vector<std::vector<int>> parts;
+  for (size_t s = 0; s < vertices.size(); ++s) {
+    if (seen[s]) continue;
+    std::vector<int> part{vertices[s]};
+    seen[s] = 1;
+    for (size_t i = 0; i < part.size(); ++i) {
+      for (const auto& [v, w] : graph.Neighbors(part[i])) {
+        if (local[v] >= 0 && !seen[local[v]]) {
+          seen[local[v]] = 1;
+          part.push_back(v);
+        }
+      }
+    }
+    std::sort(part.begin(), part.end());
+    parts.push_back(std::move(part));
+  }
+  return parts;
+}
+
+}  // namespace
+
+double NormalizedCutValue(const ViewGraph& graph,
+                          const std::vector<int>& vertices,
+                          const std::vector<int>& labels) {
+  const std::vector<int> local = LocalIndex(graph, vertices);
+  double cut = 0, vol[2] = {0, 0};
+  for (size_t i = 0; i < vertices.size(); ++i) {
+    for (const auto& [v, w] : graph.Neighbors(vertices[i])) {
+      if (local[v] < 0) continue;
+      vol[labels[i]] += w;
+      if (labels[local[v]] != labels[i]) cut += w;
+    }
+  }
+  cut /= 2;  // every cut edge was seen from both ends
+  if (vol[0] <= 0 || vol[1] <= 0) return 0;
+  return cut / vol[0] + cut / vol[1];
+}
+
+std::vector<int> Bipartition(const ViewGraph& graph,
+                             const std::vector<int>& vertices,
+                             const std::string& method) {
+  CHECK_GE(vertices.size(), 2);
+  return method == "metis" ? MetisBipartition(graph, vertices)
+                           : SpectralBipartition(graph, vertices);
+}
+
+ScenePartitioner::ScenePartitioner(const PartitionOptions& options)
+    : options_(options) {
+  CHECK(options_.Check());
+}
+
+std::vector<Cluster> ScenePartitioner::Partition(const ViewGraph& graph) {
+  std::vector<Cluster> clusters;
+  const auto components = graph.ConnectedComponents();
+  for (size_t c = 0; c < components.size(); ++c) {
+    if (components[c].size() < 2) continue;
+    std::vector<std::vector<int>> leaves;
+    Split(graph, components[c], &leaves);
+    for (auto& leaf : leaves) {
+      Cluster cluster;
+      cluster.core_images = std::move(leaf);
+      cluster.component = static_cast<int>(c);
+      ExpandWithOverlap(graph, &cluster);
+      clusters.push_back(std::move(cluster));
+    }
+  }
+  std::stable_sort(clusters.begin(), clusters.end(),
+                   [](const Cluster& a, const Cluster& b) {
+                     return a.images.size() > b.images.size();
+                   });
+  return clusters;
+}
+
+void ScenePartitioner::Split(const ViewGraph& graph, std::vector<int> vertices,
+                             std::vector<std::vector<int>>* leaves) {
+  if (static_cast<int>(vertices.size()) <= options_.max_cluster_size) {
+    leaves->push_back(std::move(vertices));
+    return;
+  }
+  const std::vector<int> labels = Bipartition(graph, vertices, options_.method);
+  std::vector<int> side[2];
+  for (size_t i = 0; i < vertices.size(); ++i) side[labels[i]].push_back(vertices[i]);
+  summary_.cuts.push_back({static_cast<int>(side[0].size()),
+                           static_cast<int>(side[1].size()),
+                           NormalizedCutValue(graph, vertices, labels)});
+  if (side[0].empty() || side[1].empty()) {
+    // No cut found (cannot happen for a connected graph with >= 2
+    // vertices); keep the cluster rather than loop.
+    leaves->push_back(std::move(vertices));
+    return;
+  }
+  for (auto& s : side) {
+    for (auto& part : LocalComponents(graph, s)) Split(graph, std::move(part), leaves);
+  }
+}
+
+void ScenePartitioner::ExpandWithOverlap(const ViewGraph& graph,
+                                         Cluster* cluster) const {
+  std::vector<char> inside(graph.NumVertices(), 0);
+  for (const int v : cluster->core_images) inside[v] = 1;
+  std::unordered_map<int, double> strength;
+  for (const int v : cluster->core_images) {
+    for (const auto& [u, w] : graph.Neighbors(v)) {
+      if (!inside[u]) strength[u] += w;
+    }
+  }
+  std::vector<std::pair<double, int>> candidates;
+  for (const auto& [u, s] : strength) candidates.emplace_back(-s, u);
+  std::sort(candidates.begin(), candidates.end());
+  cluster->images = cluster->core_images;
+  for (size_t i = 0; i < candidates.size() &&
+                     static_cast<int>(i) < options_.image_overlap;
+       ++i) {
+    cluster->images.push_back(candidates[i].second);
+  }
+  std::sort(cluster->images.begin(), cluster->images.end());
+}
+
+}  // namespace parallel_sfm
+}  // namespace colmap_ext

@@ -1,0 +1,118 @@
+#include "parallel_sfm/partition.h"
+
+#include <random>
+#include <set>
+
+#include <gtest/gtest.h>
+
+namespace colmap_ext {
+namespace parallel_sfm {
+namespace {
+
+// `blocks` dense blocks of `size` vertices (random strong edges) joined in a
+// chain by a few weak edges.
+ViewGraph Blocks(int blocks, int size, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> strong(0.6, 1.0), coin(0, 1);
+  std::vector<ViewGraphEdge> edges;
+  for (int b = 0; b < blocks; ++b) {
+    for (int i = 0; i < size; ++i) {
+      for (int j = i + 1; j < size; ++j) {
+        if (coin(rng) < 0.5) edges.push_back({b * size + i, b * size + j, 0, 0, strong(rng)});
+      }
+      if (i + 1 < size) edges.push_back({b * size + i, b * size + i + 1, 0, 0, strong(rng)});
+    }
+    if (b + 1 < blocks) {
+      for (int k = 0; k < 3; ++k) {
+        edges.push_back({b * size + k, (b + 1) * size + size - 1 - k, 0, 0, 0.05});
+      }
+    }
+  }
+  return ViewGraph::FromWeightedEdges(blocks * size, edges);
+}
+
+std::vector<int> All(int n) {
+  std::vector<int> v(n);
+  for (int i = 0; i < n; ++i) v[i] = i;
+  return v;
+}
+
+TEST(Partition, CutsTwoBlocksOnTheWeakEdges) {
+  for (const int size : {20, 400}) {  // dense and sparse eigensolver paths
+    const ViewGraph graph = Blocks(2, size, 1);
+    const auto labels = Bipartition(graph, All(2 * size), "spectral");
+    for (int i = 1; i < size; ++i) {
+      EXPECT_EQ(labels[i], labels[0]);
+      EXPECT_EQ(labels[size + i], labels[size]);
+    }
+    EXPECT_NE(labels[0], labels[size]);
+  }
+}
+
+TEST(Partition, NormalizedCutValueByHand) {
+  // Square 0-1-2-3-0 with weights 1, 2, 1, 2, every degree 3. {0, 1} | {2, 3}
+  // cuts 1-2 and 3-0 (4) with volumes 6 and 6: 4/6 + 4/6. {0, 3} | {1, 2}
+  // cuts 0-1 and 2-3 (2): 2/6 + 2/6.
+  const ViewGraph graph = ViewGraph::FromWeightedEdges(
+      4, {{0, 1, 0, 0, 1}, {1, 2, 0, 0, 2}, {2, 3, 0, 0, 1}, {3, 0, 0, 0, 2}});
+  EXPECT_DOUBLE_EQ(NormalizedCutValue(graph, All(4), {0, 0, 1, 1}), 4.0 / 3);
+  EXPECT_DOUBLE_EQ(NormalizedCutValue(graph, All(4), {0, 1, 1, 0}), 2.0 / 3);
+}
+
+TEST(Partition, NotWorseThanColmapsMetisCut) {
+  for (unsigned seed = 1; seed <= 3; ++seed) {
+    const ViewGraph graph = Blocks(4, 30, seed);
+    const std::vector<int> all = All(120);
+    const double ours = NormalizedCutValue(graph, all, Bipartition(graph, all, "spectral"));
+    const double metis = NormalizedCutValue(graph, all, Bipartition(graph, all, "metis"));
+    EXPECT_LE(ours, metis + 1e-9) << "seed " << seed;
+  }
+}
+
+TEST(Partition, SizeBoundAndOverlap) {
+  const ViewGraph graph = Blocks(4, 30, 4);
+  PartitionOptions options;
+  options.max_cluster_size = 35;
+  options.image_overlap = 5;
+  ScenePartitioner partitioner(options);
+  const std::vector<Cluster> clusters = partitioner.Partition(graph);
+  ASSERT_EQ(clusters.size(), 4u);
+  std::set<int> covered;
+  for (const Cluster& c : clusters) {
+    EXPECT_LE(static_cast<int>(c.core_images.size()), 35);
+    EXPECT_LE(c.images.size(), c.core_images.size() + 5);
+    EXPECT_GT(c.images.size(), c.core_images.size());
+    for (int v : c.core_images) EXPECT_TRUE(covered.insert(v).second);
+    // Each core is one block.
+    for (int v : c.core_images) EXPECT_EQ(v / 30, c.core_images.front() / 30);
+  }
+  EXPECT_EQ(covered.size(), 120u);
+  EXPECT_EQ(partitioner.Summary().cuts.size(), 3u);
+}
+
+TEST(Partition, DisconnectedPartsAndSingletons) {
+  const ViewGraph graph = ViewGraph::FromWeightedEdges(
+      5, {{0, 1, 0, 0, 1}, {2, 3, 0, 0, 1}});
+  PartitionOptions options;
+  ScenePartitioner partitioner(options);
+  const auto clusters = partitioner.Partition(graph);
+  ASSERT_EQ(clusters.size(), 2u);  // vertex 4 has no pair
+  EXPECT_NE(clusters[0].component, clusters[1].component);
+}
+
+TEST(PartitionOptions, Check) {
+  PartitionOptions options;
+  EXPECT_TRUE(options.Check());
+  options.max_cluster_size = 1;
+  EXPECT_FALSE(options.Check());
+  options = PartitionOptions();
+  options.method = "kmeans";
+  EXPECT_FALSE(options.Check());
+  options = PartitionOptions();
+  options.image_overlap = -1;
+  EXPECT_FALSE(options.Check());
+}
+
+}  // namespace
+}  // namespace parallel_sfm
+}  // namespace colmap_ext
