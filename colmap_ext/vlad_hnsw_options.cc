@@ -73,6 +73,9 @@ void AddSelectionOptions(colmap::OptionManager* m,
   m->AddDefaultOption("VladHnswMatching.fixed_num_neighbors",
                       &r->selection.fixed_num_neighbors,
                       "fixed: pairs kept per image");
+  m->AddDefaultOption("VladHnswMatching.query_expansion",
+                      &r->query_expansion,
+                      "re-query with the mean of this many neighbours; 0 off");
   m->AddDefaultOption("VladHnswMatching.num_threads", &r->num_threads,
                       "VLAD threads; -1 uses all cores");
 }

@@ -39,37 +39,62 @@ class FaissGlobalIndex : public GlobalIndex {
 
   std::vector<std::vector<Neighbor>> SearchAll(
       const int num_neighbors) const override {
-    std::vector<std::vector<Neighbor>> result(num_vectors_);
-    const int k = std::min(num_neighbors, num_vectors_ - 1);
-    if (k <= 0) {
-      return result;
-    }
-    // One more than asked, since every query finds itself.
-    const int k_search = k + 1;
-    if (auto* hnsw = dynamic_cast<faiss::IndexHNSW*>(index_.get())) {
-      hnsw->hnsw.efSearch = std::max(options_.hnsw_ef_search, k_search);
-    }
     // Queries are the indexed vectors, read back from the index in batches so
     // that no second copy of all vectors is held.
-    constexpr int kBatchSize = 1024;
+    std::vector<std::vector<Neighbor>> result(num_vectors_);
     std::vector<float> queries(static_cast<size_t>(kBatchSize) * dim_);
-    std::vector<float> distances(static_cast<size_t>(kBatchSize) * k_search);
-    std::vector<faiss::Index::idx_t> labels(distances.size());
     for (int first = 0; first < num_vectors_; first += kBatchSize) {
       const int n = std::min(kBatchSize, num_vectors_ - first);
       index_->reconstruct_n(first, n, queries.data());
-      index_->search(n, queries.data(), k_search, distances.data(),
-                     labels.data());
-      for (int b = 0; b < n; ++b) {
-        result[first + b] = CollectNeighbors(first + b, k, k_search,
-                                             &distances[size_t(b) * k_search],
-                                             &labels[size_t(b) * k_search]);
-      }
+      std::vector<int> self_ids(n);
+      for (int b = 0; b < n; ++b) self_ids[b] = first + b;
+      SearchRows(queries.data(), n, num_neighbors, self_ids.data(),
+                 &result[first]);
+    }
+    return result;
+  }
+
+  std::vector<std::vector<Neighbor>> Search(
+      const FloatMatrix& queries, const int num_neighbors,
+      const std::vector<int>& self_ids) const override {
+    CHECK_EQ(queries.cols(), dim_);
+    CHECK_EQ(static_cast<size_t>(queries.rows()), self_ids.size());
+    const int num_queries = static_cast<int>(queries.rows());
+    std::vector<std::vector<Neighbor>> result(num_queries);
+    for (int first = 0; first < num_queries; first += kBatchSize) {
+      const int n = std::min(kBatchSize, num_queries - first);
+      SearchRows(queries.data() + static_cast<size_t>(first) * dim_, n,
+                 num_neighbors, &self_ids[first], &result[first]);
     }
     return result;
   }
 
  private:
+  static constexpr int kBatchSize = 1024;
+
+  // Searches n query rows; the id self_ids[b] is left out of row b's result.
+  void SearchRows(const float* queries, const int n, const int num_neighbors,
+                  const int* self_ids,
+                  std::vector<Neighbor>* results) const {
+    const int k = std::min(num_neighbors, num_vectors_ - 1);
+    if (k <= 0) {
+      return;
+    }
+    // One more than asked, since a query may find itself.
+    const int k_search = k + 1;
+    if (auto* hnsw = dynamic_cast<faiss::IndexHNSW*>(index_.get())) {
+      hnsw->hnsw.efSearch = std::max(options_.hnsw_ef_search, k_search);
+    }
+    std::vector<float> distances(static_cast<size_t>(n) * k_search);
+    std::vector<faiss::Index::idx_t> labels(distances.size());
+    index_->search(n, queries, k_search, distances.data(), labels.data());
+    for (int b = 0; b < n; ++b) {
+      results[b] = CollectNeighbors(self_ids[b], k, k_search,
+                                    &distances[size_t(b) * k_search],
+                                    &labels[size_t(b) * k_search]);
+    }
+  }
+
   static std::vector<Neighbor> CollectNeighbors(const int query, const int k,
                                                 const int k_search,
                                                 const float* distances,

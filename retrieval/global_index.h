@@ -45,6 +45,12 @@ class GlobalIndex {
   // vectors (fewer when the index is smaller), excluding itself.
   virtual std::vector<std::vector<Neighbor>> SearchAll(
       int num_neighbors) const = 0;
+
+  // For each row of `queries`, its `num_neighbors` nearest indexed vectors,
+  // leaving out the id self_ids[row] (-1: none).
+  virtual std::vector<std::vector<Neighbor>> Search(
+      const FloatMatrix& queries, int num_neighbors,
+      const std::vector<int>& self_ids) const = 0;
 };
 
 }  // namespace retrieval

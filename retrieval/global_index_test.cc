@@ -83,6 +83,28 @@ TEST(GlobalIndex, DistancesAreEuclideanAndSorted) {
   }
 }
 
+TEST(GlobalIndex, SearchWithExternalQueries) {
+  const FloatMatrix m = RandomUnitVectors(200, 16, 5);
+  const FloatMatrix queries = RandomUnitVectors(10, 16, 6);
+  GlobalIndexOptions options;
+  options.type = "exact";
+  auto index = GlobalIndex::Create(options);
+  index->Build(m);
+  std::vector<int> self_ids(10, -1);
+  self_ids[3] = 7;
+  const auto result = index->Search(queries, 5, self_ids);
+  ASSERT_EQ(result.size(), 10u);
+  for (int q = 0; q < 10; ++q) {
+    std::vector<std::pair<float, int>> d;
+    for (int i = 0; i < m.rows(); ++i) {
+      if (i != self_ids[q]) d.emplace_back((m.row(i) - queries.row(q)).squaredNorm(), i);
+    }
+    std::sort(d.begin(), d.end());
+    ASSERT_EQ(result[q].size(), 5u);
+    for (int j = 0; j < 5; ++j) EXPECT_EQ(result[q][j].id, d[j].second);
+  }
+}
+
 TEST(GlobalIndex, FewerVectorsThanNeighbors) {
   const FloatMatrix m = RandomUnitVectors(4, 8, 4);
   GlobalIndexOptions options;

@@ -37,6 +37,7 @@ bool PairRetrieverOptions::Check() const {
                index_type == "exact");
   CHECK_OPTION_GE(pca_dim, -1);
   CHECK_OPTION_GT(auto_max_exact_images, 0);
+  CHECK_OPTION_GE(query_expansion, 0);
   CHECK_OPTION_GE(index.hnsw_ef_search, selection.num_neighbors);
   GlobalIndexOptions resolved_index = index;
   resolved_index.type = "hnsw";
@@ -235,11 +236,29 @@ void PairRetriever::BuildIndex() {
             << " s";
 }
 
+std::vector<std::vector<Neighbor>> PairRetriever::ExpandQueries(
+    const std::vector<std::vector<Neighbor>>& neighbors) const {
+  FloatMatrix queries = descriptors_;
+  std::vector<int> self_ids(neighbors.size());
+  for (size_t q = 0; q < neighbors.size(); ++q) {
+    self_ids[q] = static_cast<int>(q);
+    const size_t e = std::min<size_t>(options_.query_expansion, neighbors[q].size());
+    for (size_t j = 0; j < e; ++j) {
+      queries.row(q) += descriptors_.row(neighbors[q][j].id);
+    }
+    queries.row(q).normalize();
+  }
+  return index_->Search(queries, options_.selection.num_neighbors, self_ids);
+}
+
 ImageIndexPairs PairRetriever::SelectPairs() {
   colmap::Timer timer;
   timer.Start();
-  const std::vector<std::vector<Neighbor>> neighbors =
+  std::vector<std::vector<Neighbor>> neighbors =
       index_->SearchAll(options_.selection.num_neighbors);
+  if (options_.query_expansion > 0) {
+    neighbors = ExpandQueries(neighbors);
+  }
   std::set<std::pair<int, int>> pairs;
   num_kept_.assign(neighbors.size(), 0);
   for (size_t query = 0; query < neighbors.size(); ++query) {

@@ -35,6 +35,10 @@ struct PairRetrieverOptions {
   int pca_dim = -1;
   // Survey size (images) up to which "auto" uses exact search on raw VLAD.
   int auto_max_exact_images = 2000;
+  // Average query expansion (Chum et al. 2007): re-query with each VLAD
+  // averaged with its this many nearest neighbours, which finds images that
+  // overlap the query's neighbours. 0 = off (paper). >= 0.
+  int query_expansion = 0;
   // Worker threads for VLAD aggregation; <= 0 uses all cores.
   int num_threads = -1;
   // Seed of the training-image sample, the PCA sample and k-means (it
@@ -98,6 +102,8 @@ class PairRetriever {
 
  private:
   std::vector<int> SampleImages(int count) const;
+  std::vector<std::vector<Neighbor>> ExpandQueries(
+      const std::vector<std::vector<Neighbor>>& neighbors) const;
   FloatMatrix ReadTopScale(int index, int max_num_features);
   FloatMatrix ComputeVlads(const std::vector<int>& images,
                            const PcaProjection* pca);

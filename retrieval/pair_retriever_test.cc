@@ -120,6 +120,14 @@ TEST(PairRetriever, AutoSwitchesToPcaHnswForLargeSurveys) {
   EXPECT_EQ(small.EffectivePcaOptions().dim, 0);
 }
 
+TEST(PairRetriever, QueryExpansion) {
+  StripSource source(40, 40, 200, 8);
+  PairRetrieverOptions options = SmallOptions();
+  options.query_expansion = 2;
+  PairRetriever retriever(options, &source);
+  ExpectGoodPairs(source, retriever.Run());
+}
+
 TEST(PairRetriever, FixedModeKeepsTopN) {
   StripSource source(20, 40, 200, 3);
   PairRetrieverOptions options = SmallOptions();
@@ -171,6 +179,9 @@ TEST(PairRetrieverOptions, Check) {
   EXPECT_FALSE(options.Check());
   options = PairRetrieverOptions();
   options.index.hnsw_ef_search = 100;  // < 300 neighbours
+  EXPECT_FALSE(options.Check());
+  options = PairRetrieverOptions();
+  options.query_expansion = -1;
   EXPECT_FALSE(options.Check());
   options = PairRetrieverOptions();
   options.max_num_features = 0;
