@@ -1,8 +1,10 @@
 colmap_ext_add_library(colmap_ext_commands
   SOURCES commands.cc database_check.cc database_feature_source.cc
-          interrupt.cc pair_matching.cc vlad_hnsw_matcher.cc
+          interrupt.cc pair_matching.cc parallel_mapper_command.cc
+          parallel_mapper_options.cc view_graph_reader.cc vlad_hnsw_matcher.cc
           vlad_hnsw_options.cc
-  LINK colmap_ext_retrieval SQLite::SQLite3 ${COLMAP_LIBRARIES})
+  LINK colmap_ext_retrieval colmap_ext_parallel_sfm SQLite::SQLite3
+       ${COLMAP_LIBRARIES})
 
 # The `colmap` executable: COLMAP's own exe/*.cc (those not in libcolmap),
 # with our commands registered by patches/0001.

@@ -2,11 +2,13 @@
 
 #include <algorithm>
 
+#include "colmap_ext/parallel_mapper_command.h"
 #include "colmap_ext/vlad_hnsw_matcher.h"
 
 namespace colmap_ext {
 
 void AddCommands(CommandTable* commands) {
+  commands->emplace_back("parallel_mapper", &RunParallelMapper);
   commands->emplace_back("vlad_hnsw_matcher", &RunVladHnswMatcher);
   std::sort(commands->begin(), commands->end(),
             [](const auto& a, const auto& b) { return a.first < b.first; });

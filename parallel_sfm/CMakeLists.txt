@@ -1,6 +1,8 @@
 colmap_ext_add_library(colmap_ext_parallel_sfm
-  SOURCES partition.cc view_graph.cc
-  LINK ${COLMAP_LIBRARIES})
+  SOURCES cluster_mapper.cc global_refinement.cc model_merger.cc
+          parallel_mapper.cc partition.cc tie_points.cc view_graph.cc
+  LINK OpenMP::OpenMP_CXX ${COLMAP_LIBRARIES})
+target_compile_definitions(colmap_ext_parallel_sfm PUBLIC OPENMP_ENABLED)
 
 colmap_ext_add_test(view_graph_test SOURCES view_graph_test.cc LINK colmap_ext_parallel_sfm)
 colmap_ext_add_test(partition_test SOURCES partition_test.cc LINK colmap_ext_parallel_sfm)

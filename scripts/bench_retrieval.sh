@@ -86,9 +86,15 @@ row "vocab_tree_builder ($vocab_words words, not in retrieval)" vocab_builder ""
 row "vocab_tree_retriever (top $top_k)" vocab_retriever "$work/vocab.pairs"
 row "vlad_hnsw_matcher retrieval-only (adaptive)" ours_retrieval "$work/ours.pairs"
 row "vlad_hnsw_matcher retrieval-only (top $top_k)" ours_fixed "$work/ours_fixed.pairs"
-# The vocabulary tree at the same pair budget as our adaptive selection
-# (top-K per image, K = our pairs per image rounded up), from the same run.
-budget=$(python3 -c "import math; print(max(1, math.ceil($(wc -l <"$work/ours.pairs") * 2 / $num_images / 2)))")
+# The vocabulary tree at the same pair budget as our adaptive selection: the
+# top-K per image whose pair count is closest to ours, from the same run.
+our_count=$(wc -l <"$work/ours.pairs")
+budget=1 best_gap=""
+for k in $(seq 1 "$top_k"); do
+  count=$($metrics retriever "$work/vocab_retriever.log" "$k" | wc -l)
+  gap=$(( count > our_count ? count - our_count : our_count - count ))
+  if [[ -z "$best_gap" || $gap -lt $best_gap ]]; then budget=$k best_gap=$gap; fi
+done
 $metrics retriever "$work/vocab_retriever.log" "$budget" >"$work/vocab_budget.pairs"
 row "vocab_tree_retriever (top $budget, our budget)" vocab_retriever "$work/vocab_budget.pairs"
 row "vocab_tree_matcher (top $top_k, with matching)" vocab_matcher ""

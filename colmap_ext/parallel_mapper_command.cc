@@ -1,0 +1,157 @@
+#include "colmap_ext/parallel_mapper_command.h"
+
+#include <filesystem>
+#include <iostream>
+#include <regex>
+#include <stdexcept>
+
+#include "base/database.h"
+#include "colmap_ext/database_check.h"
+#include "colmap_ext/interrupt.h"
+#include "colmap_ext/parallel_mapper_options.h"
+#include "colmap_ext/view_graph_reader.h"
+#include "util/misc.h"
+#include "util/timer.h"
+
+namespace colmap_ext {
+namespace {
+
+namespace fs = std::filesystem;
+constexpr int kExitInterrupted = 130;
+
+bool Stop() { return ScopedInterruptHandler::Interrupted(); }
+
+bool IsModelFolder(const fs::path& dir) {
+  return fs::is_directory(dir) &&
+         std::regex_match(dir.filename().string(), std::regex("[0-9]+")) &&
+         (fs::exists(dir / "cameras.bin") || fs::exists(dir / "cameras.txt"));
+}
+
+// Refuses a non-empty output folder unless told to overwrite.
+void PrepareOutput(const std::string& output_path, const bool overwrite) {
+  if (fs::exists(output_path) && !fs::is_directory(output_path)) {
+    throw std::runtime_error("output_path " + output_path + " is not a folder");
+  }
+  if (fs::exists(output_path) && !fs::is_empty(output_path) && !overwrite) {
+    throw std::runtime_error("output_path " + output_path +
+                             " is not empty; choose an empty folder or pass "
+                             "--overwrite 1 to replace its models");
+  }
+  fs::create_directories(output_path);
+}
+
+void ReplaceModels(const std::string& output_path,
+                   const std::vector<colmap::Reconstruction>& models,
+                   const colmap::OptionManager& manager) {
+  for (const auto& entry : fs::directory_iterator(output_path)) {
+    if (IsModelFolder(entry.path())) fs::remove_all(entry.path());
+  }
+  for (size_t i = 0; i < models.size(); ++i) {
+    const fs::path dir = fs::path(output_path) / std::to_string(i);
+    fs::create_directories(dir);
+    models[i].Write(dir.string());
+    manager.Write((dir / "project.ini").string());
+  }
+}
+
+void PrintReport(const parallel_sfm::ParallelMapperReport& report,
+                 const std::vector<colmap::Reconstruction>& models) {
+  colmap::PrintHeading1("Parallel mapping summary");
+  for (size_t i = 0; i < models.size(); ++i) {
+    const auto& m = models[i];
+    std::cout << colmap::StringPrintf(
+                     "  Model %d: %d registered images, %d points, mean track "
+                     "length %.3f, mean reprojection error %.4f px",
+                     i, m.NumRegImages(), m.NumPoints3D(),
+                     m.ComputeMeanTrackLength(),
+                     m.ComputeMeanReprojectionError())
+              << std::endl;
+  }
+  if (!report.images_left_out.empty()) {
+    std::cout << "  Images in no model (" << report.images_left_out.size()
+              << "):";
+    for (const auto& name : report.images_left_out) std::cout << " " << name;
+    std::cout << std::endl;
+  }
+  std::cout << colmap::StringPrintf(
+                   "Elapsed: partition %.3fs, cluster mapping %.3fs, merging "
+                   "%.3fs, global BA %.3fs",
+                   report.partition_seconds, report.mapping_seconds,
+                   report.merge_seconds, report.refinement_seconds)
+            << std::endl;
+}
+
+int Run(const colmap::OptionManager& manager,
+        const ParallelMapperCommandOptions& options) {
+  colmap::Timer timer;
+  timer.Start();
+  ScopedInterruptHandler interrupt_handler;
+  CheckColmapDatabase(*manager.database_path);
+  if (!fs::is_directory(*manager.image_path)) {
+    throw std::runtime_error("image_path " + *manager.image_path +
+                             " is not a folder; pass the images' folder");
+  }
+  PrepareOutput(options.output_path, options.overwrite);
+
+  colmap::PrintHeading1("Reading the view graph");
+  DatabaseViewGraph view_graph = [&] {
+    colmap::Database database(*manager.database_path);
+    return ReadViewGraph(database, options.mapper.view_graph);
+  }();
+  std::cout << "  " << view_graph.image_names.size() << " images, "
+            << view_graph.graph.Edges().size() << " edges (of "
+            << view_graph.num_verified_pairs << " verified pairs)" << std::endl;
+  if (view_graph.graph.Edges().empty()) {
+    throw std::runtime_error(
+        "the database has no image pairs with >= " +
+        std::to_string(options.mapper.view_graph.min_num_inliers) +
+        " verified inliers; run a matcher first (e.g. colmap vlad_hnsw_matcher)");
+  }
+
+  parallel_sfm::ParallelMapper mapper(options.mapper, *manager.mapper,
+                                      *manager.image_path,
+                                      *manager.database_path,
+                                      view_graph.image_names, &Stop);
+  std::vector<colmap::Reconstruction> models = mapper.Run(view_graph.graph);
+  if (models.empty()) {
+    throw std::runtime_error(
+        "no cluster could be reconstructed; check the matches (colmap "
+        "mapper on the same database shows why) or raise max_cluster_size");
+  }
+  ReplaceModels(options.output_path, models, manager);
+  PrintReport(mapper.Report(), models);
+  std::cout << "Models written to " << options.output_path << std::endl;
+  timer.PrintMinutes();
+  return EXIT_SUCCESS;
+}
+
+}  // namespace
+
+int RunParallelMapper(int argc, char** argv) {
+  colmap::OptionManager manager;
+  ParallelMapperCommandOptions options;
+  manager.AddDatabaseOptions();
+  manager.AddImageOptions();
+  manager.AddMapperOptions();
+  AddParallelMapperOptions(&manager, &options);
+  manager.Parse(argc, argv);
+  if (!options.Check()) {
+    std::cerr << "ERROR: Invalid ParallelMapping options (see the failed check "
+                 "above; `colmap parallel_mapper -h` lists them)."
+              << std::endl;
+    return EXIT_FAILURE;
+  }
+  try {
+    return Run(manager, options);
+  } catch (const parallel_sfm::Stopped&) {
+    std::cerr << "ERROR: interrupted; nothing was written to "
+              << options.output_path << " and the database is unchanged."
+              << std::endl;
+    return kExitInterrupted;
+  } catch (const std::exception& e) {
+    std::cerr << "ERROR: " << e.what() << std::endl;
+    return EXIT_FAILURE;
+  }
+}
+
+}  // namespace colmap_ext

@@ -1,0 +1,85 @@
+#include "colmap_ext/parallel_mapper_options.h"
+
+namespace colmap_ext {
+
+using colmap::__CheckOptionImpl;
+
+bool ParallelMapperCommandOptions::Check() const {
+  CHECK_OPTION(!output_path.empty());
+  return mapper.Check();
+}
+
+namespace {
+
+void AddGraphAndPartitionOptions(colmap::OptionManager* m,
+                                 parallel_sfm::ParallelMapperOptions* o) {
+  m->AddDefaultOption("ParallelMapping.min_num_inliers",
+                      &o->view_graph.min_num_inliers,
+                      "verified inliers for a view-graph edge (paper: 15)");
+  m->AddDefaultOption("ParallelMapping.inlier_weight_ratio",
+                      &o->view_graph.inlier_weight_ratio,
+                      "R of Eq. 5, share of the inlier term, [0, 1]");
+  m->AddDefaultOption("ParallelMapping.max_cluster_size",
+                      &o->partition.max_cluster_size,
+                      "images per cluster before overlap, >= 2");
+  m->AddDefaultOption("ParallelMapping.image_overlap",
+                      &o->partition.image_overlap,
+                      "strongest outside images added to each cluster");
+  m->AddDefaultOption("ParallelMapping.partition_method",
+                      &o->partition.method,
+                      "spectral (Spectra normalized cut) or metis");
+}
+
+void AddMappingAndMergeOptions(colmap::OptionManager* m,
+                               parallel_sfm::ParallelMapperOptions* o) {
+  m->AddDefaultOption("ParallelMapping.num_workers", &o->mapping.num_workers,
+                      "clusters mapped at once; -1: min(clusters, cores, 8)");
+  m->AddDefaultOption("ParallelMapping.init_num_trials",
+                      &o->mapping.init_num_trials,
+                      "initialisation trials per cluster");
+  m->AddDefaultOption("ParallelMapping.merge_min_common_points",
+                      &o->merge.min_common_points,
+                      "common 3D points needed to merge two models, >= 3");
+  m->AddDefaultOption("ParallelMapping.merge_min_inlier_ratio",
+                      &o->merge.min_inlier_ratio,
+                      "share of common points that must be Sim3 inliers");
+  m->AddDefaultOption("ParallelMapping.merge_max_relative_error",
+                      &o->merge.max_relative_error,
+                      "Sim3 RANSAC threshold relative to the model radius");
+  m->AddDefaultOption("ParallelMapping.merge_max_reproj_error",
+                      &o->merge.max_reproj_error,
+                      "reprojection threshold (px) of the track merge");
+}
+
+void AddRefinementOptions(colmap::OptionManager* m,
+                          parallel_sfm::ParallelMapperOptions* o) {
+  auto& r = o->refinement;
+  m->AddDefaultOption("ParallelMapping.global_ba", &r.enabled,
+                      "final global BA on tie points (0 to skip)");
+  m->AddDefaultOption("ParallelMapping.tie_max_reproj_error",
+                      &r.tie_points.max_reproj_error,
+                      "tie points: max mean reprojection error (px)");
+  m->AddDefaultOption("ParallelMapping.tie_min_track_length",
+                      &r.tie_points.min_track_length,
+                      "tie points: min track length, >= 2");
+  m->AddDefaultOption("ParallelMapping.tie_grid_size", &r.tie_points.grid_size,
+                      "tie points: grid cells per image side");
+  m->AddDefaultOption("ParallelMapping.tie_max_points_per_image",
+                      &r.tie_points.max_points_per_image,
+                      "tie points: cap per image");
+}
+
+}  // namespace
+
+void AddParallelMapperOptions(colmap::OptionManager* manager,
+                              ParallelMapperCommandOptions* options) {
+  manager->AddRequiredOption("output_path", &options->output_path,
+                             "folder for the models 0/, 1/, ...");
+  manager->AddDefaultOption("overwrite", &options->overwrite,
+                            "write into a non-empty output_path");
+  AddGraphAndPartitionOptions(manager, &options->mapper);
+  AddMappingAndMergeOptions(manager, &options->mapper);
+  AddRefinementOptions(manager, &options->mapper);
+}
+
+}  // namespace colmap_ext

@@ -1,0 +1,28 @@
+// Options of `colmap parallel_mapper` and their registration with COLMAP's
+// OptionManager under the section "ParallelMapping" (the incremental mapper
+// of each cluster keeps COLMAP's own "Mapper.*" options).
+#pragma once
+
+#include <string>
+
+#include "parallel_sfm/parallel_mapper.h"
+#include "util/option_manager.h"
+
+namespace colmap_ext {
+
+struct ParallelMapperCommandOptions {
+  parallel_sfm::ParallelMapperOptions mapper;
+  // Folder for the models (0/, 1/, ...); created if missing.
+  std::string output_path;
+  // Write into a non-empty output_path (its model folders are replaced).
+  bool overwrite = false;
+
+  [[nodiscard]] bool Check() const;
+};
+
+// Registers every field as --ParallelMapping.<name> with its default, and
+// --output_path (required) and --overwrite.
+void AddParallelMapperOptions(colmap::OptionManager* manager,
+                              ParallelMapperCommandOptions* options);
+
+}  // namespace colmap_ext

@@ -1,0 +1,95 @@
+#include "parallel_sfm/cluster_mapper.h"
+
+#include <algorithm>
+#include <chrono>
+#include <numeric>
+#include <thread>
+
+#include "base/reconstruction_manager.h"
+#include "util/logging.h"
+#include "util/threading.h"
+#include "util/timer.h"
+
+namespace colmap_ext {
+namespace parallel_sfm {
+
+using colmap::__CheckOptionImpl;
+using colmap::__CheckOptionOpImpl;
+
+bool ClusterMappingOptions::Check() const {
+  CHECK_OPTION_GT(init_num_trials, 0);
+  return true;
+}
+
+namespace {
+
+ClusterModels MapOneCluster(const colmap::IncrementalMapperOptions& options,
+                            const std::string& image_path,
+                            const std::string& database_path,
+                            const std::function<bool()>& stop) {
+  colmap::Timer timer;
+  timer.Start();
+  colmap::ReconstructionManager manager;
+  colmap::IncrementalMapperController mapper(&options, image_path,
+                                             database_path, &manager);
+  mapper.Start();
+  while (!mapper.IsFinished()) {
+    if (stop && stop()) mapper.Stop();
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  mapper.Wait();
+  ClusterModels result;
+  result.num_images = options.image_names.size();
+  for (size_t i = 0; i < manager.Size(); ++i) {
+    result.models.push_back(manager.Get(i));
+  }
+  result.seconds = timer.ElapsedSeconds();
+  return result;
+}
+
+}  // namespace
+
+std::vector<ClusterModels> MapClusters(
+    const ClusterMappingOptions& options,
+    const colmap::IncrementalMapperOptions& mapper_options,
+    const std::string& image_path, const std::string& database_path,
+    const std::vector<std::set<std::string>>& clusters,
+    const std::function<bool()>& stop) {
+  CHECK(options.Check());
+  const int num_clusters = static_cast<int>(clusters.size());
+  const int num_threads = colmap::GetEffectiveNumThreads(-1);
+  constexpr int kDefaultMaxNumWorkers = 8;
+  const int num_workers =
+      options.num_workers > 0
+          ? options.num_workers
+          : std::max(1, std::min({num_clusters, num_threads, kDefaultMaxNumWorkers}));
+  const int threads_per_worker = std::max(1, num_threads / num_workers);
+
+  std::vector<int> order(num_clusters);
+  std::iota(order.begin(), order.end(), 0);
+  std::stable_sort(order.begin(), order.end(), [&](int a, int b) {
+    return clusters[a].size() > clusters[b].size();
+  });
+
+  std::vector<ClusterModels> results(num_clusters);
+  colmap::ThreadPool pool(num_workers);
+  for (const int c : order) {
+    colmap::IncrementalMapperOptions cluster_options = mapper_options;
+    cluster_options.image_names.clear();
+    cluster_options.image_names.insert(clusters[c].begin(), clusters[c].end());
+    cluster_options.init_num_trials = options.init_num_trials;
+    // As hierarchical_mapper: few models per cluster, little overlap.
+    cluster_options.max_model_overlap = 3;
+    if (cluster_options.num_threads < 0) {
+      cluster_options.num_threads = threads_per_worker;
+    }
+    pool.AddTask([&, c, cluster_options]() {
+      results[c] = MapOneCluster(cluster_options, image_path, database_path, stop);
+    });
+  }
+  pool.Wait();
+  return results;
+}
+
+}  // namespace parallel_sfm
+}  // namespace colmap_ext

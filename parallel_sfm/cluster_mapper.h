@@ -1,0 +1,43 @@
+// Incremental mapping of the clusters in parallel with COLMAP's
+// IncrementalMapperController, each restricted to its cluster's images; the
+// thread budget is split across workers as in COLMAP's hierarchical_mapper,
+// and the largest clusters start first.
+#pragma once
+
+#include <functional>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "base/reconstruction.h"
+#include "controllers/incremental_mapper.h"
+
+namespace colmap_ext {
+namespace parallel_sfm {
+
+struct ClusterMappingOptions {
+  // Clusters mapped at the same time; <= 0: min(clusters, cores, 8).
+  int num_workers = -1;
+  // Initialisation trials of each cluster's mapper (hierarchical_mapper: 10).
+  int init_num_trials = 10;
+
+  [[nodiscard]] bool Check() const;
+};
+
+struct ClusterModels {
+  size_t num_images = 0;
+  std::vector<colmap::Reconstruction> models;  // may be empty: it failed
+  double seconds = 0;
+};
+
+// Maps each cluster (a set of image names). `stop` is polled; a stopped
+// mapper ends early and its cluster's result is incomplete.
+std::vector<ClusterModels> MapClusters(
+    const ClusterMappingOptions& options,
+    const colmap::IncrementalMapperOptions& mapper_options,
+    const std::string& image_path, const std::string& database_path,
+    const std::vector<std::set<std::string>>& clusters,
+    const std::function<bool()>& stop);
+
+}  // namespace parallel_sfm
+}  // namespace colmap_ext

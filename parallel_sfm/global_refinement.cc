@@ -1,0 +1,104 @@
+#include "parallel_sfm/global_refinement.h"
+
+#include "optim/bundle_adjustment.h"
+#include "sfm/incremental_mapper.h"
+#include "util/timer.h"
+
+namespace colmap_ext {
+namespace parallel_sfm {
+namespace {
+
+// BA of all registered images and cameras on `tie_points` only, in a copy of
+// the model; the refined cameras are copied back.
+bool AdjustOnTiePoints(const colmap::IncrementalMapperOptions& mapper_options,
+                       const std::unordered_set<colmap::point3D_t>& tie_points,
+                       colmap::Reconstruction* reconstruction) {
+  colmap::Reconstruction subset = *reconstruction;
+  for (const colmap::point3D_t id : reconstruction->Point3DIds()) {
+    if (tie_points.count(id) == 0) subset.DeletePoint3D(id);
+  }
+  const std::vector<colmap::image_t>& reg = subset.RegImageIds();
+  if (reg.size() < 2) return false;
+  colmap::BundleAdjustmentConfig config;
+  for (const colmap::image_t image_id : reg) config.AddImage(image_id);
+  // Gauge: as COLMAP's global BA, fix the first pose and one coordinate of
+  // the second camera's position.
+  config.SetConstantPose(reg[0]);
+  config.SetConstantTvec(reg[1], {0});
+  colmap::BundleAdjustmentOptions ba_options =
+      mapper_options.GlobalBundleAdjustment();
+  colmap::BundleAdjuster adjuster(ba_options, config);
+  const bool converged = adjuster.Solve(&subset);
+  for (const colmap::image_t image_id : reg) {
+    colmap::Image& image = reconstruction->Image(image_id);
+    image.SetQvec(subset.Image(image_id).Qvec());
+    image.SetTvec(subset.Image(image_id).Tvec());
+  }
+  for (const auto& [camera_id, camera] : subset.Cameras()) {
+    reconstruction->Camera(camera_id).SetParams(camera.Params());
+  }
+  return converged;
+}
+
+// Every point re-estimated with all cameras held fixed.
+void ReestimatePoints(const colmap::IncrementalMapperOptions& mapper_options,
+                      colmap::Reconstruction* reconstruction) {
+  colmap::BundleAdjustmentConfig config;
+  for (const colmap::image_t image_id : reconstruction->RegImageIds()) {
+    config.AddImage(image_id);
+    config.SetConstantPose(image_id);
+  }
+  for (const auto& [camera_id, camera] : reconstruction->Cameras()) {
+    config.SetConstantCamera(camera_id);
+  }
+  colmap::BundleAdjustmentOptions ba_options =
+      mapper_options.GlobalBundleAdjustment();
+  ba_options.refine_focal_length = false;
+  ba_options.refine_principal_point = false;
+  ba_options.refine_extra_params = false;
+  colmap::BundleAdjuster adjuster(ba_options, config);
+  adjuster.Solve(reconstruction);
+}
+
+// COLMAP's end-of-mapping clean-up (controllers/incremental_mapper.cc,
+// IterativeGlobalRefinement without its BA).
+void CompleteAndFilter(const colmap::IncrementalMapperOptions& mapper_options,
+                       const colmap::DatabaseCache& database_cache,
+                       colmap::Reconstruction* reconstruction) {
+  colmap::IncrementalMapper mapper(&database_cache);
+  mapper.BeginReconstruction(reconstruction);
+  const auto tri_options = mapper_options.Triangulation();
+  mapper.CompleteTracks(tri_options);
+  mapper.MergeTracks(tri_options);
+  mapper.Retriangulate(tri_options);
+  mapper.FilterPoints(mapper_options.Mapper());
+  mapper.FilterImages(mapper_options.Mapper());
+  mapper.EndReconstruction(/*discard=*/false);
+}
+
+}  // namespace
+
+RefinementSummary RefineGlobally(
+    const GlobalRefinementOptions& options,
+    const colmap::IncrementalMapperOptions& mapper_options,
+    const colmap::DatabaseCache& database_cache,
+    colmap::Reconstruction* reconstruction) {
+  colmap::Timer timer;
+  timer.Start();
+  RefinementSummary summary;
+  summary.num_points_before = reconstruction->NumPoints3D();
+  summary.reproj_error_before = reconstruction->ComputeMeanReprojectionError();
+  const auto tie_points = SelectTiePoints(*reconstruction, options.tie_points);
+  summary.num_tie_points = tie_points.size();
+  summary.ba_converged =
+      AdjustOnTiePoints(mapper_options, tie_points, reconstruction);
+  ReestimatePoints(mapper_options, reconstruction);
+  CompleteAndFilter(mapper_options, database_cache, reconstruction);
+  summary.num_points_after = reconstruction->NumPoints3D();
+  summary.reproj_error_after = reconstruction->ComputeMeanReprojectionError();
+  summary.seconds = timer.ElapsedSeconds();
+  return summary;
+}
+
+}  // namespace parallel_sfm
+}  // namespace colmap_ext

@@ -1,0 +1,180 @@
+#include "parallel_sfm/model_merger.h"
+
+#include <algorithm>
+#include <cmath>
+#include <set>
+
+#include "base/similarity_transform.h"
+#include "estimators/similarity_transform.h"
+#include "optim/loransac.h"
+#include "util/logging.h"
+
+namespace colmap_ext {
+namespace parallel_sfm {
+
+using colmap::__CheckOptionImpl;
+using colmap::__CheckOptionOpImpl;
+
+bool MergeOptions::Check() const {
+  CHECK_OPTION_GE(min_common_points, 3);
+  CHECK_OPTION_GT(min_inlier_ratio, 0.0);
+  CHECK_OPTION_LE(min_inlier_ratio, 1.0);
+  CHECK_OPTION_GT(max_relative_error, 0.0);
+  CHECK_OPTION_GT(max_reproj_error, 0.0);
+  return true;
+}
+
+std::vector<std::pair<colmap::point3D_t, colmap::point3D_t>> FindCommonPoints(
+    const colmap::Reconstruction& a, const colmap::Reconstruction& b) {
+  std::set<std::pair<colmap::point3D_t, colmap::point3D_t>> common;
+  for (const colmap::image_t image_id : a.FindCommonRegImageIds(b)) {
+    const colmap::Image& image_a = a.Image(image_id);
+    const colmap::Image& image_b = b.Image(image_id);
+    const colmap::point2D_t n =
+        std::min(image_a.NumPoints2D(), image_b.NumPoints2D());
+    for (colmap::point2D_t idx = 0; idx < n; ++idx) {
+      const auto& pa = image_a.Point2D(idx);
+      const auto& pb = image_b.Point2D(idx);
+      if (pa.HasPoint3D() && pb.HasPoint3D()) {
+        common.emplace(pa.Point3DId(), pb.Point3DId());
+      }
+    }
+  }
+  return {common.begin(), common.end()};
+}
+
+namespace {
+
+// Median distance of the points to their component-wise median.
+double PointCloudRadius(const std::vector<Eigen::Vector3d>& points) {
+  if (points.empty()) return 0;
+  Eigen::Vector3d median;
+  for (int d = 0; d < 3; ++d) {
+    std::vector<double> v;
+    for (const auto& p : points) v.push_back(p(d));
+    std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+    median(d) = v[v.size() / 2];
+  }
+  std::vector<double> dist;
+  for (const auto& p : points) dist.push_back((p - median).norm());
+  std::nth_element(dist.begin(), dist.begin() + dist.size() / 2, dist.end());
+  return dist[dist.size() / 2];
+}
+
+}  // namespace
+
+Sim3Estimate EstimateSim3(const colmap::Reconstruction& a,
+                          const colmap::Reconstruction& b,
+                          const MergeOptions& options) {
+  Sim3Estimate estimate;
+  const auto common = FindCommonPoints(a, b);
+  estimate.num_common = common.size();
+  if (common.size() < static_cast<size_t>(options.min_common_points)) {
+    return estimate;
+  }
+  std::vector<Eigen::Vector3d> src, dst;
+  for (const auto& [pa, pb] : common) {
+    src.push_back(b.Point3D(pb).XYZ());
+    dst.push_back(a.Point3D(pa).XYZ());
+  }
+  const double radius = PointCloudRadius(dst);
+  if (radius <= 0) return estimate;
+  colmap::RANSACOptions ransac_options;
+  ransac_options.max_error = options.max_relative_error * radius;
+  ransac_options.min_inlier_ratio = options.min_inlier_ratio;
+  ransac_options.max_num_trials = 10000;
+  colmap::LORANSAC<colmap::SimilarityTransformEstimator<3>,
+                   colmap::SimilarityTransformEstimator<3>>
+      ransac(ransac_options);
+  const auto report = ransac.Estimate(src, dst);
+  if (!report.success) return estimate;
+  estimate.num_inliers = report.support.num_inliers;
+  double sum_sq = 0;
+  for (size_t i = 0; i < src.size(); ++i) {
+    if (!report.inlier_mask[i]) continue;
+    sum_sq += (report.model * src[i].homogeneous() - dst[i]).squaredNorm();
+  }
+  estimate.relative_rms =
+      std::sqrt(sum_sq / std::max<size_t>(1, estimate.num_inliers)) / radius;
+  estimate.b_to_a = report.model;
+  estimate.success =
+      estimate.num_inliers >= static_cast<size_t>(options.min_common_points) &&
+      estimate.num_inliers >= options.min_inlier_ratio * common.size();
+  return estimate;
+}
+
+ModelMerger::ModelMerger(const MergeOptions& options) : options_(options) {
+  CHECK(options_.Check());
+}
+
+std::vector<colmap::Reconstruction> ModelMerger::Merge(
+    std::vector<colmap::Reconstruction> models,
+    const std::function<bool()>& stop) {
+  // alive[i]: model i still exists (not merged into another one).
+  std::vector<char> alive(models.size(), 1);
+  std::set<std::pair<int, int>> failed;
+  while (!(stop && stop())) {
+    // The alive pair with the most common points that has not failed.
+    int best_a = -1, best_b = -1;
+    size_t best_common = 0;
+    for (size_t i = 0; i < models.size(); ++i) {
+      for (size_t j = i + 1; j < models.size(); ++j) {
+        if (!alive[i] || !alive[j] || failed.count({int(i), int(j)})) continue;
+        const size_t n = FindCommonPoints(models[i], models[j]).size();
+        if (n > best_common) {
+          best_common = n;
+          best_a = static_cast<int>(i);
+          best_b = static_cast<int>(j);
+        }
+      }
+    }
+    if (best_a < 0) break;
+    // Merge the smaller model into the larger one.
+    if (models[best_a].NumRegImages() < models[best_b].NumRegImages()) {
+      std::swap(best_a, best_b);
+    }
+    MergeLogEntry entry;
+    entry.model_a = best_a;
+    entry.model_b = best_b;
+    const Sim3Estimate sim3 =
+        EstimateSim3(models[best_a], models[best_b], options_);
+    entry.num_common = sim3.num_common;
+    entry.num_inliers = sim3.num_inliers;
+    entry.relative_rms = sim3.relative_rms;
+    if (!sim3.success) {
+      entry.reason = sim3.num_common < size_t(options_.min_common_points)
+                         ? "too few common points"
+                         : "too few Sim3 inliers";
+    } else {
+      colmap::Reconstruction moved = models[best_b];
+      moved.Transform(colmap::SimilarityTransform3(sim3.b_to_a));
+      if (models[best_a].Merge(moved, options_.max_reproj_error)) {
+        entry.success = true;
+        alive[best_b] = 0;
+        // The grown model may now merge with models it failed with before.
+        for (auto it = failed.begin(); it != failed.end();) {
+          it = (it->first == best_a || it->second == best_a) ? failed.erase(it)
+                                                             : std::next(it);
+        }
+      } else {
+        entry.reason = "COLMAP's Reconstruction::Merge rejected the alignment";
+      }
+    }
+    if (!entry.success) {
+      failed.emplace(std::min(best_a, best_b), std::max(best_a, best_b));
+    }
+    log_.push_back(entry);
+  }
+  std::vector<colmap::Reconstruction> result;
+  for (size_t i = 0; i < models.size(); ++i) {
+    if (alive[i]) result.push_back(std::move(models[i]));
+  }
+  std::sort(result.begin(), result.end(),
+            [](const colmap::Reconstruction& x, const colmap::Reconstruction& y) {
+              return x.NumRegImages() > y.NumRegImages();
+            });
+  return result;
+}
+
+}  // namespace parallel_sfm
+}  // namespace colmap_ext

@@ -1,0 +1,77 @@
+// Merging of cluster models (paper Sec. III.E, step 3): candidate merges are
+// ordered by the number of common 3D points (the same image keypoint
+// triangulated in both models), a similarity transform is estimated by
+// LO-RANSAC from those 3D-3D correspondences, and the tracks are merged by
+// COLMAP's Reconstruction::Merge. A merge that fails its checks is not
+// forced: both models stay.
+#pragma once
+
+#include <functional>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "base/reconstruction.h"
+
+namespace colmap_ext {
+namespace parallel_sfm {
+
+struct MergeOptions {
+  // A candidate merge needs at least this many common 3D points, >= 3.
+  int min_common_points = 30;
+  // ... and at least this share of them as Sim3 inliers, (0, 1].
+  double min_inlier_ratio = 0.3;
+  // RANSAC inlier threshold as a fraction of the target model's point-cloud
+  // radius (median distance to the median point), > 0.
+  double max_relative_error = 0.02;
+  // Reprojection threshold (px) of COLMAP's Reconstruction::Merge, > 0.
+  double max_reproj_error = 4.0;
+
+  [[nodiscard]] bool Check() const;
+};
+
+// (point in a, point in b) for every image keypoint triangulated in both.
+std::vector<std::pair<colmap::point3D_t, colmap::point3D_t>> FindCommonPoints(
+    const colmap::Reconstruction& a, const colmap::Reconstruction& b);
+
+struct Sim3Estimate {
+  bool success = false;
+  Eigen::Matrix3x4d b_to_a = Eigen::Matrix3x4d::Zero();
+  size_t num_common = 0;
+  size_t num_inliers = 0;
+  // RMS of the inliers' 3D residuals, relative to the target's radius.
+  double relative_rms = 0;
+};
+
+// Similarity transform taking model b's frame into model a's.
+Sim3Estimate EstimateSim3(const colmap::Reconstruction& a,
+                          const colmap::Reconstruction& b,
+                          const MergeOptions& options);
+
+struct MergeLogEntry {
+  int model_a = -1, model_b = -1;  // indices into the input models
+  size_t num_common = 0, num_inliers = 0;
+  double relative_rms = 0;
+  bool success = false;
+  std::string reason;  // why it failed
+};
+
+class ModelMerger {
+ public:
+  explicit ModelMerger(const MergeOptions& options);
+
+  // Merges greedily, most common points first, until no candidate is left.
+  // Returns the resulting models, largest first.
+  std::vector<colmap::Reconstruction> Merge(
+      std::vector<colmap::Reconstruction> models,
+      const std::function<bool()>& stop = nullptr);
+
+  const std::vector<MergeLogEntry>& Log() const { return log_; }
+
+ private:
+  MergeOptions options_;
+  std::vector<MergeLogEntry> log_;
+};
+
+}  // namespace parallel_sfm
+}  // namespace colmap_ext

@@ -1,0 +1,174 @@
+#include "parallel_sfm/parallel_mapper.h"
+
+#include <iostream>
+#include <unordered_set>
+
+#include "base/database.h"
+#include "base/database_cache.h"
+#include "util/misc.h"
+#include "util/timer.h"
+
+namespace colmap_ext {
+namespace parallel_sfm {
+
+bool ParallelMapperOptions::Check() const {
+  return view_graph.Check() && partition.Check() && mapping.Check() &&
+         merge.Check() && refinement.Check();
+}
+
+ParallelMapper::ParallelMapper(
+    const ParallelMapperOptions& options,
+    const colmap::IncrementalMapperOptions& mapper_options,
+    std::string image_path, std::string database_path,
+    std::vector<std::string> image_names, std::function<bool()> stop)
+    : options_(options),
+      mapper_options_(mapper_options),
+      image_path_(std::move(image_path)),
+      database_path_(std::move(database_path)),
+      image_names_(std::move(image_names)),
+      stop_(std::move(stop)) {
+  CHECK(options_.Check());
+}
+
+void ParallelMapper::CheckStop() const {
+  if (stop_ && stop_()) throw Stopped();
+}
+
+std::vector<colmap::Reconstruction> ParallelMapper::Run(const ViewGraph& graph) {
+  const std::vector<Cluster> clusters = PartitionScene(graph);
+  std::vector<colmap::Reconstruction> models = MergeModels(MapClusters(clusters));
+  RefineModels(&models);
+  ListImagesLeftOut(models);
+  return models;
+}
+
+std::vector<Cluster> ParallelMapper::PartitionScene(const ViewGraph& graph) {
+  colmap::Timer timer;
+  timer.Start();
+  colmap::PrintHeading1("Partitioning the view graph (normalized cut)");
+  ScenePartitioner partitioner(options_.partition);
+  std::vector<Cluster> clusters = partitioner.Partition(graph);
+  report_.partition = partitioner.Summary();
+  for (const auto& cut : report_.partition.cuts) {
+    std::cout << colmap::StringPrintf("  Cut %d | %d images, Ncut %.4f",
+                                      cut.size_a, cut.size_b, cut.ncut)
+              << std::endl;
+  }
+  for (size_t i = 0; i < clusters.size(); ++i) {
+    std::cout << colmap::StringPrintf(
+                     "  Cluster %d: %d images (%d core + %d overlap), part %d",
+                     i + 1, clusters[i].images.size(),
+                     clusters[i].core_images.size(),
+                     clusters[i].images.size() - clusters[i].core_images.size(),
+                     clusters[i].component + 1)
+              << std::endl;
+  }
+  report_.partition_seconds = timer.ElapsedSeconds();
+  CheckStop();
+  return clusters;
+}
+
+std::vector<colmap::Reconstruction> ParallelMapper::MapClusters(
+    const std::vector<Cluster>& clusters) {
+  colmap::Timer timer;
+  timer.Start();
+  colmap::PrintHeading1("Mapping the clusters in parallel");
+  std::vector<std::set<std::string>> names(clusters.size());
+  for (size_t i = 0; i < clusters.size(); ++i) {
+    for (const int v : clusters[i].images) names[i].insert(image_names_[v]);
+  }
+  std::vector<ClusterModels> results =
+      parallel_sfm::MapClusters(options_.mapping, mapper_options_, image_path_,
+                                database_path_, names, stop_);
+  CheckStop();
+  std::vector<colmap::Reconstruction> models;
+  for (ClusterModels& result : results) {
+    ParallelMapperReport::ClusterStats stats;
+    stats.num_images = result.num_images;
+    stats.num_models = result.models.size();
+    stats.seconds = result.seconds;
+    for (colmap::Reconstruction& model : result.models) {
+      stats.num_registered += model.NumRegImages();
+      stats.num_points += model.NumPoints3D();
+      models.push_back(std::move(model));
+    }
+    report_.clusters.push_back(stats);
+  }
+  for (size_t i = 0; i < report_.clusters.size(); ++i) {
+    const auto& s = report_.clusters[i];
+    std::cout << colmap::StringPrintf(
+                     "  Cluster %d: %d images, %d registered in %d model(s), "
+                     "%d points, %.1fs%s",
+                     i + 1, s.num_images, s.num_registered, s.num_models,
+                     s.num_points, s.seconds,
+                     s.num_models == 0 ? "  -- FAILED to reconstruct" : "")
+              << std::endl;
+  }
+  report_.mapping_seconds = timer.ElapsedSeconds();
+  return models;
+}
+
+std::vector<colmap::Reconstruction> ParallelMapper::MergeModels(
+    std::vector<colmap::Reconstruction> models) {
+  colmap::Timer timer;
+  timer.Start();
+  colmap::PrintHeading1("Merging the cluster models");
+  ModelMerger merger(options_.merge);
+  std::vector<colmap::Reconstruction> merged = merger.Merge(std::move(models), stop_);
+  CheckStop();
+  report_.merges = merger.Log();
+  for (const MergeLogEntry& m : report_.merges) {
+    std::cout << colmap::StringPrintf(
+                     "  Merge model %d <- %d: %d common points, %d Sim3 "
+                     "inliers, relative RMS %.4f: %s",
+                     m.model_a + 1, m.model_b + 1, m.num_common, m.num_inliers,
+                     m.relative_rms, m.success ? "merged" : m.reason.c_str())
+              << std::endl;
+  }
+  std::cout << "  => " << merged.size() << " model(s)" << std::endl;
+  report_.merge_seconds = timer.ElapsedSeconds();
+  return merged;
+}
+
+void ParallelMapper::RefineModels(std::vector<colmap::Reconstruction>* models) {
+  if (!options_.refinement.enabled || models->empty()) return;
+  colmap::Timer timer;
+  timer.Start();
+  colmap::PrintHeading1("Final global bundle adjustment on tie points");
+  colmap::DatabaseCache cache;
+  {
+    colmap::Database database(database_path_);
+    cache.Load(database, static_cast<size_t>(mapper_options_.min_num_matches),
+               mapper_options_.ignore_watermarks, {});
+  }
+  for (colmap::Reconstruction& model : *models) {
+    CheckStop();
+    const RefinementSummary s = RefineGlobally(options_.refinement,
+                                               mapper_options_, cache, &model);
+    std::cout << colmap::StringPrintf(
+                     "  %d tie points of %d; points %d -> %d; mean reprojection "
+                     "error %.3f -> %.3f px; %.1fs",
+                     s.num_tie_points, s.num_points_before, s.num_points_before,
+                     s.num_points_after, s.reproj_error_before,
+                     s.reproj_error_after, s.seconds)
+              << std::endl;
+    report_.refinements.push_back(s);
+  }
+  report_.refinement_seconds = timer.ElapsedSeconds();
+}
+
+void ParallelMapper::ListImagesLeftOut(
+    const std::vector<colmap::Reconstruction>& models) {
+  std::unordered_set<std::string> registered;
+  for (const auto& model : models) {
+    for (const colmap::image_t id : model.RegImageIds()) {
+      registered.insert(model.Image(id).Name());
+    }
+  }
+  for (const std::string& name : image_names_) {
+    if (registered.count(name) == 0) report_.images_left_out.push_back(name);
+  }
+}
+
+}  // namespace parallel_sfm
+}  // namespace colmap_ext

@@ -1,0 +1,85 @@
+// Divide-and-conquer SfM over the weighted view graph (paper Sec. III.E):
+// partition -> map clusters in parallel -> merge -> final global BA. Run()
+// only strings the named stages together.
+#pragma once
+
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "base/reconstruction.h"
+#include "controllers/incremental_mapper.h"
+#include "parallel_sfm/cluster_mapper.h"
+#include "parallel_sfm/global_refinement.h"
+#include "parallel_sfm/model_merger.h"
+#include "parallel_sfm/partition.h"
+#include "parallel_sfm/view_graph.h"
+
+namespace colmap_ext {
+namespace parallel_sfm {
+
+struct ParallelMapperOptions {
+  ViewGraphOptions view_graph;
+  PartitionOptions partition;
+  ClusterMappingOptions mapping;
+  MergeOptions merge;
+  GlobalRefinementOptions refinement;
+
+  [[nodiscard]] bool Check() const;
+};
+
+// Thrown when the stop callback ended the run; nothing is returned.
+struct Stopped : std::runtime_error {
+  Stopped() : std::runtime_error("stopped") {}
+};
+
+struct ParallelMapperReport {
+  struct ClusterStats {
+    size_t num_images = 0, num_registered = 0, num_points = 0, num_models = 0;
+    double seconds = 0;
+  };
+  std::vector<ClusterStats> clusters;
+  PartitionSummary partition;
+  std::vector<MergeLogEntry> merges;
+  std::vector<RefinementSummary> refinements;  // one per final model
+  std::vector<std::string> images_left_out;    // in no final model
+  double partition_seconds = 0, mapping_seconds = 0, merge_seconds = 0,
+         refinement_seconds = 0;
+};
+
+class ParallelMapper {
+ public:
+  // `image_names[v]` names vertex v of the graph given to Run().
+  ParallelMapper(const ParallelMapperOptions& options,
+                 const colmap::IncrementalMapperOptions& mapper_options,
+                 std::string image_path, std::string database_path,
+                 std::vector<std::string> image_names,
+                 std::function<bool()> stop = nullptr);
+
+  // Models of the survey, largest first. Throws Stopped when stopped.
+  std::vector<colmap::Reconstruction> Run(const ViewGraph& graph);
+
+  std::vector<Cluster> PartitionScene(const ViewGraph& graph);
+  std::vector<colmap::Reconstruction> MapClusters(
+      const std::vector<Cluster>& clusters);
+  std::vector<colmap::Reconstruction> MergeModels(
+      std::vector<colmap::Reconstruction> models);
+  void RefineModels(std::vector<colmap::Reconstruction>* models);
+
+  const ParallelMapperReport& Report() const { return report_; }
+
+ private:
+  void CheckStop() const;
+  void ListImagesLeftOut(const std::vector<colmap::Reconstruction>& models);
+
+  ParallelMapperOptions options_;
+  colmap::IncrementalMapperOptions mapper_options_;
+  std::string image_path_;
+  std::string database_path_;
+  std::vector<std::string> image_names_;
+  std::function<bool()> stop_;
+  ParallelMapperReport report_;
+};
+
+}  // namespace parallel_sfm
+}  // namespace colmap_ext
