@@ -6,3 +6,5 @@ target_compile_definitions(colmap_ext_parallel_sfm PUBLIC OPENMP_ENABLED)
 
 colmap_ext_add_test(view_graph_test SOURCES view_graph_test.cc LINK colmap_ext_parallel_sfm)
 colmap_ext_add_test(partition_test SOURCES partition_test.cc LINK colmap_ext_parallel_sfm)
+colmap_ext_add_test(model_merger_test SOURCES model_merger_test.cc LINK colmap_ext_parallel_sfm)
+colmap_ext_add_test(tie_points_test SOURCES tie_points_test.cc LINK colmap_ext_parallel_sfm)

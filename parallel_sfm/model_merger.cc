@@ -146,18 +146,16 @@ std::vector<colmap::Reconstruction> ModelMerger::Merge(
                          ? "too few common points"
                          : "too few Sim3 inliers";
     } else {
-      colmap::Reconstruction moved = models[best_b];
-      moved.Transform(colmap::SimilarityTransform3(sim3.b_to_a));
-      if (models[best_a].Merge(moved, options_.max_reproj_error)) {
-        entry.success = true;
-        alive[best_b] = 0;
-        // The grown model may now merge with models it failed with before.
-        for (auto it = failed.begin(); it != failed.end();) {
-          it = (it->first == best_a || it->second == best_a) ? failed.erase(it)
-                                                             : std::next(it);
-        }
-      } else {
-        entry.reason = "COLMAP's Reconstruction::Merge rejected the alignment";
+      // COLMAP's track merging with our transform (patches/0003).
+      models[best_a].MergeWithTransform(models[best_b],
+                                        colmap::SimilarityTransform3(sim3.b_to_a),
+                                        options_.max_reproj_error);
+      entry.success = true;
+      alive[best_b] = 0;
+      // The grown model may now merge with models it failed with before.
+      for (auto it = failed.begin(); it != failed.end();) {
+        it = (it->first == best_a || it->second == best_a) ? failed.erase(it)
+                                                           : std::next(it);
       }
     }
     if (!entry.success) {

@@ -2,7 +2,8 @@
 // ordered by the number of common 3D points (the same image keypoint
 // triangulated in both models), a similarity transform is estimated by
 // LO-RANSAC from those 3D-3D correspondences, and the tracks are merged by
-// COLMAP's Reconstruction::Merge. A merge that fails its checks is not
+// COLMAP's track merging with that transform (Reconstruction::
+// MergeWithTransform, patches/0003). A merge that fails its checks is not
 // forced: both models stay.
 #pragma once
 
@@ -24,7 +25,7 @@ struct MergeOptions {
   // RANSAC inlier threshold as a fraction of the target model's point-cloud
   // radius (median distance to the median point), > 0.
   double max_relative_error = 0.02;
-  // Reprojection threshold (px) of COLMAP's Reconstruction::Merge, > 0.
+  // Merged points reprojecting worse than this (px) are dropped, > 0.
   double max_reproj_error = 4.0;
 
   [[nodiscard]] bool Check() const;

@@ -17,8 +17,9 @@ struct PairSelectionOptions {
   // Neighbours retrieved per image and used for the fit (paper: 300); fewer
   // when the survey has fewer images.
   int num_neighbors = 300;
-  // k of the separation line y = mu + k * std (adaptive mode), >= 0.
-  double std_multiplier = 1.0;
+  // k of the separation line y = mu + k * std (adaptive mode), >= 0. The
+  // paper gives none; 0.5 measured best (README: precision ~0.9 on copr).
+  double std_multiplier = 0.5;
   // Lower bound on the pairs kept per image in adaptive mode, >= 0.
   int min_num_pairs = 0;
   // Pairs kept per image in fixed mode (the paper's comparisons use 30).

@@ -23,20 +23,21 @@ finish() {
   [[ $num_failed -eq 0 ]]
 }
 
-# make_survey DIR ROWS COLS SEED: renders a survey and extracts SIFT features
-# into DIR/db.db with the built colmap (CPU, one camera).
+# make_survey DIR ROWS COLS SEED [OVERLAP]: renders a survey and extracts SIFT
+# features into DIR/db.db with the built colmap (CPU, one camera).
 make_survey() {
-  local dir=$1 rows=$2 cols=$3 seed=$4
+  local dir=$1 rows=$2 cols=$3 seed=$4 overlap=${5:-0.75}
   "$SYNTHETIC_VIEWS" --output "$dir/survey" --rows "$rows" --cols "$cols" \
-    --seed "$seed" >/dev/null
+    --seed "$seed" --overlap "$overlap" >/dev/null
   "$COLMAP" feature_extractor --database_path "$dir/db.db" \
     --image_path "$dir/survey/images" --SiftExtraction.use_gpu 0 \
     --ImageReader.single_camera 1 >"$dir/feature_extractor.log" 2>&1
 }
 
-# verified_pairs DB: pair ids with >= 15 verified inliers, sorted.
+# verified_pairs DB [MIN_INLIERS]: pair ids with >= MIN_INLIERS (15)
+# verified inliers, sorted.
 verified_pairs() {
-  sqlite3 "$1" "SELECT pair_id FROM two_view_geometries WHERE rows >= 15;" | LC_ALL=C sort
+  sqlite3 "$1" "SELECT pair_id FROM two_view_geometries WHERE rows >= ${2:-15};" | LC_ALL=C sort
 }
 
 sha() { sha256sum "$1" | cut -d' ' -f1; }

@@ -1,0 +1,87 @@
+#!/usr/bin/env bash
+# Side-by-side mapping benchmark on one database with verified matches:
+# stock COLMAP 3.8 mapper and hierarchical_mapper (same cluster size and
+# overlap) against our parallel_mapper, with and without its final global BA.
+#
+# usage: scripts/bench_mapping.sh DATABASE IMAGES [TRUTH_MODEL_TXT] [WORKDIR]
+#   TRUTH_MODEL_TXT: a text model of the true poses (e.g. the truth/ folder
+#   that tests/synthetic_views writes) for the camera-centre RMS error after
+#   a similarity alignment (colmap model_aligner).
+# env: CLUSTER_SIZE (default 500), OVERLAP (default 50), COLMAP_STOCK,
+#      COLMAP_OURS, SKIP_MAPPER=1 to leave out the (slow) plain mapper
+set -euo pipefail
+root=$(cd "$(dirname "$0")/.." && pwd)
+db=${1:?usage: bench_mapping.sh DATABASE IMAGES [TRUTH_MODEL_TXT] [WORKDIR]}
+images=${2:?usage}
+truth=${3:-}
+work=${4:-$(mktemp -d)}
+stock=${COLMAP_STOCK:-/usr/bin/colmap}
+ours=${COLMAP_OURS:-$root/build/colmap}
+cluster_size=${CLUSTER_SIZE:-500}
+overlap=${OVERLAP:-50}
+stats="python3 $root/scripts/model_stats.py"
+mkdir -p "$work"
+before=$(sha256sum "$db" | cut -d' ' -f1)
+
+timed() {
+  local name=$1; shift
+  rm -rf "$work/$name"; mkdir -p "$work/$name"
+  /usr/bin/time -f "%e %M" -o "$work/$name.time" "$@" >"$work/$name.log" 2>&1 || true
+}
+
+[[ -z "${SKIP_MAPPER:-}" ]] && { echo "[bench] mapper" >&2; timed mapper "$stock" mapper \
+  --database_path "$db" --image_path "$images" --output_path "$work/mapper"; }
+echo "[bench] hierarchical_mapper" >&2
+timed hierarchical "$stock" hierarchical_mapper --database_path "$db" \
+  --image_path "$images" --output_path "$work/hierarchical" \
+  --leaf_max_num_images "$cluster_size" --image_overlap "$overlap"
+echo "[bench] parallel_mapper" >&2
+timed parallel "$ours" parallel_mapper --database_path "$db" --image_path "$images" \
+  --output_path "$work/parallel" --ParallelMapping.max_cluster_size "$cluster_size" \
+  --ParallelMapping.image_overlap "$overlap"
+echo "[bench] parallel_mapper without final BA" >&2
+timed parallel_noba "$ours" parallel_mapper --database_path "$db" --image_path "$images" \
+  --output_path "$work/parallel_noba" --ParallelMapping.max_cluster_size "$cluster_size" \
+  --ParallelMapping.image_overlap "$overlap" --ParallelMapping.global_ba 0
+
+# The model with the most registered images of a run's output folder.
+largest_model() {
+  local best="" best_n=-1 n
+  for m in "$work/$1"/*/; do
+    [[ -f "$m/cameras.bin" ]] || continue
+    n=$("$stock" model_analyzer --path "$m" 2>&1 | grep -oP 'Registered images: \K[0-9]+' || echo 0)
+    if (( n > best_n )); then best=$m best_n=$n; fi
+  done
+  echo "$best"
+}
+
+center_rms() {  # center_rms MODEL_DIR -> "rms count"
+  [[ -n "$truth" ]] || { echo "- -"; return; }
+  local m=$1 tmp; tmp=$(mktemp -d)
+  $stats centers "$truth/images.txt" >"$tmp/ref.txt"
+  "$stock" model_aligner --input_path "$m" --output_path "$tmp" \
+    --ref_images_path "$tmp/ref.txt" --robust_alignment_max_error 5 >/dev/null 2>&1 || { echo "- -"; return; }
+  "$stock" model_converter --input_path "$tmp" --output_path "$tmp" --output_type TXT >/dev/null 2>&1
+  $stats rms "$tmp/images.txt" "$truth/images.txt"
+  rm -rf "$tmp"
+}
+
+echo
+echo "Database: $db ($(sqlite3 "$db" 'SELECT COUNT(*) FROM images;') images), cluster size $cluster_size, overlap $overlap"
+printf '| %-34s | %8s | %6s | %10s | %8s | %6s | %8s | %10s |\n' method "time (s)" models registered points track "error px" "centre RMS"
+printf '|%s|\n' "$(printf -- '-%.0s' {1..112})"
+for run in mapper hierarchical parallel parallel_noba; do
+  [[ -f "$work/$run.time" ]] || continue
+  m=$(largest_model "$run")
+  nmodels=$(find "$work/$run" -name cameras.bin | wc -l)
+  if [[ -z "$m" ]]; then
+    printf '| %-34s | %8s | %6s | %10s |\n' "$run" "$(cut -d' ' -f1 "$work/$run.time")" 0 "failed"
+    continue
+  fi
+  "$stock" model_analyzer --path "$m" >"$work/$run.analyzer" 2>&1
+  read -r reg pts track err <<<"$($stats analyzer "$work/$run.analyzer")"
+  read -r rms _ <<<"$(center_rms "$m")"
+  printf '| %-34s | %8s | %6s | %10s | %8s | %6s | %8s | %10s |\n' "$run" \
+    "$(cut -d' ' -f1 "$work/$run.time")" "$nmodels" "$reg" "$pts" "$track" "$err" "$rms"
+done
+[[ "$before" == "$(sha256sum "$db" | cut -d' ' -f1)" ]] || echo "WARNING: the database changed" >&2

@@ -1,0 +1,65 @@
+#!/usr/bin/env bash
+# End to end: feature_extractor -> vlad_hnsw_matcher -> parallel_mapper on a
+# generated 40-image survey split into >= 3 clusters; plus its bad input.
+source "$(dirname "$0")/lib.sh"
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+
+make_survey "$work" 4 10 3 0.6
+cp "$work/db.db" "$work/features_only.db"
+"$COLMAP" vlad_hnsw_matcher --database_path "$work/db.db" >"$work/vlad.log" 2>&1
+num_images=$(sqlite3 "$work/db.db" "SELECT COUNT(*) FROM images;")
+before=$(sha "$work/db.db")
+
+pm() { "$COLMAP" parallel_mapper --database_path "$work/db.db" \
+         --image_path "$work/survey/images" \
+         --ParallelMapping.max_cluster_size 12 --ParallelMapping.image_overlap 6 "$@"; }
+
+pm --output_path "$work/sparse" >"$work/pm.log" 2>&1
+grep -E '^  (Cut|Cluster|Merge)|tie points|^  Model|^Elapsed: partition' "$work/pm.log" || true
+num_clusters=$(grep -c '^  Cluster [0-9]*: [0-9]* images (' "$work/pm.log" || true)
+check "at least three clusters" test "$num_clusters" -ge 3
+check "every merge succeeded" bash -c "! grep -q '^  Merge.*: too few' '$work/pm.log'"
+"$COLMAP" model_analyzer --path "$work/sparse/0" >"$work/analyzer.log" 2>&1
+grep -E 'Registered images|Mean reprojection error' "$work/analyzer.log" || true
+registered=$(grep -oP 'Registered images: \K[0-9]+' "$work/analyzer.log" || echo 0)
+error=$(grep -oP 'Mean reprojection error: \K[0-9.]+' "$work/analyzer.log" || echo 99)
+check "one model" test ! -d "$work/sparse/1"
+check "every image registered ($registered of $num_images)" test "$registered" -eq "$num_images"
+check "mean reprojection error < 1 px ($error)" python3 -c "import sys; sys.exit(0 if $error < 1 else 1)"
+check "stock colmap reads the model" \
+  "$COLMAP" model_converter --input_path "$work/sparse/0" --output_path "$work/model.txt.ply" --output_type PLY
+check "the database is unchanged" test "$before" = "$(sha "$work/db.db")"
+
+status=0
+pm --output_path "$work/sparse" >"$work/again.log" 2>&1 || status=$?
+check "a non-empty output folder is refused" test "$status" -ne 0
+check "... with a message naming it" grep -q "is not empty" "$work/again.log"
+check "--overwrite 1 replaces the models" pm --output_path "$work/sparse" --overwrite 1 \
+  >"$work/overwrite.log" 2>&1
+
+status=0
+"$COLMAP" parallel_mapper --database_path "$work/features_only.db" \
+  --image_path "$work/survey/images" --output_path "$work/none" >"$work/none.log" 2>&1 || status=$?
+check "no verified pairs is an error" test "$status" -ne 0
+check "... that says so" grep -q "no image pairs with >= 15 verified inliers" "$work/none.log"
+
+status=0
+pm --output_path "$work/sparse" --ParallelMapping.max_cluster_size 1 >"$work/bad.log" 2>&1 || status=$?
+check "max_cluster_size 1 is rejected" test "$status" -ne 0
+
+pm --output_path "$work/interrupted" >"$work/int.log" 2>&1 &
+pid=$!
+for _ in $(seq 600); do
+  grep -q "Mapping the clusters" "$work/int.log" && break
+  sleep 0.1
+done
+sleep 1
+kill -INT "$pid"
+status=0
+wait "$pid" || status=$?
+check "interrupted run exits 130" test "$status" -eq 130
+check "interrupted run writes no model" test ! -e "$work/interrupted/0"
+check "interrupted run leaves the database unchanged" test "$before" = "$(sha "$work/db.db")"
+
+finish
