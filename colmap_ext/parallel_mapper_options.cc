@@ -67,6 +67,9 @@ void AddRefinementOptions(colmap::OptionManager* m,
   m->AddDefaultOption("ParallelMapping.tie_max_points_per_image",
                       &r.tie_points.max_points_per_image,
                       "tie points: cap per image");
+  m->AddDefaultOption("ParallelMapping.tie_min_points_per_image",
+                      &r.tie_points.min_points_per_image,
+                      "tie points: at least this many per image, over the cap");
 }
 
 }  // namespace

@@ -1,5 +1,7 @@
 #include "parallel_sfm/global_refinement.h"
 
+#include <limits>
+
 #include "optim/bundle_adjustment.h"
 #include "sfm/incremental_mapper.h"
 #include "util/timer.h"
@@ -60,20 +62,36 @@ void ReestimatePoints(const colmap::IncrementalMapperOptions& mapper_options,
   adjuster.Solve(reconstruction);
 }
 
-// COLMAP's end-of-mapping clean-up (controllers/incremental_mapper.cc,
-// IterativeGlobalRefinement without its BA).
-void CompleteAndFilter(const colmap::IncrementalMapperOptions& mapper_options,
-                       const colmap::DatabaseCache& database_cache,
-                       colmap::Reconstruction* reconstruction) {
-  colmap::IncrementalMapper mapper(&database_cache);
-  mapper.BeginReconstruction(reconstruction);
+// Recomputes every point's mean reprojection error (BA leaves the stored
+// errors stale) without filtering anything.
+void UpdatePointErrors(colmap::Reconstruction* reconstruction) {
+  reconstruction->FilterAllPoints3D(std::numeric_limits<double>::max(), 0.0);
+}
+
+// Re-estimates the points with the cameras held and filters them as
+// COLMAP's mapper does, until few observations change.
+void ReestimateAndFilter(const colmap::IncrementalMapperOptions& mapper_options,
+                         colmap::IncrementalMapper* mapper,
+                         colmap::Reconstruction* reconstruction) {
+  for (int i = 0; i < mapper_options.ba_global_max_refinements; ++i) {
+    const size_t num_observations = reconstruction->ComputeNumObservations();
+    ReestimatePoints(mapper_options, reconstruction);
+    const size_t changed = mapper->FilterPoints(mapper_options.Mapper());
+    if (changed <= mapper_options.ba_global_max_refinement_change *
+                       num_observations) {
+      break;
+    }
+  }
+}
+
+// COLMAP's track completion, merging and re-triangulation: they create the
+// tracks that cross cluster borders, which the cluster models lack.
+void CompleteTracks(const colmap::IncrementalMapperOptions& mapper_options,
+                    colmap::IncrementalMapper* mapper) {
   const auto tri_options = mapper_options.Triangulation();
-  mapper.CompleteTracks(tri_options);
-  mapper.MergeTracks(tri_options);
-  mapper.Retriangulate(tri_options);
-  mapper.FilterPoints(mapper_options.Mapper());
-  mapper.FilterImages(mapper_options.Mapper());
-  mapper.EndReconstruction(/*discard=*/false);
+  mapper->CompleteTracks(tri_options);
+  mapper->MergeTracks(tri_options);
+  mapper->Retriangulate(tri_options);
 }
 
 }  // namespace
@@ -86,14 +104,29 @@ RefinementSummary RefineGlobally(
   colmap::Timer timer;
   timer.Start();
   RefinementSummary summary;
+  UpdatePointErrors(reconstruction);
   summary.num_points_before = reconstruction->NumPoints3D();
   summary.reproj_error_before = reconstruction->ComputeMeanReprojectionError();
+
+  colmap::IncrementalMapper mapper(&database_cache);
+  mapper.BeginReconstruction(reconstruction);
+  // 1. Tracks across the cluster borders, with the merged cameras.
+  CompleteTracks(mapper_options, &mapper);
+  ReestimateAndFilter(mapper_options, &mapper, reconstruction);
+  // 2. BA of every camera on the tie points, which now tie the clusters.
+  UpdatePointErrors(reconstruction);
   const auto tie_points = SelectTiePoints(*reconstruction, options.tie_points);
   summary.num_tie_points = tie_points.size();
   summary.ba_converged =
       AdjustOnTiePoints(mapper_options, tie_points, reconstruction);
-  ReestimatePoints(mapper_options, reconstruction);
-  CompleteAndFilter(mapper_options, database_cache, reconstruction);
+  // 3. Every point consistent with the final cameras.
+  ReestimateAndFilter(mapper_options, &mapper, reconstruction);
+  CompleteTracks(mapper_options, &mapper);
+  ReestimateAndFilter(mapper_options, &mapper, reconstruction);
+  mapper.FilterImages(mapper_options.Mapper());
+  mapper.EndReconstruction(/*discard=*/false);
+
+  UpdatePointErrors(reconstruction);
   summary.num_points_after = reconstruction->NumPoints3D();
   summary.reproj_error_after = reconstruction->ComputeMeanReprojectionError();
   summary.seconds = timer.ElapsedSeconds();

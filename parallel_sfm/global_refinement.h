@@ -1,9 +1,12 @@
 // The final global bundle adjustment of the merged model (paper Sec. III.E
-// step 4), which COLMAP's hierarchical_mapper lacks: BA of all cameras on the
-// selected tie points, then every other point re-estimated with the cameras
-// fixed, then COLMAP's own end-of-mapping steps (complete and merge tracks,
-// re-triangulate, filter points and images) so that every point of the
-// written model is consistent with the final cameras.
+// step 4), which COLMAP's hierarchical_mapper lacks. In order:
+//  1. COLMAP's track completion, merging and re-triangulation create the
+//     tracks across cluster borders; points are re-estimated and filtered.
+//  2. Tie points are selected (tie_points.h) and all cameras and intrinsics
+//     are bundle-adjusted on them (COLMAP's BundleAdjuster).
+//  3. Every point is re-estimated with the final cameras, tracks completed
+//     again, points filtered as COLMAP's mapper does at its end, bad images
+//     filtered, so every point of the written model fits the final cameras.
 #pragma once
 
 #include "base/database_cache.h"

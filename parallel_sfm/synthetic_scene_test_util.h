@@ -9,6 +9,7 @@
 
 #include <Eigen/Geometry>
 
+#include "base/pose.h"
 #include "base/reconstruction.h"
 
 namespace colmap_ext {

@@ -17,6 +17,7 @@ bool TiePointOptions::Check() const {
   CHECK_OPTION_GE(min_track_length, 2);
   CHECK_OPTION_GE(grid_size, 1);
   CHECK_OPTION_GE(max_points_per_image, 1);
+  CHECK_OPTION_GE(min_points_per_image, 0);
   return true;
 }
 
@@ -35,34 +36,48 @@ class Selector {
     per_cell_ = std::max(1, o.max_points_per_image / cells);
   }
 
-  // Takes the point if one of its observations lands in free space.
-  void Offer(const colmap::point3D_t point3D_id) {
-    const colmap::Point3D& point = reconstruction_.Point3D(point3D_id);
-    bool useful = false;
-    for (const auto& el : point.Track().Elements()) {
-      Occupancy& occ = Of(el.image_id);
-      if (occ.total < options_.max_points_per_image &&
-          occ.cells[Cell(el.image_id, el.point2D_idx)] < per_cell_) {
-        useful = true;
-        break;
+  // Takes the point if one of its images has fewer than `minimum` points.
+  void OfferBelow(const colmap::point3D_t point3D_id, const int minimum) {
+    for (const auto& el : reconstruction_.Point3D(point3D_id).Track().Elements()) {
+      if (Of(el.image_id).total < minimum) {
+        Take(point3D_id);
+        return;
       }
     }
-    if (!useful) return;
-    selected_.insert(point3D_id);
+  }
+
+  // Takes the point if all of its observations land in free space.
+  void Offer(const colmap::point3D_t point3D_id) {
+    const colmap::Point3D& point = reconstruction_.Point3D(point3D_id);
+    // Every observation must land in a cell with room: that spreads the
+    // points over each image and caps each image at cells x per-cell quota.
     for (const auto& el : point.Track().Elements()) {
+      const Occupancy& occ = Of(el.image_id);
+      if (occ.total >= options_.max_points_per_image ||
+          occ.cells[Cell(el.image_id, el.point2D_idx)] >= per_cell_) {
+        return;
+      }
+    }
+    Take(point3D_id);
+  }
+
+  // True when the observation's cell holds no tie point yet.
+  bool InEmptyCell(const colmap::TrackElement& el) {
+    return Of(el.image_id).cells[Cell(el.image_id, el.point2D_idx)] == 0;
+  }
+
+  std::unordered_set<colmap::point3D_t> Selected() { return selected_; }
+
+ private:
+  void Take(const colmap::point3D_t point3D_id) {
+    if (!selected_.insert(point3D_id).second) return;
+    for (const auto& el : reconstruction_.Point3D(point3D_id).Track().Elements()) {
       Occupancy& occ = Of(el.image_id);
       ++occ.total;
       ++occ.cells[Cell(el.image_id, el.point2D_idx)];
     }
   }
 
-  int NumSelectedIn(const colmap::image_t image_id) {
-    return Of(image_id).total;
-  }
-
-  std::unordered_set<colmap::point3D_t> Selected() { return selected_; }
-
- private:
   Occupancy& Of(const colmap::image_t image_id) {
     auto it = occupancy_.find(image_id);
     if (it == occupancy_.end()) {
@@ -89,10 +104,6 @@ class Selector {
   std::unordered_map<colmap::image_t, Occupancy> occupancy_;
   std::unordered_set<colmap::point3D_t> selected_;
 };
-
-// An image with fewer tie points than this from long tracks also takes
-// points with a track of two.
-constexpr int kMinPointsPerImage = 30;
 
 }  // namespace
 
@@ -126,10 +137,15 @@ std::unordered_set<colmap::point3D_t> SelectTiePoints(
   for (const Candidate& c : candidates) selector.Offer(c.id);
   for (const Candidate& c : short_tracks) {
     for (const auto& el : reconstruction.Point3D(c.id).Track().Elements()) {
-      if (selector.NumSelectedIn(el.image_id) < kMinPointsPerImage) {
+      if (selector.InEmptyCell(el)) {
         selector.Offer(c.id);
         break;
       }
+    }
+  }
+  for (const auto* list : {&candidates, &short_tracks}) {
+    for (const Candidate& c : *list) {
+      selector.OfferBelow(c.id, options.min_points_per_image);
     }
   }
   return selector.Selected();

@@ -21,15 +21,21 @@ struct TiePointOptions {
   // Points selected per image at most (observations counted), >= 1; each
   // cell takes at most max_points_per_image / grid_size^2 of them.
   int max_points_per_image = 512;
+  // Every image gets at least this many tie points where it has them, over
+  // the caps, so that no camera is left unconstrained, >= 0.
+  int min_points_per_image = 50;
 
   [[nodiscard]] bool Check() const;
 };
 
 // Greedy: candidates ordered by track length (longest first), then by
-// reprojection error; a candidate is taken when at least one of its
-// observations falls in a cell that is not yet full, in an image that has not
-// reached its cap. Points with a track of 2 are used only where the longer
-// tracks leave an image with fewer than 30 tie points.
+// reprojection error; a candidate is taken when each of its observations
+// falls in a cell that is not yet full (each cell takes at most
+// max_points_per_image / grid_size^2 points, so each image at most
+// max_points_per_image). Points with shorter tracks than min_track_length
+// (but >= 2) are then used only to fill cells that are still empty. Last,
+// images with fewer than min_points_per_image tie points take their best
+// remaining points regardless of the caps.
 std::unordered_set<colmap::point3D_t> SelectTiePoints(
     const colmap::Reconstruction& reconstruction,
     const TiePointOptions& options);

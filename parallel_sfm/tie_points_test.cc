@@ -28,21 +28,50 @@ TEST(TiePoints, CapCoverageAndErrorFilter) {
   const auto selected = SelectTiePoints(model, options);
   EXPECT_LT(selected.size(), model.NumPoints3D() / 2);
   std::unordered_map<colmap::image_t, int> per_image;
-  std::unordered_map<colmap::image_t, std::set<int>> cells;
+  std::unordered_map<colmap::image_t, std::set<int>> cells, usable_cells;
+  const auto cell_of = [&](const colmap::TrackElement& el) {
+    const auto& xy = model.Image(el.image_id).Point2D(el.point2D_idx).XY();
+    return int(xy.y() / 120) * 4 + int(xy.x() / 160);
+  };
+  for (const auto& [id, point] : model.Points3D()) {
+    if (bad.count(id)) continue;
+    for (const auto& el : point.Track().Elements()) {
+      usable_cells[el.image_id].insert(cell_of(el));
+    }
+  }
   for (const auto id : selected) {
     EXPECT_EQ(bad.count(id), 0u);
     for (const auto& el : model.Point3D(id).Track().Elements()) {
       ++per_image[el.image_id];
-      const auto& xy = model.Image(el.image_id).Point2D(el.point2D_idx).XY();
-      cells[el.image_id].insert(int(xy.y() / 120) * 4 + int(xy.x() / 160));
+      cells[el.image_id].insert(cell_of(el));
     }
   }
   for (const auto image_id : model.RegImageIds()) {
-    // Capped (a point taken for one image may add an observation to a full
-    // one, so allow a track's worth over), and covering most cells.
+    // Capped, and spread over the image.
     EXPECT_GT(per_image[image_id], 30);
-    EXPECT_LE(per_image[image_id], 256 + 20);
-    EXPECT_GE(cells[image_id].size(), 12u);
+    EXPECT_LE(per_image[image_id], 256);
+    // Spread: tie points in at least 80 % of the cells that have any usable
+    // point at all (corner images see the outer cells alone).
+    EXPECT_GE(cells[image_id].size() * 10, usable_cells[image_id].size() * 8)
+        << "image " << image_id;
+  }
+}
+
+TEST(TiePoints, EveryImageGetsItsMinimum) {
+  const testing::SyntheticScene scene(3, 5, 20000, 7);
+  std::set<int> all;
+  for (int i = 0; i < scene.NumImages(); ++i) all.insert(i);
+  const colmap::Reconstruction model = scene.Model(all);
+  TiePointOptions options;
+  options.max_points_per_image = 16;  // caps would starve some images
+  options.grid_size = 2;
+  options.min_points_per_image = 40;
+  std::unordered_map<colmap::image_t, int> per_image;
+  for (const auto id : SelectTiePoints(model, options)) {
+    for (const auto& el : model.Point3D(id).Track().Elements()) ++per_image[el.image_id];
+  }
+  for (const auto image_id : model.RegImageIds()) {
+    EXPECT_GE(per_image[image_id], 40) << "image " << image_id;
   }
 }
 
@@ -69,6 +98,9 @@ TEST(TiePointOptions, Check) {
   EXPECT_FALSE(options.Check());
   options = TiePointOptions();
   options.max_reproj_error = 0;
+  EXPECT_FALSE(options.Check());
+  options = TiePointOptions();
+  options.min_points_per_image = -1;
   EXPECT_FALSE(options.Check());
 }
 

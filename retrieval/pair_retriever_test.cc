@@ -52,6 +52,8 @@ PairRetrieverOptions SmallOptions() {
   options.codebook_image_fraction = 0.5;
   options.codebook_features_per_image = 200;
   options.num_threads = 2;
+  // Fixed here so that the tests do not follow the tuned default.
+  options.selection.std_multiplier = 1.0;
   return options;
 }
 

@@ -48,7 +48,11 @@ status=0
 pm --output_path "$work/sparse" --ParallelMapping.max_cluster_size 1 >"$work/bad.log" 2>&1 || status=$?
 check "max_cluster_size 1 is rejected" test "$status" -ne 0
 
-pm --output_path "$work/interrupted" >"$work/int.log" 2>&1 &
+# Started directly (not through pm): a background shell function would get
+# the signal instead of colmap.
+"$COLMAP" parallel_mapper --database_path "$work/db.db" --image_path "$work/survey/images" \
+  --ParallelMapping.max_cluster_size 12 --ParallelMapping.image_overlap 6 \
+  --output_path "$work/interrupted" >"$work/int.log" 2>&1 &
 pid=$!
 for _ in $(seq 600); do
   grep -q "Mapping the clusters" "$work/int.log" && break

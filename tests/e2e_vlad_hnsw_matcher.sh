@@ -5,7 +5,7 @@ source "$(dirname "$0")/lib.sh"
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 
-make_survey "$work" 3 8 3
+make_survey "$work" 4 10 3 0.6
 num_images=$(sqlite3 "$work/db.db" "SELECT COUNT(*) FROM images;")
 cp "$work/db.db" "$work/exhaustive.db"
 
