@@ -1,5 +1,5 @@
 colmap_ext_add_library(colmap_ext_commands
-  SOURCES commands.cc database_check.cc database_feature_source.cc
+  SOURCES command_util.cc commands.cc database_check.cc database_feature_source.cc
           interrupt.cc pair_matching.cc parallel_mapper_command.cc
           parallel_mapper_options.cc view_graph_reader.cc vlad_hnsw_matcher.cc
           vlad_hnsw_options.cc

@@ -6,6 +6,7 @@
 #include <stdexcept>
 
 #include "base/database.h"
+#include "colmap_ext/command_util.h"
 #include "colmap_ext/database_check.h"
 #include "colmap_ext/interrupt.h"
 #include "colmap_ext/parallel_mapper_options.h"
@@ -17,7 +18,6 @@ namespace colmap_ext {
 namespace {
 
 namespace fs = std::filesystem;
-constexpr int kExitInterrupted = 130;
 
 bool Stop() { return ScopedInterruptHandler::Interrupted(); }
 
@@ -38,6 +38,23 @@ void PrepareOutput(const std::string& output_path, const bool overwrite) {
                              "--overwrite 1 to replace its models");
   }
   fs::create_directories(output_path);
+}
+
+// COLMAP's mapper discards models smaller than Mapper.min_model_size, so
+// smaller clusters could never yield a model.
+void CheckClusterSizeIsWorkable(const ParallelMapperCommandOptions& options,
+                                const colmap::IncrementalMapperOptions& mapper) {
+  const auto& partition = options.mapper.partition;
+  if (partition.max_cluster_size + partition.image_overlap <
+      mapper.min_model_size) {
+    throw std::runtime_error(
+        "clusters of at most " +
+        std::to_string(partition.max_cluster_size + partition.image_overlap) +
+        " images (max_cluster_size + image_overlap) are smaller than "
+        "Mapper.min_model_size (" + std::to_string(mapper.min_model_size) +
+        "), so no cluster could give a model; raise "
+        "--ParallelMapping.max_cluster_size");
+  }
 }
 
 void ReplaceModels(const std::string& output_path,
@@ -91,6 +108,7 @@ int Run(const colmap::OptionManager& manager,
     throw std::runtime_error("image_path " + *manager.image_path +
                              " is not a folder; pass the images' folder");
   }
+  CheckClusterSizeIsWorkable(options, *manager.mapper);
   PrepareOutput(options.output_path, options.overwrite);
 
   colmap::PrintHeading1("Reading the view graph");
@@ -135,23 +153,19 @@ int RunParallelMapper(int argc, char** argv) {
   manager.AddMapperOptions();
   AddParallelMapperOptions(&manager, &options);
   manager.Parse(argc, argv);
-  if (!options.Check()) {
-    std::cerr << "ERROR: Invalid ParallelMapping options (see the failed check "
-                 "above; `colmap parallel_mapper -h` lists them)."
-              << std::endl;
+  if (!ReportOptionCheck(options.Check(), "ParallelMapping", "parallel_mapper")) {
     return EXIT_FAILURE;
   }
-  try {
-    return Run(manager, options);
-  } catch (const parallel_sfm::Stopped&) {
-    std::cerr << "ERROR: interrupted; nothing was written to "
-              << options.output_path << " and the database is unchanged."
-              << std::endl;
-    return kExitInterrupted;
-  } catch (const std::exception& e) {
-    std::cerr << "ERROR: " << e.what() << std::endl;
-    return EXIT_FAILURE;
-  }
+  return RunReportingErrors([&] {
+    try {
+      return Run(manager, options);
+    } catch (const parallel_sfm::Stopped&) {
+      std::cerr << "ERROR: interrupted; nothing was written to "
+                << options.output_path << " and the database is unchanged."
+                << std::endl;
+      return kExitInterrupted;
+    }
+  });
 }
 
 }  // namespace colmap_ext

@@ -7,6 +7,7 @@
 #include <stdexcept>
 
 #include "base/database.h"
+#include "colmap_ext/command_util.h"
 #include "colmap_ext/database_check.h"
 #include "colmap_ext/database_feature_source.h"
 #include "colmap_ext/interrupt.h"
@@ -19,14 +20,7 @@
 namespace colmap_ext {
 namespace {
 
-constexpr int kExitInterrupted = 130;
-
 using ImageIdPairs = std::vector<std::pair<colmap::image_t, colmap::image_t>>;
-
-// A user-caused problem: printed as "ERROR: ..." and EXIT_FAILURE.
-struct InputError : std::runtime_error {
-  using std::runtime_error::runtime_error;
-};
 
 bool Stop() { return ScopedInterruptHandler::Interrupted(); }
 
@@ -43,7 +37,7 @@ void CheckEnoughImages(const DatabaseFeatureSource& source,
                        retrieval::PairRetrieverOptions* options) {
   const int n = source.NumImages();
   if (n < 2) {
-    throw InputError(
+    throw std::runtime_error(
         "the database has " + std::to_string(n) +
         " image(s) with descriptors; retrieval needs at least 2. Run colmap "
         "feature_extractor on the images first.");
@@ -65,14 +59,9 @@ void CheckEnoughImages(const DatabaseFeatureSource& source,
 // Reads the codebook file when it exists; the retriever trains otherwise.
 bool LoadCodebook(const std::string& path, retrieval::PairRetriever* retriever) {
   if (path.empty() || !std::filesystem::exists(path)) return false;
-  retrieval::Codebook codebook;
-  try {
-    codebook = retrieval::Codebook::Read(path);
-  } catch (const std::exception& e) {
-    throw InputError(e.what());
-  }
+  retrieval::Codebook codebook = retrieval::Codebook::Read(path);
   if (codebook.Dimension() != 128) {
-    throw InputError("codebook " + path + " has words of dimension " +
+    throw std::runtime_error("codebook " + path + " has words of dimension " +
                      std::to_string(codebook.Dimension()) +
                      ", SIFT descriptors have 128; pass another "
                      "--VladHnswMatching.codebook_path to train a new one");
@@ -113,7 +102,7 @@ void WriteMatchList(const std::string& path,
       file << source.Image(p.first).Name() << " "
            << source.Image(p.second).Name() << "\n";
     }
-    if (!file) throw InputError("cannot write match list " + path);
+    if (!file) throw std::runtime_error("cannot write match list " + path);
   }
   std::filesystem::rename(tmp, path);
   std::cout << "Match list: " << pairs.size() << " pairs written to " << path
@@ -216,23 +205,20 @@ int RunVladHnswMatcher(int argc, char** argv) {
   manager.AddMatchingOptions();
   AddVladHnswMatchingOptions(&manager, &options);
   manager.Parse(argc, argv);
-  if (!options.Check()) {
-    std::cerr << "ERROR: Invalid VladHnswMatching options (see the failed "
-                 "check above; `colmap vlad_hnsw_matcher -h` lists them)."
-              << std::endl;
+  if (!ReportOptionCheck(options.Check(), "VladHnswMatching",
+                         "vlad_hnsw_matcher")) {
     return EXIT_FAILURE;
   }
-  try {
-    return Run(manager, options);
-  } catch (const retrieval::Interrupted&) {
-    std::cerr << "ERROR: interrupted before matching; nothing was written, "
-                 "the database is as it was."
-              << std::endl;
-    return kExitInterrupted;
-  } catch (const std::exception& e) {
-    std::cerr << "ERROR: " << e.what() << std::endl;
-    return EXIT_FAILURE;
-  }
+  return RunReportingErrors([&] {
+    try {
+      return Run(manager, options);
+    } catch (const retrieval::Interrupted&) {
+      std::cerr << "ERROR: interrupted before matching; nothing was written, "
+                   "the database is as it was."
+                << std::endl;
+      return kExitInterrupted;
+    }
+  });
 }
 
 }  // namespace colmap_ext

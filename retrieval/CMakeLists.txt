@@ -10,3 +10,7 @@ colmap_ext_add_test(global_index_test SOURCES global_index_test.cc LINK colmap_e
 colmap_ext_add_test(pair_selection_test SOURCES pair_selection_test.cc LINK colmap_ext_retrieval)
 colmap_ext_add_test(pca_projection_test SOURCES pca_projection_test.cc LINK colmap_ext_retrieval)
 colmap_ext_add_test(pair_retriever_test SOURCES pair_retriever_test.cc LINK colmap_ext_retrieval)
+
+# Not a test: the measurement behind the index defaults (README).
+add_executable(global_index_bench global_index_bench.cc)
+target_link_libraries(global_index_bench PRIVATE colmap_ext_retrieval)

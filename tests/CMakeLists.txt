@@ -7,3 +7,7 @@ foreach(test e2e_vlad_hnsw_matcher vlad_hnsw_bad_input e2e_parallel_mapper)
   add_test(NAME ${test} COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/${test}.sh)
   set_tests_properties(${test} PROPERTIES ENVIRONMENT "${E2E_ENV}" TIMEOUT 900)
 endforeach()
+
+# Feature databases of any size without rendering (scaling benchmark).
+add_executable(synthetic_database synthetic_database.cc)
+target_link_libraries(synthetic_database PRIVATE ${COLMAP_LIBRARIES})

@@ -11,9 +11,9 @@ cp "$work/db.db" "$work/features_only.db"
 num_images=$(sqlite3 "$work/db.db" "SELECT COUNT(*) FROM images;")
 before=$(sha "$work/db.db")
 
-pm() { "$COLMAP" parallel_mapper --database_path "$work/db.db" \
-         --image_path "$work/survey/images" \
-         --ParallelMapping.max_cluster_size 12 --ParallelMapping.image_overlap 6 "$@"; }
+pm_base() { "$COLMAP" parallel_mapper --database_path "$work/db.db" \
+              --image_path "$work/survey/images" "$@"; }
+pm() { pm_base --ParallelMapping.max_cluster_size 12 --ParallelMapping.image_overlap 6 "$@"; }
 
 pm --output_path "$work/sparse" >"$work/pm.log" 2>&1
 grep -E '^  (Cut|Cluster|Merge)|tie points|^  Model|^Elapsed: partition' "$work/pm.log" || true
@@ -45,8 +45,15 @@ check "no verified pairs is an error" test "$status" -ne 0
 check "... that says so" grep -q "no image pairs with >= 15 verified inliers" "$work/none.log"
 
 status=0
-pm --output_path "$work/sparse" --ParallelMapping.max_cluster_size 1 >"$work/bad.log" 2>&1 || status=$?
+pm_base --output_path "$work/sparse" --ParallelMapping.max_cluster_size 1 >"$work/bad.log" 2>&1 || status=$?
 check "max_cluster_size 1 is rejected" test "$status" -ne 0
+check "... by its check" grep -q "max_cluster_size" "$work/bad.log"
+status=0
+pm_base --output_path "$work/small" --ParallelMapping.max_cluster_size 3 \
+  --ParallelMapping.image_overlap 2 >"$work/small.log" 2>&1 || status=$?
+check "clusters smaller than Mapper.min_model_size are rejected" test "$status" -ne 0
+check "... with a message naming the option" grep -q "raise --ParallelMapping.max_cluster_size" "$work/small.log"
+check "... and no output written" test ! -e "$work/small"
 
 # Started directly (not through pm): a background shell function would get
 # the signal instead of colmap.

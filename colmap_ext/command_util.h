@@ -1,0 +1,21 @@
+// What both commands do around their work: option-check reporting, the
+// exit status of an interrupted run, and turning errors into messages.
+#pragma once
+
+#include <functional>
+#include <string>
+
+namespace colmap_ext {
+
+// Exit status of a run stopped by Ctrl-C or SIGTERM (128 + SIGINT).
+constexpr int kExitInterrupted = 130;
+
+// False, after printing which option section was invalid, when !valid.
+bool ReportOptionCheck(bool valid, const std::string& section,
+                       const std::string& command);
+
+// Runs `body`; an exception it throws is printed as "ERROR: <what>" and gives
+// EXIT_FAILURE.
+int RunReportingErrors(const std::function<int()>& body);
+
+}  // namespace colmap_ext
