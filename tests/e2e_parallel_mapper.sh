@@ -38,6 +38,21 @@ check "... with a message naming it" grep -q "is not empty" "$work/again.log"
 check "--overwrite 1 replaces the models" pm --output_path "$work/sparse" --overwrite 1 \
   >"$work/overwrite.log" 2>&1
 
+# Two surveys that share nothing: one model per connected part.
+"$SYNTHETIC_VIEWS" --output "$work/other" --rows 2 --cols 6 --seed 11 --prefix other >/dev/null
+cp "$work/survey/images/"*.png "$work/other/images/"
+"$COLMAP" feature_extractor --database_path "$work/two.db" --image_path "$work/other/images" \
+  --SiftExtraction.use_gpu 0 --ImageReader.single_camera 1 >"$work/two_fe.log" 2>&1
+"$COLMAP" vlad_hnsw_matcher --database_path "$work/two.db" >"$work/two_vlad.log" 2>&1
+"$COLMAP" parallel_mapper --database_path "$work/two.db" --image_path "$work/other/images" \
+  --output_path "$work/two" --ParallelMapping.max_cluster_size 12 \
+  --ParallelMapping.image_overlap 6 >"$work/two.log" 2>&1
+grep -E '^  Model' "$work/two.log" || true
+reg0=$("$COLMAP" model_analyzer --path "$work/two/0" 2>&1 | grep -oP 'Registered images: \K[0-9]+' || echo 0)
+reg1=$("$COLMAP" model_analyzer --path "$work/two/1" 2>&1 | grep -oP 'Registered images: \K[0-9]+' || echo 0)
+check "a disconnected view graph gives one model per part (40 + 12: $reg0 + $reg1)" \
+  test "$reg0" -eq 40 -a "$reg1" -eq 12
+
 status=0
 "$COLMAP" parallel_mapper --database_path "$work/features_only.db" \
   --image_path "$work/survey/images" --output_path "$work/none" >"$work/none.log" 2>&1 || status=$?

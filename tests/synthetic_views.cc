@@ -7,6 +7,7 @@
 //
 // usage: synthetic_views --output DIR [--rows 3] [--cols 8] [--seed 1]
 //                        [--width 640] [--height 480] [--overlap 0.75]
+//                        [--prefix view]   (image names PREFIX_RRR_CCC.png)
 #include <cmath>
 #include <cstdint>
 #include <filesystem>
@@ -29,6 +30,7 @@ struct Args {
   int width = 640;
   int height = 480;
   double overlap = 0.75;  // forward overlap; side overlap is 0.1 less
+  std::string prefix = "view";
 };
 
 Args Parse(int argc, char** argv) {
@@ -42,6 +44,7 @@ Args Parse(int argc, char** argv) {
     else if (k == "--width") a.width = std::stoi(v);
     else if (k == "--height") a.height = std::stoi(v);
     else if (k == "--overlap") a.overlap = std::stod(v);
+    else if (k == "--prefix") a.prefix = v;
     else throw std::invalid_argument("unknown option " + k);
   }
   if (a.output.empty()) throw std::invalid_argument("--output DIR is required");
@@ -175,8 +178,9 @@ int main(int argc, char** argv) {
       for (int c = 0; c < args.cols; ++c) {
         // Lawn-mower order: every other strip flown back.
         const int col = r % 2 == 0 ? c : args.cols - 1 - c;
-        char name[64];
-        std::snprintf(name, sizeof(name), "view_%03d_%03d.png", r, col);
+        char suffix[32];
+        std::snprintf(suffix, sizeof(suffix), "_%03d_%03d.png", r, col);
+        const std::string name = args.prefix + suffix;
         const Eigen::Vector3d center(col * step_x + jitter(rng),
                                      r * step_y + jitter(rng),
                                      altitude + 3 * jitter(rng));
