@@ -21,7 +21,6 @@ cluster_size=${CLUSTER_SIZE:-500}
 overlap=${OVERLAP:-50}
 stats="python3 $root/scripts/model_stats.py"
 mkdir -p "$work"
-before=$(sha256sum "$db" | cut -d' ' -f1)
 
 timed() {
   local name=$1; shift
@@ -36,6 +35,8 @@ timed hierarchical "$stock" hierarchical_mapper --database_path "$db" \
   --image_path "$images" --output_path "$work/hierarchical" \
   --leaf_max_num_images "$cluster_size" --image_overlap "$overlap"
 echo "[bench] parallel_mapper" >&2
+# (Stock COLMAP rewrites the database header when it opens it; ours must not.)
+before=$(sha256sum "$db" | cut -d' ' -f1)
 timed parallel "$ours" parallel_mapper --database_path "$db" --image_path "$images" \
   --output_path "$work/parallel" --ParallelMapping.max_cluster_size "$cluster_size" \
   --ParallelMapping.image_overlap "$overlap"
@@ -84,4 +85,4 @@ for run in mapper hierarchical parallel parallel_noba; do
   printf '| %-34s | %8s | %6s | %10s | %8s | %6s | %8s | %10s |\n' "$run" \
     "$(cut -d' ' -f1 "$work/$run.time")" "$nmodels" "$reg" "$pts" "$track" "$err" "$rms"
 done
-[[ "$before" == "$(sha256sum "$db" | cut -d' ' -f1)" ]] || echo "WARNING: the database changed" >&2
+[[ "$before" == "$(sha256sum "$db" | cut -d' ' -f1)" ]] || echo "WARNING: parallel_mapper changed the database" >&2
