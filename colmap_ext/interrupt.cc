@@ -1,6 +1,5 @@
 #include "colmap_ext/interrupt.h"
 
-#include <atomic>
 #include <csignal>
 
 namespace colmap_ext {

@@ -113,16 +113,27 @@ std::vector<colmap::Reconstruction> ModelMerger::Merge(
   // alive[i]: model i still exists (not merged into another one).
   std::vector<char> alive(models.size(), 1);
   std::set<std::pair<int, int>> failed;
+  // common[i][j] (i < j): common points of models i and j; only the pairs of
+  // a model that grew by a merge need counting again.
+  const size_t n = models.size();
+  std::vector<std::vector<size_t>> common(n, std::vector<size_t>(n, 0));
+  const auto count_pairs_of = [&](const size_t k) {
+    for (size_t other = 0; other < n; ++other) {
+      if (other == k || !alive[other]) continue;
+      const size_t i = std::min(k, other), j = std::max(k, other);
+      common[i][j] = FindCommonPoints(models[i], models[j]).size();
+    }
+  };
+  for (size_t k = 0; k < n; ++k) count_pairs_of(k);
   while (!(stop && stop())) {
     // The alive pair with the most common points that has not failed.
     int best_a = -1, best_b = -1;
     size_t best_common = 0;
-    for (size_t i = 0; i < models.size(); ++i) {
-      for (size_t j = i + 1; j < models.size(); ++j) {
+    for (size_t i = 0; i < n; ++i) {
+      for (size_t j = i + 1; j < n; ++j) {
         if (!alive[i] || !alive[j] || failed.count({int(i), int(j)})) continue;
-        const size_t n = FindCommonPoints(models[i], models[j]).size();
-        if (n > best_common) {
-          best_common = n;
+        if (common[i][j] > best_common) {
+          best_common = common[i][j];
           best_a = static_cast<int>(i);
           best_b = static_cast<int>(j);
         }
@@ -152,6 +163,7 @@ std::vector<colmap::Reconstruction> ModelMerger::Merge(
                                         options_.max_reproj_error);
       entry.success = true;
       alive[best_b] = 0;
+      count_pairs_of(best_a);
       // The grown model may now merge with models it failed with before.
       for (auto it = failed.begin(); it != failed.end();) {
         it = (it->first == best_a || it->second == best_a) ? failed.erase(it)
