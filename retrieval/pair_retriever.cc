@@ -3,6 +3,7 @@
 #include <omp.h>
 
 #include <algorithm>
+#include <cstdint>
 #include <cmath>
 #include <deque>
 #include <future>
@@ -106,21 +107,34 @@ void PairRetriever::TrainCodebook() {
   const int num_train = std::max(
       1, static_cast<int>(std::ceil(options_.codebook_image_fraction *
                                     num_images)));
-  std::vector<FloatMatrix> per_image;
-  Eigen::Index total = 0;
-  for (const int image : SampleImages(num_train)) {
-    per_image.push_back(
-        ReadTopScale(image, options_.codebook_features_per_image));
-    total += per_image.back().rows();
-  }
-  const int dim = per_image.empty() ? 0 : per_image.front().cols();
-  FloatMatrix training(total, dim);
+  // k-means uses at most max_points_per_word descriptors per word (faiss
+  // subsamples the rest), so each training image contributes its share of
+  // that many at random: the same sample in distribution, without holding
+  // p * N * h descriptors (3 GB at 20,000 images) in memory.
+  const int64_t max_points = static_cast<int64_t>(options_.codebook.num_words) *
+                             options_.codebook.max_points_per_word;
+  const int per_image = static_cast<int>(std::min<int64_t>(
+      options_.codebook_features_per_image,
+      (max_points + num_train - 1) / num_train));
+  std::mt19937 rng(options_.seed);
+  FloatMatrix training;
   Eigen::Index row = 0;
-  for (const FloatMatrix& m : per_image) {
-    training.middleRows(row, m.rows()) = m;
-    row += m.rows();
+  for (const int image : SampleImages(num_train)) {
+    FloatMatrix features =
+        ReadTopScale(image, options_.codebook_features_per_image);
+    if (training.size() == 0) {
+      training.resize(static_cast<Eigen::Index>(num_train) * per_image,
+                      features.cols());
+    }
+    std::vector<int> rows(features.rows());
+    std::iota(rows.begin(), rows.end(), 0);
+    if (rows.size() > static_cast<size_t>(per_image)) {
+      std::shuffle(rows.begin(), rows.end(), rng);
+      rows.resize(per_image);
+    }
+    for (const int r : rows) training.row(row++) = features.row(r);
   }
-  per_image.clear();
+  training.conservativeResize(row, training.cols());
   CodebookOptions codebook_options = options_.codebook;
   codebook_options.seed = options_.seed;
   codebook_ = Codebook::Train(codebook_options, training);

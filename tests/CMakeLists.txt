@@ -1,4 +1,6 @@
 # End-to-end tests: they drive the built `colmap` on generated images.
+add_subdirectory(survey_simulator)
+
 add_executable(synthetic_views synthetic_views.cc)
 target_link_libraries(synthetic_views PRIVATE ${COLMAP_LIBRARIES})
 
