@@ -5,7 +5,7 @@
 #
 # usage: scripts/bench_mapping.sh DATABASE IMAGES [TRUTH_MODEL_TXT] [WORKDIR]
 #   TRUTH_MODEL_TXT: a text model of the true poses (e.g. the truth/ folder
-#   that tests/synthetic_views writes) for the camera-centre RMS error after
+#   that tests/survey_simulator writes) for the camera-centre RMS error after
 #   a similarity alignment (colmap model_aligner).
 # env: CLUSTER_SIZE (default 500), OVERLAP (default 50), COLMAP_STOCK,
 #      COLMAP_OURS, SKIP_MAPPER=1 to leave out the (slow) plain mapper
@@ -20,6 +20,7 @@ ours=${COLMAP_OURS:-$root/build/colmap}
 cluster_size=${CLUSTER_SIZE:-500}
 overlap=${OVERLAP:-50}
 stats="python3 $root/scripts/model_stats.py"
+source "$root/scripts/common.sh"
 mkdir -p "$work"
 
 timed() {
@@ -45,35 +46,13 @@ timed parallel_noba "$ours" parallel_mapper --database_path "$db" --image_path "
   --output_path "$work/parallel_noba" --ParallelMapping.max_cluster_size "$cluster_size" \
   --ParallelMapping.image_overlap "$overlap" --ParallelMapping.global_ba 0
 
-# The model with the most registered images of a run's output folder.
-largest_model() {
-  local best="" best_n=-1 n
-  for m in "$work/$1"/*/; do
-    [[ -f "$m/cameras.bin" ]] || continue
-    n=$("$stock" model_analyzer --path "$m" 2>&1 | grep -oP 'Registered images: \K[0-9]+' || echo 0)
-    if (( n > best_n )); then best=$m best_n=$n; fi
-  done
-  echo "$best"
-}
-
-center_rms() {  # center_rms MODEL_DIR -> "rms count"
-  [[ -n "$truth" ]] || { echo "- -"; return; }
-  local m=$1 tmp; tmp=$(mktemp -d)
-  $stats centers "$truth/images.txt" >"$tmp/ref.txt"
-  "$stock" model_aligner --input_path "$m" --output_path "$tmp" \
-    --ref_images_path "$tmp/ref.txt" --robust_alignment_max_error 5 >/dev/null 2>&1 || { echo "- -"; return; }
-  "$stock" model_converter --input_path "$tmp" --output_path "$tmp" --output_type TXT >/dev/null 2>&1
-  $stats rms "$tmp/images.txt" "$truth/images.txt"
-  rm -rf "$tmp"
-}
-
 echo
 echo "Database: $db ($(sqlite3 "$db" 'SELECT COUNT(*) FROM images;') images), cluster size $cluster_size, overlap $overlap"
 printf '| %-34s | %8s | %6s | %10s | %8s | %6s | %8s | %10s |\n' method "time (s)" models registered points track "error px" "centre RMS"
 printf '|%s|\n' "$(printf -- '-%.0s' {1..112})"
 for run in mapper hierarchical parallel parallel_noba; do
   [[ -f "$work/$run.time" ]] || continue
-  m=$(largest_model "$run")
+  m=$(largest_model "$stock" "$work/$run")
   nmodels=$(find "$work/$run" -name cameras.bin | wc -l)
   if [[ -z "$m" ]]; then
     printf '| %-34s | %8s | %6s | %10s |\n' "$run" "$(cut -d' ' -f1 "$work/$run.time")" 0 "failed"
@@ -81,7 +60,8 @@ for run in mapper hierarchical parallel parallel_noba; do
   fi
   "$stock" model_analyzer --path "$m" >"$work/$run.analyzer" 2>&1
   read -r reg pts track err <<<"$($stats analyzer "$work/$run.analyzer")"
-  read -r rms _ <<<"$(center_rms "$m")"
+  rms=-
+  [[ -n "$truth" ]] && read -r rms _ <<<"$(center_rms "$stock" "$m" "$truth")"
   printf '| %-34s | %8s | %6s | %10s | %8s | %6s | %8s | %10s |\n' "$run" \
     "$(cut -d' ' -f1 "$work/$run.time")" "$nmodels" "$reg" "$pts" "$track" "$err" "$rms"
 done

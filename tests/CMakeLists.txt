@@ -1,11 +1,8 @@
 # End-to-end tests: they drive the built `colmap` on generated images.
 add_subdirectory(survey_simulator)
 
-add_executable(synthetic_views synthetic_views.cc)
-target_link_libraries(synthetic_views PRIVATE ${COLMAP_LIBRARIES})
-
-set(E2E_ENV "COLMAP=$<TARGET_FILE:colmap_exe>;SYNTHETIC_VIEWS=$<TARGET_FILE:synthetic_views>")
-foreach(test e2e_vlad_hnsw_matcher vlad_hnsw_bad_input e2e_parallel_mapper)
+set(E2E_ENV "COLMAP=$<TARGET_FILE:colmap_exe>;SURVEY_SIMULATOR=$<TARGET_FILE:survey_simulator>")
+foreach(test e2e_survey_simulator e2e_vlad_hnsw_matcher vlad_hnsw_bad_input e2e_parallel_mapper)
   add_test(NAME ${test} COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/${test}.sh)
   set_tests_properties(${test} PROPERTIES ENVIRONMENT "${E2E_ENV}" TIMEOUT 900)
 endforeach()

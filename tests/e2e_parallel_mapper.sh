@@ -5,7 +5,7 @@ source "$(dirname "$0")/lib.sh"
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 
-make_survey "$work" 4 10 3 0.6
+make_survey "$work" 4 10 3
 cp "$work/db.db" "$work/features_only.db"
 "$COLMAP" vlad_hnsw_matcher --database_path "$work/db.db" >"$work/vlad.log" 2>&1
 num_images=$(sqlite3 "$work/db.db" "SELECT COUNT(*) FROM images;")
@@ -27,6 +27,9 @@ error=$(grep -oP 'Mean reprojection error: \K[0-9.]+' "$work/analyzer.log" || ec
 check "one model" test ! -d "$work/sparse/1"
 check "every image registered ($registered of $num_images)" test "$registered" -eq "$num_images"
 check "mean reprojection error < 1 px ($error)" python3 -c "import sys; sys.exit(0 if $error < 1 else 1)"
+read -r rms aligned <<<"$(center_rms "$COLMAP" "$work/sparse/0" "$work/survey/truth")"
+check "camera centres within 0.3 m RMS of the truth after alignment ($rms m, $aligned images)" \
+  python3 -c "import sys; sys.exit(0 if '$rms' != '-' and float('$rms') < 0.3 and $aligned == $num_images else 1)"
 check "stock colmap reads the model" \
   "$COLMAP" model_converter --input_path "$work/sparse/0" --output_path "$work/model.txt.ply" --output_type PLY
 check "the database is unchanged" test "$before" = "$(sha "$work/db.db")"
@@ -39,8 +42,10 @@ check "--overwrite 1 replaces the models" pm --output_path "$work/sparse" --over
   >"$work/overwrite.log" 2>&1
 
 # Two surveys that share nothing: one model per connected part.
-"$SYNTHETIC_VIEWS" --output "$work/other" --rows 2 --cols 6 --seed 11 --prefix other >/dev/null
-cp "$work/survey/images/"*.png "$work/other/images/"
+# The same world 5 km away: no view overlaps the first survey.
+"$SURVEY_SIMULATOR" --output "$work/other" --strips 2 --stations_per_strip 6 --seed 3 \
+  --origin_x 5000 --prefix other >/dev/null
+cp "$work/survey/images/"*.jpg "$work/other/images/"
 "$COLMAP" feature_extractor --database_path "$work/two.db" --image_path "$work/other/images" \
   --SiftExtraction.use_gpu 0 --ImageReader.single_camera 1 >"$work/two_fe.log" 2>&1
 "$COLMAP" vlad_hnsw_matcher --database_path "$work/two.db" >"$work/two_vlad.log" 2>&1

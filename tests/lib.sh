@@ -1,9 +1,11 @@
 # Helpers shared by the end-to-end test scripts (sourced, not run).
-# Needs COLMAP and SYNTHETIC_VIEWS in the environment (ctest sets them).
+# Needs COLMAP and SURVEY_SIMULATOR in the environment (ctest sets them).
 set -euo pipefail
 
 : "${COLMAP:?set COLMAP to the built colmap binary}"
-: "${SYNTHETIC_VIEWS:?set SYNTHETIC_VIEWS to the built synthetic_views}"
+: "${SURVEY_SIMULATOR:?set SURVEY_SIMULATOR to the built survey_simulator}"
+
+source "$(dirname "${BASH_SOURCE[0]}")/../scripts/common.sh"
 
 num_passed=0
 num_failed=0
@@ -23,12 +25,14 @@ finish() {
   [[ $num_failed -eq 0 ]]
 }
 
-# make_survey DIR ROWS COLS SEED [OVERLAP]: renders a survey and extracts SIFT
+# make_survey DIR STRIPS STATIONS SEED [SIMULATOR OPTIONS...]: renders a
+# survey into DIR/survey (images/, truth/, truth_pairs.txt) and extracts SIFT
 # features into DIR/db.db with the built colmap (CPU, one camera).
 make_survey() {
-  local dir=$1 rows=$2 cols=$3 seed=$4 overlap=${5:-0.75}
-  "$SYNTHETIC_VIEWS" --output "$dir/survey" --rows "$rows" --cols "$cols" \
-    --seed "$seed" --overlap "$overlap" >/dev/null
+  local dir=$1 strips=$2 stations=$3 seed=$4
+  shift 4
+  "$SURVEY_SIMULATOR" --output "$dir/survey" --strips "$strips" \
+    --stations_per_strip "$stations" --seed "$seed" "$@" >"$dir/simulator.log"
   "$COLMAP" feature_extractor --database_path "$dir/db.db" \
     --image_path "$dir/survey/images" --SiftExtraction.use_gpu 0 \
     --ImageReader.single_camera 1 >"$dir/feature_extractor.log" 2>&1
@@ -41,3 +45,4 @@ verified_pairs() {
 }
 
 sha() { sha256sum "$1" | cut -d' ' -f1; }
+

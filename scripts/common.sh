@@ -1,0 +1,33 @@
+# Shell helpers shared by the scripts and the end-to-end tests (sourced).
+
+# center_rms COLMAP MODEL_DIR TRUTH_DIR: prints "rms count", the RMS
+# camera-centre error (m) of MODEL_DIR after a similarity alignment to the
+# true centres of the text model in TRUTH_DIR (colmap model_aligner), over
+# the images in both; "- 0" if the alignment fails.
+center_rms() {
+  local colmap=$1 model=$2 truth=$3 tmp
+  local stats="python3 $(dirname "${BASH_SOURCE[0]}")/model_stats.py"
+  tmp=$(mktemp -d)
+  $stats centers "$truth/images.txt" >"$tmp/ref.txt"
+  if "$colmap" model_aligner --input_path "$model" --output_path "$tmp" \
+       --ref_images_path "$tmp/ref.txt" --ref_is_gps 0 --robust_alignment_max_error 5 >/dev/null 2>&1 &&
+     "$colmap" model_converter --input_path "$tmp" --output_path "$tmp" \
+       --output_type TXT >/dev/null 2>&1; then
+    $stats rms "$tmp/images.txt" "$truth/images.txt"
+  else
+    echo "- 0"
+  fi
+  rm -rf "$tmp"
+}
+
+# largest_model COLMAP DIR: the model folder under DIR with the most
+# registered images (empty if none).
+largest_model() {
+  local colmap=$1 best="" best_n=-1 n m
+  for m in "$2"/*/; do
+    [[ -f "$m/cameras.bin" ]] || continue
+    n=$("$colmap" model_analyzer --path "$m" 2>&1 | grep -oP 'Registered images: \K[0-9]+' || echo 0)
+    if (( n > best_n )); then best=$m best_n=$n; fi
+  done
+  echo "$best"
+}

@@ -1,0 +1,92 @@
+#!/usr/bin/env bash
+# The main job, out of the box:
+#   feature_extractor -> vlad_hnsw_matcher -> parallel_mapper
+# With no argument it first renders a ~200-image five-camera oblique survey
+# (tests/survey_simulator) and reports the result against its ground truth;
+# with an image folder it runs the same pipeline on those images.
+#
+# usage: scripts/demo.sh [IMAGE_DIR]
+# env:   WORK (output folder, default ./demo_output; must not exist or be
+#        empty), CLUSTER_SIZE (80) and OVERLAP (20) for parallel_mapper,
+#        STRIPS (5) and STATIONS (8) for the generated survey
+set -euo pipefail
+root=$(cd "$(dirname "$0")/.." && pwd)
+source "$root/scripts/common.sh"
+colmap=${COLMAP:-$root/build/colmap}
+simulator=${SURVEY_SIMULATOR:-$root/build/tests/survey_simulator/survey_simulator}
+work=${WORK:-$PWD/demo_output}
+images=${1:-}
+[[ -x "$colmap" ]] || { echo "ERROR: $colmap not found; run scripts/setup.sh first" >&2; exit 1; }
+if [[ -e "$work" && -n "$(ls -A "$work")" ]]; then
+  echo "ERROR: $work is not empty; set WORK to a new folder" >&2
+  exit 1
+fi
+mkdir -p "$work"
+declare -A seconds
+
+# stage NAME COMMAND...: runs a stage with its output in WORK/NAME.log.
+stage() {
+  local name=$1; shift
+  echo "[demo] $name ..." >&2
+  local start=$SECONDS
+  if ! "$@" >"$work/$name.log" 2>&1; then
+    echo "ERROR: $name failed; see $work/$name.log" >&2
+    tail -5 "$work/$name.log" >&2
+    exit 1
+  fi
+  seconds[$name]=$((SECONDS - start))
+}
+
+truth=""
+if [[ -z "$images" ]]; then
+  stage simulate "$simulator" --output "$work/survey" --rig oblique \
+    --strips "${STRIPS:-5}" --stations_per_strip "${STATIONS:-8}" --seed 1
+  images=$work/survey/images
+  truth=$work/survey
+  single_camera=(--ImageReader.single_camera 1)  # five identical rig cameras
+else
+  [[ -d "$images" ]] || { echo "ERROR: $images is not a folder of images" >&2; exit 1; }
+  single_camera=()
+fi
+db=$work/database.db
+stage feature_extractor "$colmap" feature_extractor --database_path "$db" \
+  --image_path "$images" --SiftExtraction.use_gpu 0 "${single_camera[@]}"
+stage vlad_hnsw_matcher "$colmap" vlad_hnsw_matcher --database_path "$db" \
+  --VladHnswMatching.match_list_path "$work/pairs.txt"
+mkdir -p "$work/sparse"
+stage parallel_mapper "$colmap" parallel_mapper --database_path "$db" --image_path "$images" \
+  --output_path "$work/sparse" --ParallelMapping.max_cluster_size "${CLUSTER_SIZE:-80}" \
+  --ParallelMapping.image_overlap "${OVERLAP:-20}"
+
+num_images=$(sqlite3 "$db" "SELECT COUNT(*) FROM images;")
+num_pairs=$(wc -l <"$work/pairs.txt")
+verified=$(sqlite3 "$db" "SELECT COUNT(*) FROM two_view_geometries WHERE rows >= 15;")
+model=$(largest_model "$colmap" "$work/sparse")
+echo
+echo "== Report ($work) =="
+echo "images:                 $num_images"
+if [[ -n "$truth" ]]; then
+  read -r _ precision recall <<<"$(python3 "$root/scripts/pair_metrics.py" score \
+    "$work/pairs.txt" "$truth/truth_pairs.txt")"
+  echo "retrieved pairs:        $num_pairs ($verified verified), precision $precision, recall $recall against footprint overlap"
+else
+  echo "retrieved pairs:        $num_pairs ($verified verified)"
+fi
+if [[ -z "$model" ]]; then
+  echo "model:                  none reconstructed; see $work/parallel_mapper.log"
+  exit 1
+fi
+"$colmap" model_analyzer --path "$model" >"$work/model_analyzer.log" 2>&1
+read -r registered points track error <<<"$(python3 "$root/scripts/model_stats.py" analyzer "$work/model_analyzer.log")"
+echo "models:                 $(find "$work/sparse" -name cameras.bin | wc -l) (largest: $model)"
+echo "registered images:      $registered of $num_images"
+echo "3D points:              $points (mean track length $track)"
+echo "mean reprojection error: $error px"
+if [[ -n "$truth" ]]; then
+  read -r rms aligned <<<"$(center_rms "$colmap" "$model" "$truth/truth")"
+  echo "camera-centre error:    $rms m RMS over $aligned images, after similarity alignment to the true poses"
+fi
+for name in simulate feature_extractor vlad_hnsw_matcher parallel_mapper; do
+  [[ -n "${seconds[$name]:-}" ]] && printf 'time %-18s %5d s\n' "$name:" "${seconds[$name]}"
+done
+exit 0
