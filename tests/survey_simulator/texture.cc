@@ -111,7 +111,9 @@ Eigen::Vector3f SurfaceTexture::Parcel(double x, double y, float footprint) cons
   Eigen::Vector3f color = ParcelColor(kind, id);
   // Variation at every scale down to the pixel (stronger fine octaves than
   // the parcel-scale ones would give: grass, stones, crops).
-  float brightness = 1 + 0.3f * Fbm(x, y, seed_ + 11, 16, footprint, 0.78f);
+  // Bare soil is rougher than the rest.
+  float brightness = kind == 3 ? 1 + 0.4f * Fbm(x, y, seed_ + 11, 16, footprint, 0.85f)
+                               : 1 + 0.3f * Fbm(x, y, seed_ + 11, 16, footprint, 0.78f);
   if (kind == 0) {
     // Crop rows: stripes of a per-field orientation and period.
     const double angle = Unit(id * 3266489917u) * M_PI;
@@ -123,8 +125,6 @@ Eigen::Vector3f SurfaceTexture::Parcel(double x, double y, float footprint) cons
     // Tree crowns: blobs of a few metres, darker gaps.
     const float crown = ValueNoise(x / 3.0, y / 3.0, seed_ + 23);
     brightness *= 0.55f + 0.9f * crown * crown;
-  } else if (kind == 3) {
-    brightness *= 1 + 0.3f * Fbm(x, y, seed_ + 31, 4, footprint, 0.75f);
   }
   // Hedges along the parcel borders.
   const double border = 0.5 * (std::sqrt(d2) - std::sqrt(d1));
