@@ -10,7 +10,8 @@
 # usage: scripts/bench_scaling.sh [WORKDIR]
 # env:   SIZES (default "1000 2000 5000 10000 20000"), FEATURES (2000),
 #        VOCAB_MAX_IMAGES (1000), VOCAB_TIME_LIMIT (1800), VOCAB_WORDS (16384),
-#        KEEP_DATABASES=1 keeps the generated databases
+#        KEEP_DATABASES=1 keeps the generated databases, OURS_OPTIONS extra
+#        vlad_hnsw_matcher options (e.g. "--VladHnswMatching.pca_dim 256")
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 work=${1:-$(mktemp -d)}
@@ -37,7 +38,7 @@ for n in $sizes; do
   fi
   /usr/bin/time -f "%e %M" -o "$work/ours_$n.time" "$ours" vlad_hnsw_matcher \
     --database_path "$db" --VladHnswMatching.retrieval_only 1 \
-    --VladHnswMatching.match_list_path "$work/ours_$n.pairs" >"$work/ours_$n.log" 2>&1
+    --VladHnswMatching.match_list_path "$work/ours_$n.pairs" ${OURS_OPTIONS:-} >"$work/ours_$n.log" 2>&1
   read -r total peak_kb <"$work/ours_$n.time"
   line=$(grep '^Elapsed: read' "$work/ours_$n.log")
   stage() { echo "$line" | grep -oP "$1 \K[0-9.]+"; }

@@ -9,4 +9,4 @@ endforeach()
 
 # Feature databases of any size without rendering (scaling benchmark).
 add_executable(synthetic_database synthetic_database.cc)
-target_link_libraries(synthetic_database PRIVATE ${COLMAP_LIBRARIES})
+target_link_libraries(synthetic_database PRIVATE colmap_ext_simulator)

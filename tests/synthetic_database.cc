@@ -1,12 +1,13 @@
 // Test-data generator for retrieval at scale: writes a COLMAP database with
-// N images of a lawn-mower nadir survey and F SIFT-like features per image,
-// without rendering. Every feature observes a world point on the ground; its
-// keypoint is the point's projection (with the point's scale), its uint8
-// descriptor a noisy copy of the point's descriptor, which itself varies
-// around one of a few thousand shared "appearance classes" (so descriptors
-// repeat across the survey, as textures do). Also writes the ground-truth
-// pairs: images whose footprints overlap by at least --min_overlap of the
-// footprint area, one "name1 name2" per line.
+// N images of a nadir lawn-mower survey and F SIFT-like features per image,
+// without rendering. The flight plan, camera and ground-truth pairs are the
+// survey simulator's (tests/survey_simulator: same plan, same footprint
+// overlap definition), the ground is the plane z = 0. Every feature observes
+// a world point; its keypoint is the point's projection through the view's
+// pose (with the point's scale), its uint8 descriptor a noisy copy of the
+// point's descriptor, which itself varies around one of a few thousand shared
+// "appearance classes" (so descriptors repeat across the survey, as textures
+// do). The truth pairs file has one "name1 name2" line per pair.
 //
 // usage: synthetic_database --database_path DB --truth_pairs FILE
 //          [--num_images 1000] [--num_features 2000] [--forward_overlap 0.8]
@@ -21,6 +22,8 @@
 #include <vector>
 
 #include "base/database.h"
+#include "tests/survey_simulator/footprint.h"
+#include "tests/survey_simulator/survey_output.h"
 
 namespace {
 
@@ -74,14 +77,14 @@ class Random {
   uint64_t s_;
 };
 
-constexpr int kWidth = 1024, kHeight = 768;
-constexpr double kFocal = 900, kAltitude = 100;
+namespace sim = colmap_ext::simulator;
 constexpr int kNumClasses = 4000, kDim = 128;
 
 struct World {
-  double footprint_w = kWidth / kFocal * kAltitude;
-  double footprint_h = kHeight / kFocal * kAltitude;
-  std::vector<Eigen::Vector2d> centers;  // per image
+  sim::CameraOptions camera;
+  colmap::Camera colmap_camera;
+  std::vector<sim::View> views;
+  std::vector<sim::Footprint> footprints;
   // Points in a uniform grid of cells, for the footprint queries.
   double cell = 0, min_x = 0, min_y = 0;
   int cells_x = 0, cells_y = 0;
@@ -92,31 +95,50 @@ struct World {
   std::vector<uint64_t> point_seed;
 };
 
+// The simulator's plan with about as many strips as a square area needs.
+std::vector<sim::View> MakeViews(const Args& a, const sim::CameraOptions& camera) {
+  sim::FlightPlanOptions plan;
+  plan.forward_overlap = a.forward_overlap;
+  plan.side_overlap = a.side_overlap;
+  plan.seed = a.seed;
+  plan.prefix = "image";
+  const Eigen::Vector2d footprint = sim::NadirFootprintSize(plan, camera);
+  const double along = (1 - plan.forward_overlap) * footprint.y();
+  const double across = (1 - plan.side_overlap) * footprint.x();
+  plan.num_strips = std::max(1, static_cast<int>(std::round(
+                                    std::sqrt(a.num_images * along / across))));
+  plan.stations_per_strip = (a.num_images + plan.num_strips - 1) / plan.num_strips;
+  std::vector<sim::View> views = sim::MakeFlightPlan(plan, camera);
+  views.resize(a.num_images);
+  return views;
+}
+
 World MakeWorld(const Args& a) {
   World w;
-  const double step_x = (1 - a.forward_overlap) * w.footprint_w;
-  const double step_y = (1 - a.side_overlap) * w.footprint_h;
-  const int cols = std::max(1, static_cast<int>(std::round(std::sqrt(
-                                   a.num_images * step_y / step_x))));
-  for (int i = 0; i < a.num_images; ++i) {
-    const int r = i / cols, c = r % 2 == 0 ? i % cols : cols - 1 - i % cols;
-    w.centers.emplace_back(c * step_x, r * step_y);
+  w.colmap_camera = w.camera.ToColmap(1);
+  w.views = MakeViews(a, w.camera);
+  const sim::CameraRays rays(w.colmap_camera);
+  Eigen::AlignedBox2d box;
+  double footprint_area = 0;
+  for (const sim::View& view : w.views) {
+    w.footprints.push_back(sim::ViewFootprint(view, rays, nullptr, 1e4));
+    for (const auto& p : w.footprints.back()) box.extend(p);
+    footprint_area += sim::FootprintArea(w.footprints.back());
   }
-  double max_x = 0, max_y = 0;
-  for (const auto& c : w.centers) { max_x = std::max(max_x, c.x()); max_y = std::max(max_y, c.y()); }
-  w.min_x = -w.footprint_w / 2;
-  w.min_y = -w.footprint_h / 2;
-  const double area = (max_x + w.footprint_w) * (max_y + w.footprint_h);
-  const double density = a.num_features / (w.footprint_w * w.footprint_h);
-  const size_t num_points = static_cast<size_t>(density * area);
-  w.cell = std::min(w.footprint_w, w.footprint_h) / 4;
-  w.cells_x = static_cast<int>((max_x + w.footprint_w) / w.cell) + 1;
-  w.cells_y = static_cast<int>((max_y + w.footprint_h) / w.cell) + 1;
+  footprint_area /= w.views.size();
+  w.min_x = box.min().x();
+  w.min_y = box.min().y();
+  const Eigen::Vector2d size = box.sizes();
+  const double density = a.num_features / footprint_area;
+  const size_t num_points = static_cast<size_t>(density * size.prod());
+  w.cell = std::sqrt(footprint_area) / 4;
+  w.cells_x = static_cast<int>(size.x() / w.cell) + 1;
+  w.cells_y = static_cast<int>(size.y() / w.cell) + 1;
   w.cell_points.resize(static_cast<size_t>(w.cells_x) * w.cells_y);
   Random rng(a.seed);
   for (size_t p = 0; p < num_points; ++p) {
-    const float x = w.min_x + rng.Uniform() * (max_x + w.footprint_w);
-    const float y = w.min_y + rng.Uniform() * (max_y + w.footprint_h);
+    const float x = w.min_x + rng.Uniform() * size.x();
+    const float y = w.min_y + rng.Uniform() * size.y();
     w.xy.emplace_back(x, y);
     w.scale.push_back(1.5f * std::exp(2.0 * rng.Uniform()));  // 1.5..11 px
     w.appearance_class.push_back(rng.Next() % kNumClasses);
@@ -143,22 +165,28 @@ std::vector<float> ClassDescriptors(uint64_t seed) {
 
 void WriteImage(const Args& a, const World& w, const std::vector<float>& classes,
                 int i, colmap::Database* db) {
-  const Eigen::Vector2d& c = w.centers[i];
-  const double x0 = c.x() - w.footprint_w / 2, y0 = c.y() - w.footprint_h / 2;
+  const sim::View& view = w.views[i];
+  Eigen::AlignedBox2d box;
+  for (const auto& p : w.footprints[i]) box.extend(p);
+  const Eigen::Matrix3d rotation = view.WorldToCameraRotation();
+  const Eigen::Vector3d translation = view.WorldToCameraTranslation();
   colmap::FeatureKeypoints keypoints;
   std::vector<uint32_t> points;
-  const int cx0 = std::max(0, static_cast<int>((x0 - w.min_x) / w.cell));
-  const int cy0 = std::max(0, static_cast<int>((y0 - w.min_y) / w.cell));
-  const int cx1 = std::min(w.cells_x - 1, static_cast<int>((x0 + w.footprint_w - w.min_x) / w.cell));
-  const int cy1 = std::min(w.cells_y - 1, static_cast<int>((y0 + w.footprint_h - w.min_y) / w.cell));
+  const int cx0 = std::max(0, static_cast<int>((box.min().x() - w.min_x) / w.cell));
+  const int cy0 = std::max(0, static_cast<int>((box.min().y() - w.min_y) / w.cell));
+  const int cx1 = std::min(w.cells_x - 1, static_cast<int>((box.max().x() - w.min_x) / w.cell));
+  const int cy1 = std::min(w.cells_y - 1, static_cast<int>((box.max().y() - w.min_y) / w.cell));
+  const double width = w.camera.width, height = w.camera.height;
   for (int cy = cy0; cy <= cy1; ++cy) {
     for (int cx = cx0; cx <= cx1; ++cx) {
       for (const uint32_t p : w.cell_points[static_cast<size_t>(cy) * w.cells_x + cx]) {
-        const double u = (w.xy[p].x() - x0) * kFocal / kAltitude;
-        const double v = (w.xy[p].y() - y0) * kFocal / kAltitude;
-        if (u < 0 || v < 0 || u >= kWidth || v >= kHeight) continue;
+        const Eigen::Vector3d x =
+            rotation * Eigen::Vector3d(w.xy[p].x(), w.xy[p].y(), 0) + translation;
+        if (x.z() <= 0) continue;
+        const Eigen::Vector2d uv = w.colmap_camera.WorldToImage(x.hnormalized());
+        if (uv.x() < 0 || uv.y() < 0 || uv.x() >= width || uv.y() >= height) continue;
         points.push_back(p);
-        keypoints.emplace_back(u, v, w.scale[p], 0.0f);
+        keypoints.emplace_back(uv.x(), uv.y(), w.scale[p], 0.0f);
       }
     }
   }
@@ -175,7 +203,7 @@ void WriteImage(const Args& a, const World& w, const std::vector<float>& classes
     }
   }
   colmap::Image image;
-  image.SetName("image_" + std::to_string(i) + ".jpg");
+  image.SetName(view.name);
   image.SetCameraId(1);
   const colmap::image_t id = db->WriteImage(image);
   db->WriteKeypoints(id, keypoints);
@@ -183,17 +211,9 @@ void WriteImage(const Args& a, const World& w, const std::vector<float>& classes
 }
 
 void WriteTruth(const Args& a, const World& w) {
-  std::ofstream out(a.truth_pairs);
-  const double area = w.footprint_w * w.footprint_h;
-  for (int i = 0; i < a.num_images; ++i) {
-    for (int j = i + 1; j < a.num_images; ++j) {
-      const double ox = w.footprint_w - std::abs(w.centers[i].x() - w.centers[j].x());
-      const double oy = w.footprint_h - std::abs(w.centers[i].y() - w.centers[j].y());
-      if (ox > 0 && oy > 0 && ox * oy >= a.min_overlap * area) {
-        out << "image_" << i << ".jpg image_" << j << ".jpg\n";
-      }
-    }
-  }
+  sim::OverlapOptions overlap;
+  overlap.min_overlap = a.min_overlap;
+  sim::WritePairs(w.views, sim::OverlapPairs(w.views, w.footprints, overlap), a.truth_pairs);
 }
 
 }  // namespace
@@ -204,9 +224,7 @@ int main(int argc, char** argv) {
     const World world = MakeWorld(args);
     const std::vector<float> classes = ClassDescriptors(args.seed + 1);
     colmap::Database db(args.database_path);
-    colmap::Camera camera;
-    camera.InitializeWithName("SIMPLE_RADIAL", kFocal, kWidth, kHeight);
-    db.WriteCamera(camera);
+    db.WriteCamera(world.colmap_camera);
     constexpr int kBatch = 200;
     for (int first = 0; first < args.num_images; first += kBatch) {
       colmap::DatabaseTransaction transaction(&db);
