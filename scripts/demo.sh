@@ -43,14 +43,16 @@ if [[ -z "$images" ]]; then
     --strips "${STRIPS:-5}" --stations_per_strip "${STATIONS:-8}" --seed 1
   images=$work/survey/images
   truth=$work/survey
-  single_camera=(--ImageReader.single_camera 1)  # five identical rig cameras
+  # Five identical rig cameras; 2,000 features per image keep CPU matching of
+  # the ~20 pairs per image within the demo's time on 2 cores.
+  extractor_options=(--ImageReader.single_camera 1 --SiftExtraction.max_num_features 2000)
 else
   [[ -d "$images" ]] || { echo "ERROR: $images is not a folder of images" >&2; exit 1; }
-  single_camera=()
+  extractor_options=()
 fi
 db=$work/database.db
 stage feature_extractor "$colmap" feature_extractor --database_path "$db" \
-  --image_path "$images" --SiftExtraction.use_gpu 0 "${single_camera[@]}"
+  --image_path "$images" --SiftExtraction.use_gpu 0 "${extractor_options[@]}"
 stage vlad_hnsw_matcher "$colmap" vlad_hnsw_matcher --database_path "$db" \
   --VladHnswMatching.match_list_path "$work/pairs.txt"
 mkdir -p "$work/sparse"
