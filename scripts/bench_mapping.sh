@@ -8,7 +8,8 @@
 #   that tests/survey_simulator writes) for the camera-centre RMS error after
 #   a similarity alignment (colmap model_aligner).
 # env: CLUSTER_SIZE (default 500), OVERLAP (default 50), COLMAP_STOCK,
-#      COLMAP_OURS, SKIP_MAPPER=1 to leave out the (slow) plain mapper
+#      COLMAP_OURS, SKIP_MAPPER=1 to leave out the (slow) plain mapper,
+#      SKIP_NOBA=1 to leave out parallel_mapper without its final BA
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 db=${1:?usage: bench_mapping.sh DATABASE IMAGES [TRUTH_MODEL_TXT] [WORKDIR]}
@@ -41,10 +42,10 @@ before=$(sha256sum "$db" | cut -d' ' -f1)
 timed parallel "$ours" parallel_mapper --database_path "$db" --image_path "$images" \
   --output_path "$work/parallel" --ParallelMapping.max_cluster_size "$cluster_size" \
   --ParallelMapping.image_overlap "$overlap"
-echo "[bench] parallel_mapper without final BA" >&2
+[[ -z "${SKIP_NOBA:-}" ]] && { echo "[bench] parallel_mapper without final BA" >&2
 timed parallel_noba "$ours" parallel_mapper --database_path "$db" --image_path "$images" \
   --output_path "$work/parallel_noba" --ParallelMapping.max_cluster_size "$cluster_size" \
-  --ParallelMapping.image_overlap "$overlap" --ParallelMapping.global_ba 0
+  --ParallelMapping.image_overlap "$overlap" --ParallelMapping.global_ba 0; }
 
 echo
 echo "Database: $db ($(sqlite3 "$db" 'SELECT COUNT(*) FROM images;') images), cluster size $cluster_size, overlap $overlap"
