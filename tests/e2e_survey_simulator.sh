@@ -49,19 +49,15 @@ for prior, params in con.execute("SELECT prior_focal_length, params FROM cameras
 PY
 # GPS priors against the true camera centres (east/north metres near the
 # origin 47.3769 N, 8.5417 E, 400 m; a local linearisation, good to cm here).
+python3 "$(dirname "$0")/../scripts/model_stats.py" centers "$work/a/truth/images.txt" \
+  >"$work/true_centers.txt"
 check "EXIF GPS of every image is its true camera centre (< 0.5 m)" \
-  python3 - "$work/db.db" "$work/a/truth/images.txt" <<'PY'
+  python3 - "$work/db.db" "$work/true_centers.txt" <<'PY'
 import math, sqlite3, sys
-lines = [l for l in open(sys.argv[2]) if not l.startswith("#")][::2]
-def rot(w, x, y, z):
-    return [[1-2*(y*y+z*z), 2*(x*y-z*w), 2*(x*z+y*w)],
-            [2*(x*y+z*w), 1-2*(x*x+z*z), 2*(y*z-x*w)],
-            [2*(x*z-y*w), 2*(y*z+x*w), 1-2*(x*x+y*y)]]
 truth = {}
-for l in lines:
-    p = l.split()
-    r = rot(*map(float, p[1:5])); t = list(map(float, p[5:8]))
-    truth[p[9]] = [-sum(r[k][i] * t[k] for k in range(3)) for i in range(3)]
+for line in open(sys.argv[2]):
+    name, *xyz = line.split()
+    truth[name] = [float(v) for v in xyz]
 lat0, lon0, a, f = math.radians(47.3769), 8.5417, 6378137.0, 1 / 298.257223563
 e2 = f * (2 - f)
 m = a * (1 - e2) / (1 - e2 * math.sin(lat0) ** 2) ** 1.5   # metres per radian north
@@ -70,8 +66,7 @@ con = sqlite3.connect(sys.argv[1])
 worst = 0
 for name, lat, lon, alt in con.execute("SELECT name, prior_tx, prior_ty, prior_tz FROM images"):
     east = math.radians(lon - lon0) * n * math.cos(lat0)
-    north = math.radians(lat) - lat0
-    north *= m
+    north = (math.radians(lat) - lat0) * m
     c = truth[name]
     worst = max(worst, math.hypot(east - c[0], north - c[1]), abs(alt - 400 - c[2]))
 print(f"largest GPS error: {worst:.3f} m")

@@ -29,6 +29,17 @@ Polygon ToPolygon(const Footprint& footprint) {
   return polygon;
 }
 
+// Area of the intersection over the smaller of the two areas.
+double PolygonOverlap(const Polygon& a, const Polygon& b) {
+  const double smaller = std::min(bg::area(a), bg::area(b));
+  if (smaller <= 0) return 0;
+  std::vector<Polygon> shared;
+  bg::intersection(a, b, shared);
+  double area = 0;
+  for (const Polygon& p : shared) area += bg::area(p);
+  return std::min(1.0, area / smaller);
+}
+
 Eigen::Vector2d GroundPoint(const View& view, const Eigen::Vector3d& direction,
                             const Scene* scene, double max_distance) {
   if (scene) {
@@ -83,14 +94,7 @@ double FootprintArea(const Footprint& footprint) {
 }
 
 double FootprintOverlap(const Footprint& a, const Footprint& b) {
-  const Polygon pa = ToPolygon(a), pb = ToPolygon(b);
-  const double smaller = std::min(bg::area(pa), bg::area(pb));
-  if (smaller <= 0) return 0;
-  std::vector<Polygon> shared;
-  bg::intersection(pa, pb, shared);
-  double area = 0;
-  for (const Polygon& p : shared) area += bg::area(p);
-  return std::min(1.0, area / smaller);
+  return PolygonOverlap(ToPolygon(a), ToPolygon(b));
 }
 
 std::vector<std::pair<int, int>> OverlapPairs(const std::vector<View>& views,
@@ -100,8 +104,10 @@ std::vector<std::pair<int, int>> OverlapPairs(const std::vector<View>& views,
   CHECK_EQ(views.size(), footprints.size());
   const double min_cos = std::cos(options.max_view_angle_deg * M_PI / 180.0);
   std::vector<Eigen::AlignedBox2d> boxes(footprints.size());
+  std::vector<Polygon> polygons;  // converted once, compared many times
   for (size_t i = 0; i < footprints.size(); ++i) {
     for (const auto& p : footprints[i]) boxes[i].extend(p);
+    polygons.push_back(ToPolygon(footprints[i]));
   }
   // Sweep over x so that only boxes that overlap in x are compared.
   std::vector<int> order(views.size());
@@ -117,7 +123,7 @@ std::vector<std::pair<int, int>> OverlapPairs(const std::vector<View>& views,
       if (boxes[j].min().x() > boxes[i].max().x()) break;
       if (!boxes[i].intersects(boxes[j])) continue;
       if (views[i].ViewingDirection().dot(views[j].ViewingDirection()) < min_cos) continue;
-      if (FootprintOverlap(footprints[i], footprints[j]) >= options.min_overlap) {
+      if (PolygonOverlap(polygons[i], polygons[j]) >= options.min_overlap) {
         pairs.emplace_back(std::min(i, j), std::max(i, j));
       }
     }

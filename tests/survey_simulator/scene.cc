@@ -48,6 +48,15 @@ std::vector<Road> MakeRoads(const SceneOptions& options,
   return roads;
 }
 
+// Corner k (0-3, counter-clockwise from -x/-y in the building's own frame)
+// of a building's footprint.
+Eigen::Vector2d BuildingCorner(const Building& b, const int k) {
+  static const int kSigns[4][2] = {{-1, -1}, {1, -1}, {1, 1}, {-1, 1}};
+  return b.center + Eigen::Rotation2Dd(b.yaw) *
+                        Eigen::Vector2d(kSigns[k][0] * b.half_size.x(),
+                                        kSigns[k][1] * b.half_size.y());
+}
+
 }  // namespace
 
 bool SceneOptions::Check() const {
@@ -152,10 +161,7 @@ void Scene::PlaceBuildings(const Eigen::Vector2d& min_xy,
     }
     double low = 1e30, high = -1e30;
     for (int c = 0; c < 4; ++c) {
-      const Eigen::Vector2d corner =
-          b.center + Eigen::Rotation2Dd(b.yaw) *
-                         Eigen::Vector2d((c & 1 ? 1 : -1) * b.half_size.x(),
-                                         (c & 2 ? 1 : -1) * b.half_size.y());
+      const Eigen::Vector2d corner = BuildingCorner(b, c);
       const double h = TerrainHeight(corner.x(), corner.y());
       low = std::min(low, h);
       high = std::max(high, h);
@@ -177,17 +183,13 @@ void Scene::BuildBuildingMesh() {
       geometry, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, 3 * sizeof(unsigned),
       kTrianglesPerBuilding * buildings_.size()));
   // Corners 0-3 at the base, 4-7 at the top, counter-clockwise seen from above.
-  static const int kSigns[4][2] = {{-1, -1}, {1, -1}, {1, 1}, {-1, 1}};
   static const unsigned kFaces[kTrianglesPerBuilding][3] = {
       {0, 1, 5}, {0, 5, 4}, {1, 2, 6}, {1, 6, 5}, {2, 3, 7},
       {2, 7, 6}, {3, 0, 4}, {3, 4, 7}, {4, 5, 6}, {4, 6, 7}};
   for (size_t i = 0; i < buildings_.size(); ++i) {
     const Building& b = buildings_[i];
     for (int c = 0; c < 8; ++c) {
-      const Eigen::Vector2d xy =
-          b.center + Eigen::Rotation2Dd(b.yaw) *
-                         Eigen::Vector2d(kSigns[c % 4][0] * b.half_size.x(),
-                                         kSigns[c % 4][1] * b.half_size.y());
+      const Eigen::Vector2d xy = BuildingCorner(b, c % 4);
       float* v = vertices + 3 * (8 * i + c);
       v[0] = static_cast<float>(xy.x());
       v[1] = static_cast<float>(xy.y());

@@ -2,7 +2,6 @@
 
 #include <cmath>
 #include <fstream>
-#include <mutex>
 #include <sstream>
 #include <stdexcept>
 

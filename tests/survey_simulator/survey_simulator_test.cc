@@ -161,10 +161,11 @@ TEST_F(RenderedScene, MarkerAppearsWhereTheCameraProjectsIt) {
   const colmap::Camera colmap_camera = camera.ToColmap(1);
   const CameraRays rays(colmap_camera);
   // Nadir and forward oblique views, the marker off the image centre.
+  std::vector<View> views = MakeFlightPlan(plan, camera);
+  views[0].center.head<2>() += Eigen::Vector2d(5, -20);
+  views[1].center.head<2>() = marker_xy - Eigen::Vector2d(75, 12);
   for (int c : {0, 1}) {
-    View view = MakeFlightPlan(plan, camera)[c];
-    view.center.head<2>() += Eigen::Vector2d(c == 0 ? 5 : 70, -20);
-    if (c == 1) view.center.head<2>() = marker_xy - Eigen::Vector2d(75, 12);
+    const View& view = views[c];
     const Eigen::Vector2d expected = Project(view, colmap_camera, marker);
     ASSERT_GT(expected.x(), 20);
     ASSERT_LT(expected.x(), camera.width - 20);

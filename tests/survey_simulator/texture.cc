@@ -38,6 +38,12 @@ Eigen::Vector3f ParcelColor(int kind, uint32_t h) {
   }
 }
 
+// Distance (m) of (x, y) from a road's centre line.
+double AcrossRoad(const Road& road, double x, double y) {
+  return std::abs(road.direction.x() * (y - road.point.y()) -
+                  road.direction.y() * (x - road.point.x()));
+}
+
 }  // namespace
 
 uint32_t Hash(int64_t x, int64_t y, uint32_t seed) {
@@ -84,9 +90,7 @@ SurfaceTexture::SurfaceTexture(uint32_t seed, double repeat_period,
 double SurfaceTexture::RoadDistance(double x, double y) const {
   double best = 1e30;
   for (const Road& road : roads_) {
-    const Eigen::Vector2d d(x - road.point.x(), y - road.point.y());
-    const double across = std::abs(road.direction.x() * d.y() - road.direction.y() * d.x());
-    best = std::min(best, across - road.half_width);
+    best = std::min(best, AcrossRoad(road, x, y) - road.half_width);
   }
   return best;
 }
@@ -146,22 +150,20 @@ Eigen::Vector3f SurfaceTexture::Ground(double x, double y, float footprint) cons
     x = repeat_period_ * Frac(x / repeat_period_);
     y = repeat_period_ * Frac(y / repeat_period_);
   }
-  const Eigen::Vector3f detail_free = Parcel(x, y, footprint);
+  const Eigen::Vector3f parcel = Parcel(x, y, footprint);
   for (const Road& road : roads_) {
-    const Eigen::Vector2d d(x - road.point.x(), y - road.point.y());
-    const double across = road.direction.x() * d.y() - road.direction.y() * d.x();
-    const double dist = std::abs(across);
+    const double dist = AcrossRoad(road, x, y);
     if (dist > road.half_width + footprint) continue;
-    const double along = road.direction.dot(d);
+    const double along = road.direction.dot(Eigen::Vector2d(x, y) - road.point);
     float gray = 0.33f + 0.08f * Fbm(x, y, seed_ + 41, 2, footprint);
     // Dashed centre line and continuous edge lines.
     const float centre = Frac(along / 9.0) < 0.5 ? LineCoverage(dist, 0.12, footprint) : 0;
     const float edge = LineCoverage(std::abs(dist - (road.half_width - 0.3)), 0.1, footprint);
     gray += (0.85f - gray) * std::max(centre, edge);
     const float on_road = LineCoverage(dist, road.half_width, footprint);
-    return Mix(detail_free, Eigen::Vector3f(gray, gray, gray * 1.02f), on_road);
+    return Mix(parcel, Eigen::Vector3f(gray, gray, gray * 1.02f), on_road);
   }
-  return detail_free;
+  return parcel;
 }
 
 Eigen::Vector3f SurfaceTexture::Roof(double x, double y, uint32_t building,
