@@ -26,16 +26,22 @@ DatabaseFeatureSource::DatabaseFeatureSource(const colmap::Database* database)
 retrieval::FloatMatrix DatabaseFeatureSource::ReadTopScaleDescriptors(
     const int index, const int max_num_features) {
   const colmap::image_t image_id = images_.at(index).ImageId();
-  colmap::FeatureKeypoints keypoints = database_->ReadKeypoints(image_id);
   colmap::FeatureDescriptors descriptors = database_->ReadDescriptors(image_id);
-  if (keypoints.size() != static_cast<size_t>(descriptors.rows())) {
+  const size_t num_keypoints = database_->NumKeypointsForImage(image_id);
+  if (num_keypoints != static_cast<size_t>(descriptors.rows())) {
     throw std::runtime_error(
         "image " + images_[index].Name() + " has " +
-        std::to_string(keypoints.size()) + " keypoints but " +
+        std::to_string(num_keypoints) + " keypoints but " +
         std::to_string(descriptors.rows()) +
         " descriptors; re-run colmap feature_extractor on it");
   }
-  colmap::ExtractTopScaleFeatures(&keypoints, &descriptors, max_num_features);
+  // The scales (keypoint shapes) are read only when there is a choice to
+  // make: most images have no more than the features asked for, and the
+  // keypoint blob is a fifth of the bytes read.
+  if (descriptors.rows() > max_num_features) {
+    colmap::FeatureKeypoints keypoints = database_->ReadKeypoints(image_id);
+    colmap::ExtractTopScaleFeatures(&keypoints, &descriptors, max_num_features);
+  }
   return descriptors.cast<float>();
 }
 

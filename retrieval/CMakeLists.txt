@@ -1,7 +1,7 @@
 colmap_ext_add_library(colmap_ext_retrieval
   SOURCES codebook.cc global_index.cc pair_retriever.cc pair_selection.cc
           pca_projection.cc vlad.cc
-  LINK faiss OpenMP::OpenMP_CXX ${COLMAP_LIBRARIES})
+  LINK faiss BLAS::BLAS LAPACK::LAPACK OpenMP::OpenMP_CXX ${COLMAP_LIBRARIES})
 target_compile_definitions(colmap_ext_retrieval PUBLIC OPENMP_ENABLED)
 
 colmap_ext_add_test(codebook_test SOURCES codebook_test.cc LINK colmap_ext_retrieval)
@@ -14,3 +14,7 @@ colmap_ext_add_test(pair_retriever_test SOURCES pair_retriever_test.cc LINK colm
 # Not a test: the measurement behind the index defaults (README).
 add_executable(global_index_bench global_index_bench.cc)
 target_link_libraries(global_index_bench PRIVATE colmap_ext_retrieval)
+
+# Not a test: the per-image cost of nearest-word assignment and aggregation.
+add_executable(vlad_bench vlad_bench.cc)
+target_link_libraries(vlad_bench PRIVATE colmap_ext_retrieval)

@@ -26,6 +26,9 @@ namespace {
 
 // PCA output dimension of the "auto" preset for large surveys.
 constexpr int kAutoPcaDim = 256;
+// Raw VLADs held at a time before their PCA projection (32 MiB at 256 words
+// x 128 dimensions).
+constexpr size_t kProjectionBatch = 256;
 
 }  // namespace
 
@@ -146,9 +149,21 @@ void PairRetriever::TrainCodebook() {
 
 FloatMatrix PairRetriever::ComputeVlads(const std::vector<int>& images,
                                         const PcaProjection* pca) {
-  const int out_dim = pca ? pca->OutputDimension()
-                          : codebook_.NumWords() * codebook_.Dimension();
-  FloatMatrix vlads(images.size(), out_dim);
+  if (!pca) return ComputeRawVlads(images);
+  // Projected in batches: one image at a time would stream the whole
+  // projection matrix (32,768 x 256 floats) from memory per image, which
+  // cost about as much as its VLAD at 5,000 images.
+  FloatMatrix projected(images.size(), pca->OutputDimension());
+  for (size_t begin = 0; begin < images.size(); begin += kProjectionBatch) {
+    const size_t end = std::min(images.size(), begin + kProjectionBatch);
+    const std::vector<int> batch(images.begin() + begin, images.begin() + end);
+    projected.middleRows(begin, end - begin) = pca->Apply(ComputeRawVlads(batch));
+  }
+  return projected;
+}
+
+FloatMatrix PairRetriever::ComputeRawVlads(const std::vector<int>& images) {
+  FloatMatrix vlads(images.size(), codebook_.NumWords() * codebook_.Dimension());
   const int num_threads = colmap::GetEffectiveNumThreads(options_.num_threads);
   colmap::ThreadPool pool(num_threads);
   // Bounded look-ahead: the reader stays at most this many images ahead of
@@ -158,15 +173,10 @@ FloatMatrix PairRetriever::ComputeVlads(const std::vector<int>& images,
   for (size_t i = 0; i < images.size(); ++i) {
     auto descriptors = std::make_shared<FloatMatrix>(
         ReadTopScale(images[i], options_.max_num_features));
-    in_flight.push_back(pool.AddTask([this, i, descriptors, pca, &vlads]() {
-      // One image per worker; faiss and BLAS must not spawn more threads.
+    in_flight.push_back(pool.AddTask([this, i, descriptors, &vlads]() {
+      // One image per worker; BLAS must not spawn more threads.
       omp_set_num_threads(1);
-      Eigen::VectorXf vlad = ComputeVlad(codebook_, *descriptors);
-      if (pca) {
-        vlads.row(i) = pca->Apply(vlad.transpose()).row(0);
-      } else {
-        vlads.row(i) = vlad.transpose();
-      }
+      vlads.row(i) = ComputeVlad(codebook_, *descriptors).transpose();
     }));
     while (in_flight.size() >= max_in_flight) {
       in_flight.front().get();
@@ -216,7 +226,12 @@ void PairRetriever::ComputeGlobalDescriptors() {
     const std::vector<int> sample =
         SampleImages(pca_options.max_training_vectors);
     const FloatMatrix raw_sample = ComputeVlads(sample, nullptr);
+    const double sample_seconds = timer.ElapsedSeconds();
     const PcaProjection pca = PcaProjection::Train(pca_options, raw_sample);
+    LOG(INFO) << "PCA: " << raw_sample.cols() << " -> " << pca.OutputDimension()
+              << " dimensions, learnt from " << raw_sample.rows()
+              << " VLADs (computed in " << sample_seconds << " s) in "
+              << timer.ElapsedSeconds() - sample_seconds << " s";
     const FloatMatrix projected_sample = pca.Apply(raw_sample);
     std::vector<char> in_sample(num_images, 0);
     for (const int image : sample) in_sample[image] = 1;

@@ -105,8 +105,10 @@ class PairRetriever {
   std::vector<std::vector<Neighbor>> ExpandQueries(
       const std::vector<std::vector<Neighbor>>& neighbors) const;
   FloatMatrix ReadTopScale(int index, int max_num_features);
+  // VLADs of `images`, one row each, projected by `pca` when given.
   FloatMatrix ComputeVlads(const std::vector<int>& images,
                            const PcaProjection* pca);
+  FloatMatrix ComputeRawVlads(const std::vector<int>& images);
   void CheckStop() const;
 
   PairRetrieverOptions options_;

@@ -1,12 +1,30 @@
 #include "retrieval/pca_projection.h"
 
 #include <algorithm>
+#include <vector>
 #include <stdexcept>
 #include <string>
 
 #include <faiss/VectorTransform.h>
 
 #include "util/logging.h"
+
+// BLAS and LAPACK (Fortran interface), which faiss links too.
+extern "C" {
+int ssyrk_(const char* uplo, const char* trans, const int* n, const int* k,
+           const float* alpha, const float* a, const int* lda,
+           const float* beta, float* c, const int* ldc);
+int sgemm_(const char* trans_a, const char* trans_b, const int* m,
+           const int* n, const int* k, const float* alpha, const float* a,
+           const int* lda, const float* b, const int* ldb, const float* beta,
+           float* c, const int* ldc);
+int dsyevr_(const char* jobz, const char* range, const char* uplo,
+            const int* n, double* a, const int* lda, const double* vl,
+            const double* vu, const int* il, const int* iu,
+            const double* abstol, int* m, double* w, double* z,
+            const int* ldz, int* isuppz, double* work, const int* lwork,
+            int* iwork, const int* liwork, int* info);
+}
 
 namespace colmap_ext {
 namespace retrieval {
@@ -26,6 +44,70 @@ struct PcaProjection::Transform {
   Transform(int d_in, int d_out, float power) : pca(d_in, d_out, power) {}
   faiss::PCAMatrix pca;
 };
+
+namespace {
+
+// The same model as faiss::PCAMatrix::train on fewer vectors than
+// dimensions (eigenvectors of the centred Gram matrix, mapped back to the
+// input space and normalised), but only the d_out leading components are
+// computed (LAPACK dsyevr) where faiss decomposes and maps back all n
+// (dsyev): 2,000 VLADs of 32,768 dimensions took 10.6 s of a 49 s retrieval
+// of 5,000 images through faiss. faiss then applies it as usual.
+void TrainLeadingComponents(const FloatMatrix& sample, faiss::PCAMatrix* pca) {
+  const int n = static_cast<int>(sample.rows());
+  const int d_in = static_cast<int>(sample.cols());
+  const int d_out = pca->d_out;
+  const Eigen::RowVectorXf mean = sample.colwise().mean();
+  const FloatMatrix centred = sample.rowwise() - mean;
+  // Row-major centred (n x d_in) is the column-major X (d_in x n):
+  // gram = X^T X, upper triangle.
+  std::vector<float> gram(static_cast<size_t>(n) * n);
+  const float one = 1, zero = 0;
+  ssyrk_("U", "T", &n, &d_in, &one, centred.data(), &d_in, &zero, gram.data(), &n);
+  std::vector<double> gram_d(gram.begin(), gram.end());
+  // The d_out largest eigenpairs (dsyevr returns them in ascending order).
+  const int il = n - d_out + 1, iu = n;
+  const double unused = 0, abstol = 0;
+  int found = 0, info = 0, lwork = -1, liwork = -1, iwork_size = 0;
+  double work_size = 0;
+  std::vector<double> values(n), vectors(static_cast<size_t>(n) * d_out);
+  std::vector<int> support(2 * static_cast<size_t>(d_out));
+  dsyevr_("V", "I", "U", &n, gram_d.data(), &n, &unused, &unused, &il, &iu,
+          &abstol, &found, values.data(), vectors.data(), &n, support.data(),
+          &work_size, &lwork, &iwork_size, &liwork, &info);
+  lwork = static_cast<int>(work_size);
+  liwork = iwork_size;
+  std::vector<double> work(lwork);
+  std::vector<int> iwork(liwork);
+  dsyevr_("V", "I", "U", &n, gram_d.data(), &n, &unused, &unused, &il, &iu,
+          &abstol, &found, values.data(), vectors.data(), &n, support.data(),
+          work.data(), &lwork, iwork.data(), &liwork, &info);
+  if (info != 0 || found != d_out) {
+    throw std::runtime_error("the PCA eigen-decomposition failed (LAPACK dsyevr "
+                             "info " + std::to_string(info) + ")");
+  }
+  // Descending order, as faiss keeps them.
+  std::vector<float> leading(static_cast<size_t>(n) * d_out);
+  pca->eigenvalues.assign(d_in, 0);
+  for (int i = 0; i < d_out; ++i) {
+    const int from = d_out - 1 - i;
+    pca->eigenvalues[i] = static_cast<float>(values[from]);
+    std::copy(vectors.begin() + static_cast<size_t>(from) * n,
+              vectors.begin() + static_cast<size_t>(from + 1) * n,
+              leading.begin() + static_cast<size_t>(i) * n);
+  }
+  // Components in the input space: X * v, one column of d_in each.
+  pca->PCAMat.assign(static_cast<size_t>(d_in) * d_out, 0);
+  sgemm_("N", "N", &d_in, &d_out, &n, &one, centred.data(), &d_in,
+         leading.data(), &n, &zero, pca->PCAMat.data(), &d_in);
+  Eigen::Map<Eigen::MatrixXf> components(pca->PCAMat.data(), d_in, d_out);
+  components.colwise().normalize();
+  pca->mean.assign(mean.data(), mean.data() + d_in);
+  pca->prepare_Ab();
+  pca->is_trained = true;
+}
+
+}  // namespace
 
 PcaProjection::PcaProjection() = default;
 PcaProjection::~PcaProjection() = default;
@@ -48,7 +130,12 @@ PcaProjection PcaProjection::Train(const PcaOptions& options,
   PcaProjection projection;
   projection.transform_ = std::make_unique<Transform>(
       input_dim, out_dim, static_cast<float>(options.eigen_power));
-  projection.transform_->pca.train(sample.rows(), sample.data());
+  faiss::PCAMatrix& pca = projection.transform_->pca;
+  if (n < input_dim) {
+    TrainLeadingComponents(sample, &pca);
+  } else {
+    pca.train(sample.rows(), sample.data());
+  }
   return projection;
 }
 

@@ -2,6 +2,7 @@
 
 #include <random>
 
+#include <faiss/VectorTransform.h>
 #include <gtest/gtest.h>
 
 namespace colmap_ext {
@@ -40,6 +41,43 @@ TEST(PcaProjection, WhitenedOutputHasUnitVariance) {
   EXPECT_NEAR(white[2] / white[0], 1.0, 0.01);
   const std::vector<double> plain = variances(0);
   EXPECT_GT(plain[0], 4 * plain[2]);
+}
+
+TEST(PcaProjection, FewerVectorsThanDimensionsMatchesFaiss) {
+  // The leading-components path (n < dimension, as for VLADs) must learn
+  // what faiss's full PCAMatrix::train learns: the same outputs up to the
+  // sign of each component.
+  std::mt19937 rng(2);
+  std::normal_distribution<float> normal;
+  const int n = 300, dim = 1000, out_dim = 40;
+  FloatMatrix basis(60, dim);
+  for (Eigen::Index i = 0; i < basis.size(); ++i) basis.data()[i] = normal(rng);
+  FloatMatrix data(n, dim);
+  for (int i = 0; i < n; ++i) {
+    data.row(i).setConstant(0.5f);
+    for (int b = 0; b < basis.rows(); ++b) {
+      data.row(i) += (normal(rng) * 10.0f / (b + 1)) * basis.row(b);
+    }
+  }
+  for (const double power : {-0.5, 0.0}) {
+    PcaOptions options;
+    options.dim = out_dim;
+    options.eigen_power = power;
+    options.max_training_vectors = n;
+    const FloatMatrix ours = PcaProjection::Train(options, data).Apply(data);
+    faiss::PCAMatrix reference(dim, out_dim, static_cast<float>(power));
+    reference.train(n, data.data());
+    FloatMatrix expected(n, out_dim);
+    reference.apply_noalloc(n, data.data(), expected.data());
+    ASSERT_EQ(ours.cols(), out_dim);
+    for (int j = 0; j < out_dim; ++j) {
+      const float sign = ours.col(j).dot(expected.col(j)) < 0 ? -1.0f : 1.0f;
+      const float scale = expected.col(j).cwiseAbs().maxCoeff();
+      EXPECT_LT((sign * ours.col(j) - expected.col(j)).cwiseAbs().maxCoeff(),
+                1e-3f * scale)
+          << "component " << j << ", eigen power " << power;
+    }
+  }
 }
 
 TEST(PcaProjection, DimensionIsCappedByTheSample) {
