@@ -143,6 +143,19 @@ int Run(const colmap::OptionManager& manager,
   return EXIT_SUCCESS;
 }
 
+// parallel_mapper's defaults for COLMAP's own Mapper.* options, set before
+// they are registered so that -h shows them and each can still be given.
+// The clusters' incremental mappers run COLMAP's global BA whenever a model
+// has grown by 10 % (images or points) and refine it up to 5 times; that was
+// 57 % of hierarchical_mapper's cluster time on a 1,000-image survey. Here a
+// global BA of all images on tie points follows the merge, so the clusters
+// run it at every 30 % of growth and refine it at most twice.
+void SetClusterMapperDefaults(colmap::IncrementalMapperOptions* mapper) {
+  mapper->ba_global_images_ratio = 1.3;
+  mapper->ba_global_points_ratio = 1.3;
+  mapper->ba_global_max_refinements = 2;
+}
+
 }  // namespace
 
 int RunParallelMapper(int argc, char** argv) {
@@ -150,6 +163,7 @@ int RunParallelMapper(int argc, char** argv) {
   ParallelMapperCommandOptions options;
   manager.AddDatabaseOptions();
   manager.AddImageOptions();
+  SetClusterMapperDefaults(manager.mapper.get());
   manager.AddMapperOptions();
   AddParallelMapperOptions(&manager, &options);
   manager.Parse(argc, argv);

@@ -50,9 +50,8 @@ std::vector<Cluster> ParallelMapper::PartitionScene(const ViewGraph& graph) {
   std::vector<Cluster> clusters = partitioner.Partition(graph);
   report_.partition = partitioner.Summary();
   for (const auto& cut : report_.partition.cuts) {
-    std::cout << colmap::StringPrintf("  Cut %d | %d images, Ncut %.4f",
-                                      cut.size_a, cut.size_b, cut.ncut)
-              << std::endl;
+    std::cout << "  Cut into " << colmap::VectorToCSV(cut.sizes)
+              << colmap::StringPrintf(" images, Ncut %.4f", cut.ncut) << std::endl;
   }
   for (size_t i = 0; i < clusters.size(); ++i) {
     std::cout << colmap::StringPrintf(

@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <numeric>
 #include <unordered_map>
 
@@ -90,17 +91,19 @@ Eigen::VectorXd FiedlerVector(const ViewGraph& graph,
   return fiedler;
 }
 
-// The prefix of `order` (split point) with the smallest normalized cut.
+// The prefix of `order` (split point) with the smallest normalized cut
+// among the prefix sizes `allowed` accepts.
 std::vector<int> BestSweepCut(const ViewGraph& graph,
                               const std::vector<int>& vertices,
-                              const std::vector<int>& order) {
+                              const std::vector<int>& order,
+                              const std::function<bool(int)>& allowed) {
   const int n = static_cast<int>(vertices.size());
   const std::vector<int> local = LocalIndex(graph, vertices);
   const std::vector<double> degrees = LocalDegrees(graph, vertices, local);
   const double total = std::accumulate(degrees.begin(), degrees.end(), 0.0);
   std::vector<char> in_a(n, 0);
   double cut = 0, vol_a = 0, best = std::numeric_limits<double>::infinity();
-  int best_size = 1;
+  int best_size = -1;
   for (int k = 0; k + 1 < n; ++k) {
     const int i = order[k];
     double to_a = 0;
@@ -111,12 +114,17 @@ std::vector<int> BestSweepCut(const ViewGraph& graph,
     cut += degrees[i] - 2 * to_a;
     vol_a += degrees[i];
     const double vol_b = total - vol_a;
-    if (vol_a <= 0 || vol_b <= 0) continue;
+    if (vol_a <= 0 || vol_b <= 0 || !allowed(k + 1)) continue;
     const double ncut = cut / vol_a + cut / vol_b;
     if (ncut < best) {
       best = ncut;
       best_size = k + 1;
     }
+  }
+  if (best_size < 0) {
+    // No allowed prefix with volume on both sides: the first allowed one.
+    best_size = 1;
+    while (best_size + 1 < n && !allowed(best_size)) ++best_size;
   }
   std::vector<int> labels(n, 1);
   for (int k = 0; k < best_size; ++k) labels[order[k]] = 0;
@@ -124,17 +132,24 @@ std::vector<int> BestSweepCut(const ViewGraph& graph,
 }
 
 std::vector<int> SpectralBipartition(const ViewGraph& graph,
-                                     const std::vector<int>& vertices) {
+                                     const std::vector<int>& vertices,
+                                     const std::function<bool(int)>& allowed) {
   const Eigen::VectorXd fiedler = FiedlerVector(graph, vertices);
   std::vector<int> order(vertices.size());
   std::iota(order.begin(), order.end(), 0);
   std::sort(order.begin(), order.end(),
             [&](int a, int b) { return fiedler(a) < fiedler(b); });
-  return BestSweepCut(graph, vertices, order);
+  return BestSweepCut(graph, vertices, order, allowed);
 }
 
-std::vector<int> MetisBipartition(const ViewGraph& graph,
-                                  const std::vector<int>& vertices) {
+int NumClustersNeeded(const int size, const int max_cluster_size) {
+  return (size + max_cluster_size - 1) / max_cluster_size;
+}
+
+// COLMAP's METIS normalized cut of `vertices` into `num_parts` parts.
+std::vector<int> MetisPartition(const ViewGraph& graph,
+                                const std::vector<int>& vertices,
+                                const int num_parts) {
   const std::vector<int> local = LocalIndex(graph, vertices);
   std::vector<std::pair<int, int>> edges;
   std::vector<int> weights;
@@ -145,7 +160,8 @@ std::vector<int> MetisBipartition(const ViewGraph& graph,
       weights.push_back(std::max(1, static_cast<int>(std::lround(1000 * e.weight))));
     }
   }
-  const auto labels_map = colmap::ComputeNormalizedMinGraphCut(edges, weights, 2);
+  const auto labels_map =
+      colmap::ComputeNormalizedMinGraphCut(edges, weights, num_parts);
   std::vector<int> labels(vertices.size(), 0);
   for (const auto& [v, label] : labels_map) labels[v] = label;
   return labels;
@@ -181,25 +197,30 @@ double NormalizedCutValue(const ViewGraph& graph,
                           const std::vector<int>& vertices,
                           const std::vector<int>& labels) {
   const std::vector<int> local = LocalIndex(graph, vertices);
-  double cut = 0, vol[2] = {0, 0};
+  const int num_parts = *std::max_element(labels.begin(), labels.end()) + 1;
+  std::vector<double> cut(num_parts, 0), vol(num_parts, 0);
   for (size_t i = 0; i < vertices.size(); ++i) {
     for (const auto& [v, w] : graph.Neighbors(vertices[i])) {
       if (local[v] < 0) continue;
       vol[labels[i]] += w;
-      if (labels[local[v]] != labels[i]) cut += w;
+      if (labels[local[v]] != labels[i]) cut[labels[i]] += w;
     }
   }
-  cut /= 2;  // every cut edge was seen from both ends
-  if (vol[0] <= 0 || vol[1] <= 0) return 0;
-  return cut / vol[0] + cut / vol[1];
+  double ncut = 0;
+  for (int k = 0; k < num_parts; ++k) {
+    if (vol[k] <= 0) return 0;
+    ncut += cut[k] / vol[k];
+  }
+  return ncut;
 }
 
 std::vector<int> Bipartition(const ViewGraph& graph,
                              const std::vector<int>& vertices,
                              const std::string& method) {
   CHECK_GE(vertices.size(), 2);
-  return method == "metis" ? MetisBipartition(graph, vertices)
-                           : SpectralBipartition(graph, vertices);
+  return method == "metis"
+             ? MetisPartition(graph, vertices, 2)
+             : SpectralBipartition(graph, vertices, [](int) { return true; });
 }
 
 ScenePartitioner::ScenePartitioner(const PartitionOptions& options)
@@ -231,24 +252,46 @@ std::vector<Cluster> ScenePartitioner::Partition(const ViewGraph& graph) {
 
 void ScenePartitioner::Split(const ViewGraph& graph, std::vector<int> vertices,
                              std::vector<std::vector<int>>* leaves) {
-  if (static_cast<int>(vertices.size()) <= options_.max_cluster_size) {
+  const int n = static_cast<int>(vertices.size());
+  const int max_size = options_.max_cluster_size;
+  if (n <= max_size) {
     leaves->push_back(std::move(vertices));
     return;
   }
-  const std::vector<int> labels = Bipartition(graph, vertices, options_.method);
-  std::vector<int> side[2];
-  for (size_t i = 0; i < vertices.size(); ++i) side[labels[i]].push_back(vertices[i]);
-  summary_.cuts.push_back({static_cast<int>(side[0].size()),
-                           static_cast<int>(side[1].size()),
-                           NormalizedCutValue(graph, vertices, labels)});
-  if (side[0].empty() || side[1].empty()) {
+  // As few clusters as the size bound allows: a split is only taken if its
+  // two sides together need no more clusters than the whole (without this
+  // the best cut of 1,000 images at a bound of 250 made 7 clusters).
+  const int needed = NumClustersNeeded(n, max_size);
+  std::vector<int> labels;
+  int num_parts = 2;
+  if (options_.method == "metis") {
+    num_parts = needed;
+    labels = MetisPartition(graph, vertices, num_parts);
+  } else {
+    labels = SpectralBipartition(graph, vertices, [&](int size_a) {
+      return NumClustersNeeded(size_a, max_size) +
+                 NumClustersNeeded(n - size_a, max_size) <=
+             needed;
+    });
+  }
+  std::vector<std::vector<int>> sides(num_parts);
+  for (int i = 0; i < n; ++i) sides[labels[i]].push_back(vertices[i]);
+  PartitionSummary::Cut cut;
+  for (const auto& side : sides) cut.sizes.push_back(static_cast<int>(side.size()));
+  cut.ncut = NormalizedCutValue(graph, vertices, labels);
+  summary_.cuts.push_back(std::move(cut));
+  const int non_empty = static_cast<int>(std::count_if(
+      sides.begin(), sides.end(), [](const auto& s) { return !s.empty(); }));
+  if (non_empty < 2) {
     // No cut found (cannot happen for a connected graph with >= 2
     // vertices); keep the cluster rather than loop.
     leaves->push_back(std::move(vertices));
     return;
   }
-  for (auto& s : side) {
-    for (auto& part : LocalComponents(graph, s)) Split(graph, std::move(part), leaves);
+  for (auto& side : sides) {
+    for (auto& part : LocalComponents(graph, side)) {
+      Split(graph, std::move(part), leaves);
+    }
   }
 }
 

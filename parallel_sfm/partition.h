@@ -1,5 +1,7 @@
 // Scene partition (paper Sec. III.E): recursive normalized-cut bipartition
-// (Shi & Malik 2000) of the view graph into clusters of bounded size, then
+// (Shi & Malik 2000) of the view graph into as few clusters of bounded size
+// as the bound allows (each cut: the best Ncut among the balanced enough
+// split points; METIS: a k-way cut), then
 // expansion of each cluster by its most strongly connected outside images so
 // that neighbouring clusters share images to merge on.
 #pragma once
@@ -14,7 +16,9 @@ namespace parallel_sfm {
 
 struct PartitionOptions {
   // Clusters are split until they have at most this many images (before the
-  // overlap expansion), >= 2 (paper's tool: 500).
+  // overlap expansion), into as few as the bound allows: a connected part of
+  // N images gives ceil(N / max_cluster_size) clusters, >= 2 (paper's
+  // tool: 500).
   int max_cluster_size = 500;
   // Outside images added to each cluster, the most strongly connected first
   // (the authors' tool: 50), >= 0.
@@ -26,9 +30,10 @@ struct PartitionOptions {
   [[nodiscard]] bool Check() const;
 };
 
-// Ncut(A, B) = cut(A, B) / assoc(A, V) + cut(A, B) / assoc(B, V) of the
-// two-way split of `vertices` (labels[i] in {0, 1} for vertices[i]),
-// counting only edges inside `vertices`. 0 when a side has no volume.
+// Ncut = sum over parts A of cut(A, V - A) / assoc(A, V) of the split of
+// `vertices` (labels[i] in {0, ..., k-1} for vertices[i]), counting only
+// edges inside `vertices`; for two parts cut(A, B) / assoc(A, V) +
+// cut(A, B) / assoc(B, V). 0 when a part has no volume.
 double NormalizedCutValue(const ViewGraph& graph,
                           const std::vector<int>& vertices,
                           const std::vector<int>& labels);
@@ -47,10 +52,10 @@ struct Cluster {
 
 struct PartitionSummary {
   struct Cut {
-    int size_a = 0, size_b = 0;
+    std::vector<int> sizes;  // of the parts
     double ncut = 0;
   };
-  std::vector<Cut> cuts;  // every bipartition made, in order
+  std::vector<Cut> cuts;  // every split made, in order
 };
 
 class ScenePartitioner {

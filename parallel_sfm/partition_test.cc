@@ -2,6 +2,8 @@
 
 #include <random>
 #include <set>
+#include <string>
+#include <utility>
 
 #include <gtest/gtest.h>
 
@@ -88,6 +90,61 @@ TEST(Partition, SizeBoundAndOverlap) {
   }
   EXPECT_EQ(covered.size(), 120u);
   EXPECT_EQ(partitioner.Summary().cuts.size(), 3u);
+}
+
+// A strip survey's graph: `n` images in a row, each linked to the next
+// `reach` ones, weaker with distance; the links across the gap after image
+// `weak_after` are 5x weaker.
+ViewGraph Strip(int n, int reach, int weak_after) {
+  std::vector<ViewGraphEdge> edges;
+  for (int i = 0; i < n; ++i) {
+    for (int d = 1; d <= reach && i + d < n; ++d) {
+      const bool across = i <= weak_after && i + d > weak_after;
+      edges.push_back({i, i + d, 0, 0, (across ? 0.2 : 1.0) / d});
+    }
+  }
+  return ViewGraph::FromWeightedEdges(n, edges);
+}
+
+TEST(Partition, AsFewClustersAsTheBoundAllows) {
+  // ceil(n / max_cluster_size) clusters, each within the bound, for both
+  // methods. The weak gap at 30 % of the strip is the best free cut, but
+  // cutting there leaves a side that must be split again (one more
+  // cluster than needed).
+  for (const std::string method : {"spectral", "metis"}) {
+    for (const auto& [n, bound] : {std::pair{100, 60}, {100, 25}, {250, 80}}) {
+      PartitionOptions options;
+      options.max_cluster_size = bound;
+      options.image_overlap = 0;
+      options.method = method;
+      ScenePartitioner partitioner(options);
+      const auto clusters = partitioner.Partition(Strip(n, 4, 3 * n / 10 - 1));
+      EXPECT_EQ(static_cast<int>(clusters.size()), (n + bound - 1) / bound)
+          << method << " " << n << " / " << bound;
+      size_t covered = 0;
+      for (const Cluster& c : clusters) {
+        EXPECT_LE(static_cast<int>(c.core_images.size()), bound) << method;
+        covered += c.core_images.size();
+      }
+      EXPECT_EQ(covered, static_cast<size_t>(n));
+    }
+  }
+}
+
+TEST(Partition, KWayNormalizedCutByHand) {
+  // Three triangles joined in a chain by one edge of weight 1 each.
+  std::vector<ViewGraphEdge> edges;
+  for (int t = 0; t < 3; ++t) {
+    edges.push_back({3 * t, 3 * t + 1, 0, 0, 2});
+    edges.push_back({3 * t + 1, 3 * t + 2, 0, 0, 2});
+    edges.push_back({3 * t, 3 * t + 2, 0, 0, 2});
+  }
+  edges.push_back({2, 3, 0, 0, 1});
+  edges.push_back({5, 6, 0, 0, 1});
+  const ViewGraph graph = ViewGraph::FromWeightedEdges(9, edges);
+  // Volumes 13, 14, 13; cuts 1, 2, 1.
+  EXPECT_NEAR(NormalizedCutValue(graph, All(9), {0, 0, 0, 1, 1, 1, 2, 2, 2}),
+              1.0 / 13 + 2.0 / 14 + 1.0 / 13, 1e-12);
 }
 
 TEST(Partition, DisconnectedPartsAndSingletons) {
