@@ -27,9 +27,7 @@ error=$(grep -oP 'Mean reprojection error: \K[0-9.]+' "$work/analyzer.log" || ec
 check "one model" test ! -d "$work/sparse/1"
 check "every image registered ($registered of $num_images)" test "$registered" -eq "$num_images"
 check "mean reprojection error < 1 px ($error)" python3 -c "import sys; sys.exit(0 if $error < 1 else 1)"
-read -r rms aligned <<<"$(center_rms "$COLMAP" "$work/sparse/0" "$work/survey/truth")"
-check "camera centres within 0.3 m RMS of the truth after alignment ($rms m, $aligned images)" \
-  python3 -c "import sys; sys.exit(0 if '$rms' != '-' and float('$rms') < 0.3 and $aligned == $num_images else 1)"
+check_centres "$work/sparse/0" "$work/survey/truth" "$num_images" 0.3
 check "stock colmap reads the model" \
   "$COLMAP" model_converter --input_path "$work/sparse/0" --output_path "$work/model.txt.ply" --output_type PLY
 check "the database is unchanged" test "$before" = "$(sha "$work/db.db")"

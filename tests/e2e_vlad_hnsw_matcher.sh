@@ -57,8 +57,6 @@ cat "$work/analyzer.log" | grep -E 'Registered images|Mean reprojection error' |
 registered=$(grep -oP 'Registered images: \K[0-9]+' "$work/analyzer.log" || echo 0)
 check "mapper registers all $num_images images in one model" test "$registered" -eq "$num_images"
 check "mapper made exactly one model" test ! -d "$work/sparse/1"
-read -r rms aligned <<<"$(center_rms "$COLMAP" "$work/sparse/0" "$work/survey/truth")"
-check "camera centres within 0.3 m RMS of the truth after alignment ($rms m)" \
-  python3 -c "import sys; sys.exit(0 if '$rms' != '-' and float('$rms') < 0.3 and $aligned == $num_images else 1)"
+check_centres "$work/sparse/0" "$work/survey/truth" "$num_images" 0.3
 
 finish

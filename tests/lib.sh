@@ -19,6 +19,16 @@ check() {
   if "$@"; then pass "$name"; else fail "$name"; fi
 }
 
+# check_centres MODEL TRUTH COUNT MAX_RMS: camera centres of MODEL within
+# MAX_RMS metres RMS of the truth text model after a similarity alignment,
+# over all COUNT images.
+check_centres() {
+  local rms aligned
+  read -r rms aligned <<<"$(center_rms "$COLMAP" "$1" "$2")"
+  check "camera centres within $4 m RMS of the truth after alignment ($rms m, $aligned of $3 images)" \
+    python3 -c "import sys; sys.exit(0 if '$rms' != '-' and float('$rms') < $4 and $aligned == $3 else 1)"
+}
+
 # Prints the closing line ctest-independent runners read, and sets the exit code.
 finish() {
   echo "$num_passed passed, $num_failed failed"
