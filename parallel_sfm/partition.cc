@@ -208,8 +208,8 @@ double NormalizedCutValue(const ViewGraph& graph,
   }
   double ncut = 0;
   for (int k = 0; k < num_parts; ++k) {
-    if (vol[k] <= 0) return 0;
-    ncut += cut[k] / vol[k];
+    // An empty part (METIS may leave one) or an isolated one adds nothing.
+    if (vol[k] > 0) ncut += cut[k] / vol[k];
   }
   return ncut;
 }

@@ -33,7 +33,8 @@ struct PartitionOptions {
 // Ncut = sum over parts A of cut(A, V - A) / assoc(A, V) of the split of
 // `vertices` (labels[i] in {0, ..., k-1} for vertices[i]), counting only
 // edges inside `vertices`; for two parts cut(A, B) / assoc(A, V) +
-// cut(A, B) / assoc(B, V). 0 when a part has no volume.
+// cut(A, B) / assoc(B, V). A part without volume (empty or without edges)
+// adds nothing.
 double NormalizedCutValue(const ViewGraph& graph,
                           const std::vector<int>& vertices,
                           const std::vector<int>& labels);

@@ -145,6 +145,9 @@ TEST(Partition, KWayNormalizedCutByHand) {
   // Volumes 13, 14, 13; cuts 1, 2, 1.
   EXPECT_NEAR(NormalizedCutValue(graph, All(9), {0, 0, 0, 1, 1, 1, 2, 2, 2}),
               1.0 / 13 + 2.0 / 14 + 1.0 / 13, 1e-12);
+  // Label 1 unused (an empty part, as METIS may leave): the other two count.
+  EXPECT_NEAR(NormalizedCutValue(graph, All(9), {0, 0, 0, 2, 2, 2, 2, 2, 2}),
+              1.0 / 13 + 1.0 / 27, 1e-12);
 }
 
 TEST(Partition, DisconnectedPartsAndSingletons) {

@@ -9,14 +9,8 @@
 #include <faiss/Clustering.h>
 #include <faiss/IndexFlat.h>
 
+#include "retrieval/blas.h"
 #include "util/logging.h"
-
-// Fortran BLAS, which faiss links (OpenBLAS on our machines, scripts/deps.txt).
-extern "C" int sgemm_(const char* trans_a, const char* trans_b, const int* m,
-                      const int* n, const int* k, const float* alpha,
-                      const float* a, const int* lda, const float* b,
-                      const int* ldb, const float* beta, float* c,
-                      const int* ldc);
 
 namespace colmap_ext {
 namespace retrieval {
@@ -37,20 +31,11 @@ bool CodebookOptions::Check() const {
   return true;
 }
 
-struct Codebook::SearchIndex {
-  explicit SearchIndex(const FloatMatrix& words)
-      : squared_norms(words.rowwise().squaredNorm()) {}
-  // ||c_k||^2 of every word.
-  Eigen::VectorXf squared_norms;
-};
-
 Codebook::Codebook() = default;
 
-Codebook::Codebook(FloatMatrix words) : words_(std::move(words)) {
-  if (words_.rows() > 0) {
-    index_ = std::make_shared<const SearchIndex>(words_);
-  }
-}
+Codebook::Codebook(FloatMatrix words)
+    : words_(std::move(words)),
+      squared_norms_(words_.rowwise().squaredNorm()) {}
 
 Codebook Codebook::Train(const CodebookOptions& options,
                          const FloatMatrix& descriptors) {
@@ -132,7 +117,7 @@ void Codebook::Write(const std::string& path) const {
 }
 
 std::vector<int> Codebook::Assign(const FloatMatrix& descriptors) const {
-  if (!index_) {
+  if (words_.rows() == 0) {
     throw std::logic_error("Codebook::Assign on an empty codebook");
   }
   if (descriptors.cols() != Dimension()) {
@@ -161,7 +146,7 @@ std::vector<int> Codebook::Assign(const FloatMatrix& descriptors) const {
     sgemm_(&trans_a, &trans_b, &num_words, &rows, &dim, &alpha, words_.data(),
            &dim, descriptors.data() + begin * dim, &dim, &beta, scores.data(),
            &num_words);
-    const float* norms = index_->squared_norms.data();
+    const float* norms = squared_norms_.data();
     for (int i = 0; i < rows; ++i) {
       const float* column = scores.data() + static_cast<Eigen::Index>(i) * num_words;
       int best = 0;

@@ -2,7 +2,6 @@
 // Lloyd k-means on a subset of the survey's own descriptors.
 #pragma once
 
-#include <memory>
 #include <string>
 #include <vector>
 
@@ -50,9 +49,9 @@ class Codebook {
   std::vector<int> Assign(const FloatMatrix& descriptors) const;
 
  private:
-  struct SearchIndex;
   FloatMatrix words_;
-  std::shared_ptr<const SearchIndex> index_;
+  // ||c_k||^2 of every word, for Assign.
+  Eigen::VectorXf squared_norms_;
 };
 
 }  // namespace retrieval

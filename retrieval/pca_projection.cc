@@ -7,24 +7,8 @@
 
 #include <faiss/VectorTransform.h>
 
+#include "retrieval/blas.h"
 #include "util/logging.h"
-
-// BLAS and LAPACK (Fortran interface), which faiss links too.
-extern "C" {
-int ssyrk_(const char* uplo, const char* trans, const int* n, const int* k,
-           const float* alpha, const float* a, const int* lda,
-           const float* beta, float* c, const int* ldc);
-int sgemm_(const char* trans_a, const char* trans_b, const int* m,
-           const int* n, const int* k, const float* alpha, const float* a,
-           const int* lda, const float* b, const int* ldb, const float* beta,
-           float* c, const int* ldc);
-int dsyevr_(const char* jobz, const char* range, const char* uplo,
-            const int* n, double* a, const int* lda, const double* vl,
-            const double* vu, const int* il, const int* iu,
-            const double* abstol, int* m, double* w, double* z,
-            const int* ldz, int* isuppz, double* work, const int* lwork,
-            int* iwork, const int* liwork, int* info);
-}
 
 namespace colmap_ext {
 namespace retrieval {
