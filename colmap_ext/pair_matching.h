@@ -1,16 +1,21 @@
-// Feature matching and geometric verification of a given list of image
-// pairs through COLMAP's own SiftFeatureMatcher, as VocabTreeFeatureMatcher
-// and ImagePairsFeatureMatcher do it (feature/matching.cc).
+// Feature matching and geometric verification of given lists of image pairs
+// through COLMAP's own SiftFeatureMatcher, as VocabTreeFeatureMatcher and
+// ImagePairsFeatureMatcher do it (feature/matching.cc), in one transaction.
 #pragma once
 
 #include <functional>
+#include <memory>
 #include <utility>
 #include <vector>
 
 #include "base/database.h"
+#include "feature/matching.h"
 #include "feature/sift.h"
+#include "retrieval/transitive_pairs.h"
 
 namespace colmap_ext {
+
+using ImageIdPairs = std::vector<std::pair<colmap::image_t, colmap::image_t>>;
 
 struct PairMatchingSummary {
   size_t num_pairs = 0;            // pairs asked for
@@ -19,14 +24,36 @@ struct PairMatchingSummary {
   bool interrupted = false;        // stopped; nothing was written
 };
 
-// Matches every pair not already matched, honouring all SiftMatching.*
-// options, and writes COLMAP's matches and two-view geometries. All writes
-// form one transaction: when `stop` returns true (polled between blocks) the
-// database is closed with the transaction rolled back and the summary says
-// interrupted; the caller must not use `database` afterwards.
-[[nodiscard]] PairMatchingSummary MatchImagePairs(
-    const colmap::SiftMatchingOptions& options,
-    const std::vector<std::pair<colmap::image_t, colmap::image_t>>& pairs,
-    colmap::Database* database, const std::function<bool()>& stop);
+// Every pair of `database` (an open transaction's writes included) with
+// >= min_num_inliers verified inliers.
+std::vector<retrieval::VerifiedPair> ReadVerifiedPairs(
+    const colmap::Database& database, int min_num_inliers);
+
+// Rounds of matching that form one transaction on `database`: Commit() keeps
+// them all; without it (stopped, an exception, or just destroyed) the
+// database is closed with the transaction rolled back, exactly as it was, and
+// must not be used afterwards.
+class PairMatcher {
+ public:
+  // `stop` is polled between blocks of pairs.
+  PairMatcher(const colmap::SiftMatchingOptions& options,
+              colmap::Database* database, std::function<bool()> stop);
+  ~PairMatcher();
+
+  // Matches every pair not matched yet (in this or an earlier run), honouring
+  // all SiftMatching.* options, and writes COLMAP's matches and two-view
+  // geometries. After an interrupted round, only destroy the matcher.
+  [[nodiscard]] PairMatchingSummary Match(const ImageIdPairs& pairs);
+
+  void Commit();
+
+ private:
+  const colmap::SiftMatchingOptions options_;
+  colmap::Database* database_;
+  const std::function<bool()> stop_;
+  std::unique_ptr<colmap::DatabaseTransaction> transaction_;
+  std::unique_ptr<colmap::FeatureMatcherCache> cache_;
+  std::unique_ptr<colmap::SiftFeatureMatcher> matcher_;
+};
 
 }  // namespace colmap_ext

@@ -13,14 +13,13 @@
 #include "colmap_ext/interrupt.h"
 #include "colmap_ext/pair_matching.h"
 #include "colmap_ext/vlad_hnsw_options.h"
+#include "retrieval/transitive_pairs.h"
 #include "util/misc.h"
 #include "util/option_manager.h"
 #include "util/timer.h"
 
 namespace colmap_ext {
 namespace {
-
-using ImageIdPairs = std::vector<std::pair<colmap::image_t, colmap::image_t>>;
 
 bool Stop() { return ScopedInterruptHandler::Interrupted(); }
 
@@ -140,27 +139,67 @@ colmap::SiftMatchingOptions MatchingOptionsForThisBuild(
   return options;
 }
 
+void PrintMatchingSummary(const std::string& stage,
+                          const PairMatchingSummary& summary,
+                          const int min_num_inliers, const double seconds) {
+  std::cout << colmap::StringPrintf(
+                   "%s: %d pairs, %d already matched and skipped, %d "
+                   "verified (>= %d inliers) in %.3fs",
+                   stage.c_str(), static_cast<int>(summary.num_pairs),
+                   static_cast<int>(summary.num_already_matched),
+                   static_cast<int>(summary.num_verified), min_num_inliers,
+                   seconds)
+            << std::endl;
+}
+
+// One round of match-graph expansion; false when interrupted.
+bool MatchTransitivePairs(const VladHnswMatchingOptions& options,
+                          const int min_num_inliers, const int round,
+                          colmap::Database* database, PairMatcher* matcher) {
+  colmap::Timer timer;
+  timer.Start();
+  const auto tried = [database](uint32_t a, uint32_t b) {
+    return database->ExistsInlierMatches(a, b);
+  };
+  const ImageIdPairs pairs = retrieval::TransitivePairs(
+      ReadVerifiedPairs(*database, min_num_inliers),
+      options.transitive_max_pairs_per_image, tried);
+  colmap::PrintHeading1(colmap::StringPrintf(
+      "Match-graph expansion [%d/%d]: %d pairs closing verified triangles",
+      round, options.transitive_iterations, static_cast<int>(pairs.size())));
+  const PairMatchingSummary summary = matcher->Match(pairs);
+  if (summary.interrupted) return false;
+  PrintMatchingSummary(colmap::StringPrintf("Expansion %d", round), summary,
+                       min_num_inliers, timer.ElapsedSeconds());
+  return true;
+}
+
 int MatchPairs(const colmap::SiftMatchingOptions& sift_options,
-               const ImageIdPairs& pairs, colmap::Database* database) {
+               const VladHnswMatchingOptions& options, const ImageIdPairs& pairs,
+               colmap::Database* database) {
   colmap::Timer timer;
   timer.Start();
   colmap::PrintHeading1("Matching and verifying the retrieved pairs");
-  const PairMatchingSummary summary = MatchImagePairs(
-      MatchingOptionsForThisBuild(sift_options), pairs, database, &Stop);
-  if (summary.interrupted) {
+  PairMatcher matcher(MatchingOptionsForThisBuild(sift_options), database,
+                      &Stop);
+  const PairMatchingSummary summary = matcher.Match(pairs);
+  bool interrupted = summary.interrupted;
+  if (!interrupted) {
+    PrintMatchingSummary("Matching", summary, sift_options.min_num_inliers,
+                         timer.ElapsedSeconds());
+  }
+  for (int round = 1; round <= options.transitive_iterations && !interrupted;
+       ++round) {
+    interrupted = !MatchTransitivePairs(options, sift_options.min_num_inliers,
+                                        round, database, &matcher);
+  }
+  if (interrupted) {
     std::cerr << "ERROR: interrupted; nothing was written, the database is "
                  "as it was. Run the command again to match."
               << std::endl;
-    return kExitInterrupted;
+    return kExitInterrupted;  // ~PairMatcher rolls back
   }
-  std::cout << colmap::StringPrintf(
-                   "Matching: %d pairs, %d already matched and skipped, %d "
-                   "verified (>= %d inliers) in %.3fs",
-                   static_cast<int>(summary.num_pairs),
-                   static_cast<int>(summary.num_already_matched),
-                   static_cast<int>(summary.num_verified),
-                   sift_options.min_num_inliers, timer.ElapsedSeconds())
-            << std::endl;
+  matcher.Commit();
   return EXIT_SUCCESS;
 }
 
@@ -189,8 +228,8 @@ int Run(const colmap::OptionManager& manager,
   }
   int status = EXIT_SUCCESS;
   if (!options.retrieval_only) {
-    status = MatchPairs(*manager.sift_matching, ToImageIds(pairs, source),
-                        &database);
+    status = MatchPairs(*manager.sift_matching, options,
+                        ToImageIds(pairs, source), &database);
   }
   timer.PrintMinutes();
   return status;

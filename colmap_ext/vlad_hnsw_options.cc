@@ -3,9 +3,12 @@
 namespace colmap_ext {
 
 using colmap::__CheckOptionImpl;
+using colmap::__CheckOptionOpImpl;
 
 bool VladHnswMatchingOptions::Check() const {
   CHECK_OPTION(!retrieval_only || !match_list_path.empty());
+  CHECK_OPTION_GE(transitive_iterations, 0);
+  CHECK_OPTION_GT(transitive_max_pairs_per_image, 0);
   return retrieval.Check();
 }
 
@@ -96,6 +99,13 @@ void AddVladHnswMatchingOptions(colmap::OptionManager* manager,
   manager->AddDefaultOption("VladHnswMatching.retrieval_only",
                             &options->retrieval_only,
                             "only write match_list_path; do not match");
+  manager->AddDefaultOption("VladHnswMatching.transitive_iterations",
+                            &options->transitive_iterations,
+                            "rounds matching pairs that close verified "
+                            "triangles; 0 off (paper)");
+  manager->AddDefaultOption("VladHnswMatching.transitive_max_pairs_per_image",
+                            &options->transitive_max_pairs_per_image,
+                            "expansion pairs kept per image and round");
 }
 
 }  // namespace colmap_ext

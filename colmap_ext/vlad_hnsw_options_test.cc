@@ -19,6 +19,7 @@ TEST(VladHnswMatchingOptions, DefaultsAreThePapers) {
   EXPECT_EQ(r.selection.num_neighbors, 300);
   EXPECT_EQ(r.selection.mode, "adaptive");
   EXPECT_EQ(r.selection.fixed_num_neighbors, 30);
+  EXPECT_EQ(options.transitive_iterations, 0);  // the paper stops at retrieval
 }
 
 TEST(VladHnswMatchingOptions, RetrievalOnlyNeedsAMatchList) {
@@ -54,6 +55,16 @@ TEST(VladHnswMatchingOptions, CommandLineOutOfRangeFailsCheck) {
   AddVladHnswMatchingOptions(&manager, &options);
   const char* argv[] = {"colmap", "--VladHnswMatching.std_multiplier", "-2"};
   manager.Parse(3, const_cast<char**>(argv));
+  EXPECT_FALSE(options.Check());
+}
+
+TEST(VladHnswMatchingOptions, TransitiveExpansionRanges) {
+  VladHnswMatchingOptions options;
+  options.transitive_iterations = -1;
+  EXPECT_FALSE(options.Check());
+  options.transitive_iterations = 2;
+  EXPECT_TRUE(options.Check());
+  options.transitive_max_pairs_per_image = 0;
   EXPECT_FALSE(options.Check());
 }
 

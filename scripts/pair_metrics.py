@@ -3,6 +3,8 @@
 
   pair_metrics.py truth DB [MIN_INLIERS]   pairs with >= MIN_INLIERS (15)
                                            verified inliers, "name1 name2"
+  pair_metrics.py matched DB               every pair the database has matched
+                                           (a row in its matches table)
   pair_metrics.py retriever LOG [TOP_K]    pairs from vocab_tree_retriever's
                                            output (self matches dropped)
   pair_metrics.py score PAIRS TRUTH        "pairs precision recall"
@@ -28,16 +30,20 @@ def read_pairs(path):
     return pairs
 
 
-def truth(db, min_inliers=15):
+def pairs_of_table(db, table, min_rows):
     con = sqlite3.connect(f"file:{db}?mode=ro", uri=True)
     names = dict(con.execute("SELECT image_id, name FROM images"))
     pairs = set()
-    for pair_id, rows in con.execute("SELECT pair_id, rows FROM two_view_geometries"):
-        if rows >= min_inliers:
+    for pair_id, rows in con.execute(f"SELECT pair_id, rows FROM {table}"):
+        if rows >= min_rows:
             id2 = pair_id % PAIR_ID_FACTOR
             id1 = (pair_id - id2) // PAIR_ID_FACTOR
             pairs.add(canonical(names[id1], names[id2]))
     return pairs
+
+
+def truth(db, min_inliers=15):
+    return pairs_of_table(db, "two_view_geometries", min_inliers)
 
 
 def retriever(log, top_k=None):
@@ -61,6 +67,8 @@ def retriever(log, top_k=None):
 def main(argv):
     if len(argv) >= 2 and argv[0] == "truth":
         pairs = truth(argv[1], int(argv[2]) if len(argv) > 2 else 15)
+    elif len(argv) == 2 and argv[0] == "matched":
+        pairs = pairs_of_table(argv[1], "matches", 0)
     elif len(argv) >= 2 and argv[0] == "retriever":
         pairs = retriever(argv[1], int(argv[2]) if len(argv) > 2 else None)
     elif len(argv) == 3 and argv[0] == "score":

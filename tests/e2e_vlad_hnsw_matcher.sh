@@ -8,6 +8,7 @@ trap 'rm -rf "$work"' EXIT
 make_survey "$work" 4 10 3
 num_images=$(sqlite3 "$work/db.db" "SELECT COUNT(*) FROM images;")
 cp "$work/db.db" "$work/exhaustive.db"
+cp "$work/db.db" "$work/expanded.db"
 
 "$COLMAP" exhaustive_matcher --database_path "$work/exhaustive.db" \
   --SiftMatching.use_gpu 0 >"$work/exhaustive.log" 2>&1
@@ -42,6 +43,17 @@ check "recall >= 0.5 against the footprint-overlap truth ($recall)" \
   python3 -c "import sys; sys.exit(0 if $recall >= 0.5 else 1)"
 check "match list has one 'name1 name2' line per pair" \
   bash -c "awk 'NF != 2 { exit 1 }' '$work/pairs.txt'"
+
+# Match-graph expansion (an option; the paper's method stops at retrieval):
+# two rounds must bring the verified pairs to >= 90 % of exhaustive's.
+"$COLMAP" vlad_hnsw_matcher --database_path "$work/expanded.db" \
+  --VladHnswMatching.transitive_iterations 2 >"$work/expanded.log" 2>&1
+grep -E '^(Matching|Expansion [0-9]):' "$work/expanded.log" || true
+verified_pairs "$work/expanded.db" >"$work/expanded.pairs"
+num_common_expanded=$(LC_ALL=C comm -12 "$work/exhaustive.pairs" "$work/expanded.pairs" | wc -l)
+check "with 2 expansion rounds >= 90 % of exhaustive's verified pairs ($num_common_expanded of $num_exhaustive)" \
+  test $((100 * num_common_expanded)) -ge $((90 * num_exhaustive))
+check "expansion logged both rounds" grep -q "^Expansion 2:" "$work/expanded.log"
 
 # A second run matches nothing again and leaves the database as it was.
 before=$(sha "$work/db.db")

@@ -102,23 +102,37 @@ check "codebook written" grep -q "Codebook: written to" "$work/out.log"
 check "codebook read back" grep -q "Codebook: read 256 words" "$work/out.log"
 check "same codebook, same pairs" cmp -s "$work/a.txt" "$work/b.txt"
 
-# Ctrl-C while matching: exit 130, nothing written.
-before=$(sha "$db")
-"$COLMAP" vlad_hnsw_matcher --database_path "$db" --VladHnswMatching.selection fixed \
-  --VladHnswMatching.fixed_num_neighbors 9 --SiftMatching.num_threads 1 \
-  >"$work/int.log" 2>&1 &
-pid=$!
-for _ in $(seq 600); do
-  grep -q "Matching block" "$work/int.log" && break
-  sleep 0.1
-done
-kill -INT "$pid"
-status=0
-wait "$pid" || status=$?
-check "interrupted run exits 130" test "$status" -eq 130
-check "interrupted run says nothing was written" grep -q "nothing was written" "$work/int.log"
-check "interrupted run leaves the database byte-identical" test "$before" = "$(sha "$db")"
+# interrupt_when PATTERN LOG ARGS...: runs vlad_hnsw_matcher ARGS on the
+# database, sends Ctrl-C once LOG shows PATTERN, and checks exit 130 and a
+# byte-identical database.
+interrupt_when() {
+  local pattern=$1 log=$2; shift 2
+  local before pid status=0
+  before=$(sha "$db")
+  "$COLMAP" vlad_hnsw_matcher --database_path "$db" "$@" >"$log" 2>&1 &
+  pid=$!
+  for _ in $(seq 900); do
+    grep -q -- "$pattern" "$log" && break
+    sleep 0.1
+  done
+  kill -INT "$pid"
+  wait "$pid" || status=$?
+  check "interrupted at '$pattern': exits 130" test "$status" -eq 130
+  check "interrupted at '$pattern': says nothing was written" grep -q "nothing was written" "$log"
+  check "interrupted at '$pattern': database byte-identical" test "$before" = "$(sha "$db")"
+}
+
+# Ctrl-C while matching.
+interrupt_when "Matching block" "$work/int.log" --VladHnswMatching.selection fixed \
+  --VladHnswMatching.fixed_num_neighbors 9 --SiftMatching.num_threads 1
 check "interrupted run leaves no matches" \
   test "$(sqlite3 "$db" 'SELECT COUNT(*) FROM matches;')" -eq 0
+
+# Ctrl-C in a match-graph expansion round: the retrieved pairs matched before
+# it are rolled back too (one transaction).
+interrupt_when "Match-graph expansion \[1/3\]" "$work/int2.log" \
+  --SiftMatching.num_threads 1 --VladHnswMatching.transitive_iterations 3 \
+  --VladHnswMatching.transitive_max_pairs_per_image 20
+check "it had matched the retrieved pairs first" grep -q "^Matching: " "$work/int2.log"
 
 finish
