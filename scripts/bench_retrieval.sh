@@ -9,8 +9,9 @@
 #        build/colmap), TOP_K vocab-tree images per query (default 30),
 #        VOCAB_WORDS vocabulary size (default 65536, COLMAP's default),
 #        TRUTH_DB a copy of DATABASE already exhaustively matched (skips that
-#        step; its time is then not reported), TRANSITIVE rounds of our
-#        match-graph expansion in the extra full run (default 1)
+#        step; its time is then not reported), TRANSITIVE the numbers of
+#        match-graph expansion rounds of extra full runs of ours (default
+#        "1 2"; "" for none)
 set -euo pipefail
 
 root=$(cd "$(dirname "$0")/.." && pwd)
@@ -20,7 +21,7 @@ stock=${COLMAP_STOCK:-/usr/bin/colmap}
 ours=${COLMAP_OURS:-$root/build/colmap}
 top_k=${TOP_K:-30}
 vocab_words=${VOCAB_WORDS:-65536}
-transitive=${TRANSITIVE:-1}
+transitive=${TRANSITIVE-1 2}
 metrics="python3 $root/scripts/pair_metrics.py"
 mkdir -p "$work"
 
@@ -72,11 +73,13 @@ timed ours_fixed "$ours" vlad_hnsw_matcher --database_path "$work/ours.db" \
   --VladHnswMatching.fixed_num_neighbors "$top_k" \
   --VladHnswMatching.match_list_path "$work/ours_fixed.pairs"
 timed ours_matcher "$ours" vlad_hnsw_matcher --database_path "$work/ours.db"
-fresh_copy ours_transitive
-timed ours_transitive "$ours" vlad_hnsw_matcher --database_path "$work/ours_transitive.db" \
-  --VladHnswMatching.transitive_iterations "$transitive"
+for rounds in $transitive; do
+  fresh_copy "ours_t$rounds"
+  timed "ours_t$rounds" "$ours" vlad_hnsw_matcher --database_path "$work/ours_t$rounds.db" \
+    --VladHnswMatching.transitive_iterations "$rounds"
+done
 # What each full run matched (precision / recall of the matched pairs).
-for name in vocab ours ours_transitive; do
+for name in vocab ours $(for r in $transitive; do echo "ours_t$r"; done); do
   $metrics matched "$work/$name.db" >"$work/${name}_matched.pairs"
 done
 
@@ -108,7 +111,9 @@ $metrics retriever "$work/vocab_retriever.log" "$budget" >"$work/vocab_budget.pa
 row "vocab_tree_retriever (top $budget, our budget)" vocab_retriever "$work/vocab_budget.pairs"
 row "vocab_tree_matcher (top $top_k, with matching)" vocab_matcher "$work/vocab_matched.pairs"
 row "vlad_hnsw_matcher (adaptive, with matching)" ours_matcher "$work/ours_matched.pairs"
-row "vlad_hnsw_matcher + $transitive expansion round(s)" ours_transitive "$work/ours_transitive_matched.pairs"
+for rounds in $transitive; do
+  row "vlad_hnsw_matcher + $rounds expansion round(s)" "ours_t$rounds" "$work/ours_t${rounds}_matched.pairs"
+done
 [[ -f "$work/exhaustive.time" ]] && row "exhaustive_matcher (ground truth)" exhaustive ""
 ratio=$(python3 -c "print(f'{$(seconds vocab_retriever) / max($(seconds ours_retrieval), 1e-3):.1f}')")
 echo "Retrieval speed-up over vocab_tree_retriever: ${ratio}x"
