@@ -8,6 +8,8 @@ using colmap::__CheckOptionOpImpl;
 bool VladHnswMatchingOptions::Check() const {
   CHECK_OPTION(!retrieval_only || !match_list_path.empty());
   CHECK_OPTION_GE(transitive_iterations, 0);
+  // Expansion matches; a retrieval-only run cannot expand.
+  CHECK_OPTION(!retrieval_only || transitive_iterations == 0);
   CHECK_OPTION_GT(transitive_max_pairs_per_image, 0);
   return retrieval.Check();
 }

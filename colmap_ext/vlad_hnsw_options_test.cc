@@ -64,6 +64,10 @@ TEST(VladHnswMatchingOptions, TransitiveExpansionRanges) {
   EXPECT_FALSE(options.Check());
   options.transitive_iterations = 2;
   EXPECT_TRUE(options.Check());
+  options.retrieval_only = true;
+  options.match_list_path = "pairs.txt";
+  EXPECT_FALSE(options.Check());  // expansion needs matching
+  options.retrieval_only = false;
   options.transitive_max_pairs_per_image = 0;
   EXPECT_FALSE(options.Check());
 }
