@@ -5,6 +5,7 @@
 
 #include <functional>
 #include <memory>
+#include <type_traits>
 #include <utility>
 #include <vector>
 
@@ -15,7 +16,9 @@
 
 namespace colmap_ext {
 
-using ImageIdPairs = std::vector<std::pair<colmap::image_t, colmap::image_t>>;
+// Image-id pairs as retrieval names them (colmap::image_t is uint32_t).
+using retrieval::ImageIdPairs;
+static_assert(std::is_same_v<colmap::image_t, uint32_t>);
 
 struct PairMatchingSummary {
   size_t num_pairs = 0;            // pairs asked for
