@@ -1,6 +1,7 @@
 colmap_ext_add_library(colmap_ext_commands
-  SOURCES command_util.cc commands.cc database_check.cc database_feature_source.cc
-          interrupt.cc pair_matching.cc parallel_mapper_command.cc
+  SOURCES atomic_file.cc command_util.cc commands.cc database_check.cc
+          database_content_check.cc database_feature_source.cc sqlite_connection.cc
+          interrupt.cc model_output.cc pair_matching.cc parallel_mapper_command.cc
           parallel_mapper_options.cc view_graph_reader.cc vlad_hnsw_matcher.cc
           vlad_hnsw_options.cc
   LINK colmap_ext_retrieval colmap_ext_parallel_sfm SQLite::SQLite3
@@ -20,4 +21,10 @@ set_target_properties(colmap_exe PROPERTIES OUTPUT_NAME colmap
                       RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 
 colmap_ext_add_test(vlad_hnsw_options_test SOURCES vlad_hnsw_options_test.cc
+                    LINK colmap_ext_commands)
+colmap_ext_add_test(atomic_file_test SOURCES atomic_file_test.cc
+                    LINK colmap_ext_commands)
+colmap_ext_add_test(model_output_test SOURCES model_output_test.cc
+                    LINK colmap_ext_commands)
+colmap_ext_add_test(database_check_test SOURCES database_check_test.cc
                     LINK colmap_ext_commands)

@@ -3,6 +3,7 @@
 #include <cstdlib>
 #include <exception>
 #include <iostream>
+#include <mutex>
 
 namespace colmap_ext {
 
@@ -14,6 +15,30 @@ bool ReportOptionCheck(const bool valid, const std::string& section,
               << " -h` lists them)." << std::endl;
   }
   return valid;
+}
+
+namespace {
+
+std::mutex g_exit_note_mutex;
+std::string g_exit_note;
+
+void PrintExitNote() {
+  std::lock_guard<std::mutex> lock(g_exit_note_mutex);
+  if (!g_exit_note.empty()) std::cerr << "ERROR: " << g_exit_note << std::endl;
+}
+
+}  // namespace
+
+ScopedExitNote::ScopedExitNote(std::string note) {
+  static std::once_flag registered;
+  std::call_once(registered, [] { std::atexit(PrintExitNote); });
+  std::lock_guard<std::mutex> lock(g_exit_note_mutex);
+  g_exit_note = std::move(note);
+}
+
+ScopedExitNote::~ScopedExitNote() {
+  std::lock_guard<std::mutex> lock(g_exit_note_mutex);
+  g_exit_note.clear();
 }
 
 int RunReportingErrors(const std::function<int()>& body) {

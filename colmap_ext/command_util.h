@@ -4,6 +4,7 @@
 
 #include <functional>
 #include <string>
+#include <utility>
 
 namespace colmap_ext {
 
@@ -13,6 +14,17 @@ constexpr int kExitInterrupted = 130;
 // False, after printing which option section was invalid, when !valid.
 bool ReportOptionCheck(bool valid, const std::string& section,
                        const std::string& command);
+
+// While alive, an exit of the process through exit() -- COLMAP's SQLite
+// wrapper exits on any SQLite error, e.g. a lock held longer than the busy
+// timeout or a full disk -- prints "ERROR: <note>" after COLMAP's message.
+class ScopedExitNote {
+ public:
+  explicit ScopedExitNote(std::string note);
+  ~ScopedExitNote();
+  ScopedExitNote(const ScopedExitNote&) = delete;
+  ScopedExitNote& operator=(const ScopedExitNote&) = delete;
+};
 
 // Runs `body`; an exception it throws is printed as "ERROR: <what>" and gives
 // EXIT_FAILURE.

@@ -1,11 +1,33 @@
 #include "colmap_ext/database_feature_source.h"
 
 #include <algorithm>
+#include <cmath>
 #include <stdexcept>
 
 #include "feature/utils.h"
 
 namespace colmap_ext {
+namespace {
+
+// The scale ranking sorts by these values; a NaN breaks the sort.
+void CheckFinite(const colmap::FeatureKeypoints& keypoints,
+                 const colmap::Image& image) {
+  for (size_t i = 0; i < keypoints.size(); ++i) {
+    const colmap::FeatureKeypoint& k = keypoints[i];
+    for (const float v : {k.x, k.y, k.a11, k.a12, k.a21, k.a22}) {
+      if (!std::isfinite(v)) {
+        throw std::runtime_error(
+            "image '" + image.Name() + "' (image_id " +
+            std::to_string(image.ImageId()) + "): keypoint " +
+            std::to_string(i) + " is not finite; extract its features again "
+            "(delete its rows from keypoints and descriptors, then run colmap "
+            "feature_extractor) or remove the image");
+      }
+    }
+  }
+}
+
+}  // namespace
 
 DatabaseFeatureSource::DatabaseFeatureSource(const colmap::Database* database)
     : database_(database) {
@@ -40,6 +62,7 @@ retrieval::FloatMatrix DatabaseFeatureSource::ReadTopScaleDescriptors(
   // keypoint blob is a fifth of the bytes read.
   if (descriptors.rows() > max_num_features) {
     colmap::FeatureKeypoints keypoints = database_->ReadKeypoints(image_id);
+    CheckFinite(keypoints, images_[index]);
     colmap::ExtractTopScaleFeatures(&keypoints, &descriptors, max_num_features);
   }
   return descriptors.cast<float>();

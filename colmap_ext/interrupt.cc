@@ -10,7 +10,12 @@ using Handler = void (*)(int);
 Handler g_previous_int = SIG_DFL;
 Handler g_previous_term = SIG_DFL;
 
-void OnSignal(int) { g_interrupted = 1; }
+// The first signal asks for a clean stop; a second one ends the process at
+// once (what is committed stays committed).
+void OnSignal(const int signal) {
+  g_interrupted = 1;
+  std::signal(signal, SIG_DFL);
+}
 
 }  // namespace
 

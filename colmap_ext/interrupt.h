@@ -1,5 +1,7 @@
 // Ctrl-C (SIGINT) and SIGTERM turn into a flag that long stages poll, so a
-// command can stop cleanly and leave the database as it was.
+// command can stop cleanly at the next safe point (after the current block of
+// matches, before any output is written). A second Ctrl-C ends the process
+// at once, as the default handler would.
 #pragma once
 
 namespace colmap_ext {

@@ -10,22 +10,8 @@
 namespace colmap_ext {
 namespace {
 
-// Pairs per block: the granularity of progress output and of interruption.
-constexpr size_t kBlockSize = 200;
 // Images whose features the matcher cache holds.
 constexpr size_t kCacheSize = 400;
-
-ImageIdPairs PairsToMatch(const ImageIdPairs& pairs,
-                          const colmap::Database& database) {
-  ImageIdPairs todo;
-  for (const auto& pair : pairs) {
-    if (!database.ExistsMatches(pair.first, pair.second) ||
-        !database.ExistsInlierMatches(pair.first, pair.second)) {
-      todo.push_back(pair);
-    }
-  }
-  return todo;
-}
 
 size_t CountVerified(const ImageIdPairs& pairs, const colmap::Database& database,
                      const int min_num_inliers) {
@@ -39,6 +25,19 @@ size_t CountVerified(const ImageIdPairs& pairs, const colmap::Database& database
         colmap::Database::ImagePairToPairId(pair.first, pair.second));
   }
   return count;
+}
+
+ImageIdPairs DistinctPairs(const ImageIdPairs& pairs) {
+  std::unordered_set<colmap::image_pair_t> seen;
+  ImageIdPairs distinct;
+  for (const auto& pair : pairs) {
+    if (pair.first == pair.second) continue;
+    if (seen.insert(colmap::Database::ImagePairToPairId(pair.first, pair.second))
+            .second) {
+      distinct.push_back(pair);
+    }
+  }
+  return distinct;
 }
 
 }  // namespace
@@ -57,12 +56,26 @@ std::vector<retrieval::VerifiedPair> ReadVerifiedPairs(
   return verified;
 }
 
+ImageIdPairs PairsToMatch(const ImageIdPairs& pairs,
+                          const colmap::Database& database) {
+  ImageIdPairs todo;
+  for (const auto& pair : DistinctPairs(pairs)) {
+    if (!database.ExistsMatches(pair.first, pair.second) ||
+        !database.ExistsInlierMatches(pair.first, pair.second)) {
+      todo.push_back(pair);
+    }
+  }
+  return todo;
+}
+
 PairMatcher::PairMatcher(const colmap::SiftMatchingOptions& options,
-                         colmap::Database* database, std::function<bool()> stop)
-    : options_(options), database_(database), stop_(std::move(stop)) {
-  // One transaction for every round: committed by Commit(), rolled back by
-  // closing the connection otherwise (SQLite's documented behaviour).
-  transaction_ = std::make_unique<colmap::DatabaseTransaction>(database_);
+                         const int block_size, colmap::Database* database,
+                         std::function<bool()> stop)
+    : options_(options),
+      block_size_(static_cast<size_t>(block_size)),
+      database_(database),
+      stop_(std::move(stop)) {
+  CHECK_GT(block_size, 0);
   cache_ = std::make_unique<colmap::FeatureMatcherCache>(kCacheSize, database_);
   matcher_ = std::make_unique<colmap::SiftFeatureMatcher>(options_, database_,
                                                           cache_.get());
@@ -75,50 +88,39 @@ PairMatcher::PairMatcher(const colmap::SiftMatchingOptions& options,
 PairMatcher::~PairMatcher() {
   matcher_.reset();
   cache_.reset();
-  if (transaction_) {
-    database_->Close();
-    // Its destructor would commit on a closed database; the lock it holds
-    // belongs to the connection that was just closed.
-    transaction_.release();
-  }
 }
 
 PairMatchingSummary PairMatcher::Match(const ImageIdPairs& pairs) {
-  CHECK(transaction_) << "PairMatcher::Match after Commit";
   PairMatchingSummary summary;
-  summary.num_pairs = pairs.size();
-  const ImageIdPairs todo = PairsToMatch(pairs, *database_);
-  summary.num_already_matched = pairs.size() - todo.size();
-  const size_t num_blocks = (todo.size() + kBlockSize - 1) / kBlockSize;
+  const ImageIdPairs distinct = DistinctPairs(pairs);
+  summary.num_pairs = distinct.size();
+  const ImageIdPairs todo = PairsToMatch(distinct, *database_);
+  summary.num_already_matched = distinct.size() - todo.size();
+  const size_t num_blocks = (todo.size() + block_size_ - 1) / block_size_;
   for (size_t b = 0; b < num_blocks; ++b) {
     if (stop_ && stop_()) {
       summary.interrupted = true;
-      return summary;
+      break;
     }
     colmap::Timer timer;
     timer.Start();
-    std::cout << colmap::StringPrintf("Matching block [%d/%d]", b + 1,
+    std::cout << colmap::StringPrintf("Matching block [%zu/%zu]", b + 1,
                                       num_blocks)
               << std::flush;
-    const auto first = todo.begin() + b * kBlockSize;
-    const auto last = todo.begin() + std::min(todo.size(), (b + 1) * kBlockSize);
-    matcher_->Match(ImageIdPairs(first, last));
+    const auto first = todo.begin() + b * block_size_;
+    const auto last = todo.begin() + std::min(todo.size(), (b + 1) * block_size_);
+    {
+      // As COLMAP's matchers: one transaction per block.
+      colmap::DatabaseTransaction transaction(database_);
+      matcher_->Match(ImageIdPairs(first, last));
+    }
+    summary.num_matched += last - first;
     std::cout << colmap::StringPrintf(" in %.3fs", timer.ElapsedSeconds())
               << std::endl;
   }
-  if (stop_ && stop_()) {
-    summary.interrupted = true;
-    return summary;
-  }
   summary.num_verified =
-      CountVerified(pairs, *database_, options_.min_num_inliers);
+      CountVerified(distinct, *database_, options_.min_num_inliers);
   return summary;
-}
-
-void PairMatcher::Commit() {
-  matcher_.reset();
-  cache_.reset();
-  transaction_.reset();
 }
 
 }  // namespace colmap_ext

@@ -1,6 +1,9 @@
 // Feature matching and geometric verification of given lists of image pairs
 // through COLMAP's own SiftFeatureMatcher, as VocabTreeFeatureMatcher and
-// ImagePairsFeatureMatcher do it (feature/matching.cc), in one transaction.
+// ImagePairsFeatureMatcher do it (feature/matching.cc): block by block, each
+// block's matches and two-view geometries committed in one transaction, so an
+// interrupted or killed run keeps every finished block and a rerun matches
+// only the pairs that are still missing.
 #pragma once
 
 #include <functional>
@@ -21,40 +24,41 @@ using retrieval::ImageIdPairs;
 static_assert(std::is_same_v<colmap::image_t, uint32_t>);
 
 struct PairMatchingSummary {
-  size_t num_pairs = 0;            // pairs asked for
+  size_t num_pairs = 0;            // distinct pairs asked for
   size_t num_already_matched = 0;  // skipped: matches and geometry existed
+  size_t num_matched = 0;          // matched and committed by this call
   size_t num_verified = 0;         // of all asked, >= min_num_inliers inliers
-  bool interrupted = false;        // stopped; nothing was written
+  bool interrupted = false;        // stopped between blocks; rest not matched
 };
 
-// Every pair of `database` (an open transaction's writes included) with
-// >= min_num_inliers verified inliers.
+// Every pair of `database` with >= min_num_inliers verified inliers.
 std::vector<retrieval::VerifiedPair> ReadVerifiedPairs(
     const colmap::Database& database, int min_num_inliers);
 
-// Rounds of matching that form one transaction on `database`: Commit() keeps
-// them all; without it (stopped, an exception, or just destroyed) the
-// database is closed with the transaction rolled back, exactly as it was, and
-// must not be used afterwards.
+// The pairs of `pairs` (self-pairs and repeats dropped, either order counting
+// once) that lack COLMAP's matches or two-view geometry in `database`.
+ImageIdPairs PairsToMatch(const ImageIdPairs& pairs,
+                          const colmap::Database& database);
+
 class PairMatcher {
  public:
-  // `stop` is polled between blocks of pairs.
-  PairMatcher(const colmap::SiftMatchingOptions& options,
+  // `block_size` pairs are matched and committed at a time; `stop` is polled
+  // between blocks.
+  PairMatcher(const colmap::SiftMatchingOptions& options, int block_size,
               colmap::Database* database, std::function<bool()> stop);
   ~PairMatcher();
 
   // Matches every pair not matched yet (in this or an earlier run), honouring
-  // all SiftMatching.* options, and writes COLMAP's matches and two-view
-  // geometries. After an interrupted round, only destroy the matcher.
+  // all SiftMatching.* options, and commits COLMAP's matches and two-view
+  // geometries one block at a time. When `stop` fires it returns after the
+  // current block with `interrupted` set.
   [[nodiscard]] PairMatchingSummary Match(const ImageIdPairs& pairs);
-
-  void Commit();
 
  private:
   const colmap::SiftMatchingOptions options_;
+  const size_t block_size_;
   colmap::Database* database_;
   const std::function<bool()> stop_;
-  std::unique_ptr<colmap::DatabaseTransaction> transaction_;
   std::unique_ptr<colmap::FeatureMatcherCache> cache_;
   std::unique_ptr<colmap::SiftFeatureMatcher> matcher_;
 };

@@ -2,13 +2,13 @@
 
 #include <filesystem>
 #include <iostream>
-#include <regex>
 #include <stdexcept>
 
 #include "base/database.h"
 #include "colmap_ext/command_util.h"
 #include "colmap_ext/database_check.h"
 #include "colmap_ext/interrupt.h"
+#include "colmap_ext/model_output.h"
 #include "colmap_ext/parallel_mapper_options.h"
 #include "colmap_ext/view_graph_reader.h"
 #include "util/misc.h"
@@ -21,17 +21,13 @@ namespace fs = std::filesystem;
 
 bool Stop() { return ScopedInterruptHandler::Interrupted(); }
 
-bool IsModelFolder(const fs::path& dir) {
-  return fs::is_directory(dir) &&
-         std::regex_match(dir.filename().string(), std::regex("[0-9]+")) &&
-         (fs::exists(dir / "cameras.bin") || fs::exists(dir / "cameras.txt"));
-}
-
-// Refuses a non-empty output folder unless told to overwrite.
+// Refuses a non-empty output folder unless told to overwrite; the staging
+// folder that a killed run leaves behind does not count and is removed.
 void PrepareOutput(const std::string& output_path, const bool overwrite) {
   if (fs::exists(output_path) && !fs::is_directory(output_path)) {
     throw std::runtime_error("output_path " + output_path + " is not a folder");
   }
+  fs::remove_all(StagingFolder(output_path));
   if (fs::exists(output_path) && !fs::is_empty(output_path) && !overwrite) {
     throw std::runtime_error("output_path " + output_path +
                              " is not empty; choose an empty folder or pass "
@@ -54,20 +50,6 @@ void CheckClusterSizeIsWorkable(const ParallelMapperCommandOptions& options,
         "Mapper.min_model_size (" + std::to_string(mapper.min_model_size) +
         "), so no cluster could give a model; raise "
         "--ParallelMapping.max_cluster_size");
-  }
-}
-
-void ReplaceModels(const std::string& output_path,
-                   const std::vector<colmap::Reconstruction>& models,
-                   const colmap::OptionManager& manager) {
-  for (const auto& entry : fs::directory_iterator(output_path)) {
-    if (IsModelFolder(entry.path())) fs::remove_all(entry.path());
-  }
-  for (size_t i = 0; i < models.size(); ++i) {
-    const fs::path dir = fs::path(output_path) / std::to_string(i);
-    fs::create_directories(dir);
-    models[i].Write(dir.string());
-    manager.Write((dir / "project.ini").string());
   }
 }
 
@@ -103,7 +85,15 @@ int Run(const colmap::OptionManager& manager,
   colmap::Timer timer;
   timer.Start();
   ScopedInterruptHandler interrupt_handler;
-  CheckColmapDatabase(*manager.database_path);
+  DatabaseCheckOptions check;
+  check.lock_timeout = options.lock_timeout;
+  check.check_keypoint_values = true;
+  check.check_match_indices = true;
+  CheckColmapDatabase(*manager.database_path, check);
+  const ScopedExitNote note(
+      "parallel_mapper stopped on the SQLite error above; nothing was written "
+      "to " + options.output_path + ". 'database is locked': another program "
+      "held the database longer than --ParallelMapping.lock_timeout.");
   if (!fs::is_directory(*manager.image_path)) {
     throw std::runtime_error("image_path " + *manager.image_path +
                              " is not a folder; pass the images' folder");
@@ -136,7 +126,10 @@ int Run(const colmap::OptionManager& manager,
         "no cluster could be reconstructed; check the matches (colmap "
         "mapper on the same database shows why) or raise max_cluster_size");
   }
-  ReplaceModels(options.output_path, models, manager);
+  WriteModelsAtomically(options.output_path, models,
+                        [&manager](const std::string& folder) {
+                          manager.Write(folder + "/project.ini");
+                        });
   PrintReport(mapper.Report(), models);
   std::cout << "Models written to " << options.output_path << std::endl;
   timer.PrintMinutes();

@@ -3,9 +3,11 @@
 namespace colmap_ext {
 
 using colmap::__CheckOptionImpl;
+using colmap::__CheckOptionOpImpl;
 
 bool ParallelMapperCommandOptions::Check() const {
   CHECK_OPTION(!output_path.empty());
+  CHECK_OPTION_GE(lock_timeout, 0);
   return mapper.Check();
 }
 
@@ -80,6 +82,9 @@ void AddParallelMapperOptions(colmap::OptionManager* manager,
                              "folder for the models 0/, 1/, ...");
   manager->AddDefaultOption("overwrite", &options->overwrite,
                             "write into a non-empty output_path");
+  manager->AddDefaultOption("ParallelMapping.lock_timeout",
+                            &options->lock_timeout,
+                            "seconds to wait for another process's lock");
   AddGraphAndPartitionOptions(manager, &options->mapper);
   AddMappingAndMergeOptions(manager, &options->mapper);
   AddRefinementOptions(manager, &options->mapper);

@@ -16,6 +16,8 @@ struct ParallelMapperCommandOptions {
   std::string output_path;
   // Write into a non-empty output_path (its model folders are replaced).
   bool overwrite = false;
+  // Seconds to wait for a database lock that another process holds, >= 0.
+  double lock_timeout = 60;
 
   [[nodiscard]] bool Check() const;
 };

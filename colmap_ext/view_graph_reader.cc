@@ -54,6 +54,8 @@ DatabaseViewGraph ReadViewGraph(const colmap::Database& database,
     if (inliers.size() < static_cast<size_t>(options.min_num_inliers)) continue;
     colmap::image_t id1, id2;
     colmap::Database::PairIdToImagePair(pair_ids[i], &id1, &id2);
+    // Pairs of images no longer in the database: COLMAP ignores them too.
+    if (vertex_of.count(id1) == 0 || vertex_of.count(id2) == 0) continue;
     const auto& k1 = keypoints.Get(id1);
     const auto& k2 = keypoints.Get(id2);
     Points p1, p2;

@@ -1,12 +1,12 @@
 #include "colmap_ext/vlad_hnsw_matcher.h"
 
-#include <cstdio>
 #include <filesystem>
-#include <fstream>
 #include <iostream>
 #include <stdexcept>
+#include <unordered_set>
 
 #include "base/database.h"
+#include "colmap_ext/atomic_file.h"
 #include "colmap_ext/command_util.h"
 #include "colmap_ext/database_check.h"
 #include "colmap_ext/database_feature_source.h"
@@ -71,12 +71,8 @@ bool LoadCodebook(const std::string& path, retrieval::PairRetriever* retriever) 
   return true;
 }
 
-// Written to a temporary file first so that an existing file is never left
-// half-written.
 void SaveCodebook(const std::string& path, const retrieval::Codebook& codebook) {
-  const std::string tmp = path + ".tmp";
-  codebook.Write(tmp);
-  std::filesystem::rename(tmp, path);
+  WriteFileAtomically(path, [&](std::ostream& file) { codebook.Write(&file); });
   std::cout << "Codebook: written to " << path << std::endl;
 }
 
@@ -94,16 +90,12 @@ ImageIdPairs ToImageIds(const retrieval::ImageIndexPairs& pairs,
 void WriteMatchList(const std::string& path,
                     const retrieval::ImageIndexPairs& pairs,
                     const DatabaseFeatureSource& source) {
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream file(tmp, std::ios::trunc);
+  WriteFileAtomically(path, [&](std::ostream& file) {
     for (const auto& p : pairs) {
       file << source.Image(p.first).Name() << " "
            << source.Image(p.second).Name() << "\n";
     }
-    if (!file) throw std::runtime_error("cannot write match list " + path);
-  }
-  std::filesystem::rename(tmp, path);
+  });
   std::cout << "Match list: " << pairs.size() << " pairs written to " << path
             << std::endl;
 }
@@ -143,64 +135,117 @@ void PrintMatchingSummary(const std::string& stage,
                           const PairMatchingSummary& summary,
                           const int min_num_inliers, const double seconds) {
   std::cout << colmap::StringPrintf(
-                   "%s: %d pairs, %d already matched and skipped, %d "
-                   "verified (>= %d inliers) in %.3fs",
-                   stage.c_str(), static_cast<int>(summary.num_pairs),
-                   static_cast<int>(summary.num_already_matched),
-                   static_cast<int>(summary.num_verified), min_num_inliers,
-                   seconds)
+                   "%s: %zu pairs, %zu already matched and skipped, %zu "
+                   "matched now, %zu verified (>= %d inliers) in %.3fs",
+                   stage.c_str(), summary.num_pairs,
+                   summary.num_already_matched, summary.num_matched,
+                   summary.num_verified, min_num_inliers, seconds)
             << std::endl;
 }
 
-// One round of match-graph expansion; false when interrupted.
-bool MatchTransitivePairs(const VladHnswMatchingOptions& options,
-                          const int min_num_inliers, const int round,
-                          colmap::Database* database, PairMatcher* matcher) {
+// The pairs this run chose: the retrieved ones, then each expansion round's.
+// Expansion sees only these pairs and their verifications, so that a rerun
+// after an interruption proposes the same rounds again (and finds them
+// partly matched) instead of expanding from pairs matched in a later round.
+class ChosenPairs {
+ public:
+  void Add(const ImageIdPairs& pairs) {
+    for (const auto& p : pairs) ids_.insert(Id(p.first, p.second));
+  }
+  bool Contains(const uint32_t a, const uint32_t b) const {
+    return ids_.count(Id(a, b)) > 0;
+  }
+  std::vector<retrieval::VerifiedPair> Verified(
+      const colmap::Database& database, const int min_num_inliers) const {
+    std::vector<retrieval::VerifiedPair> verified;
+    for (const auto& p : ReadVerifiedPairs(database, min_num_inliers)) {
+      if (Contains(p.image_id1, p.image_id2)) verified.push_back(p);
+    }
+    return verified;
+  }
+
+ private:
+  static colmap::image_pair_t Id(const uint32_t a, const uint32_t b) {
+    return colmap::Database::ImagePairToPairId(a, b);
+  }
+  std::unordered_set<colmap::image_pair_t> ids_;
+};
+
+// One stage of matching (the retrieved pairs, or an expansion round); false
+// when interrupted.
+bool MatchStage(const std::string& stage, const ImageIdPairs& pairs,
+                const int min_num_inliers, PairMatcher* matcher,
+                size_t* num_matched) {
   colmap::Timer timer;
   timer.Start();
-  const auto tried = [database](uint32_t a, uint32_t b) {
-    return database->ExistsInlierMatches(a, b);
-  };
-  const ImageIdPairs pairs = retrieval::TransitivePairs(
-      ReadVerifiedPairs(*database, min_num_inliers),
-      options.transitive_max_pairs_per_image, tried);
-  colmap::PrintHeading1(colmap::StringPrintf(
-      "Match-graph expansion [%d/%d]: %d pairs closing verified triangles",
-      round, options.transitive_iterations, static_cast<int>(pairs.size())));
   const PairMatchingSummary summary = matcher->Match(pairs);
-  if (summary.interrupted) return false;
-  PrintMatchingSummary(colmap::StringPrintf("Expansion %d", round), summary,
-                       min_num_inliers, timer.ElapsedSeconds());
-  return true;
+  *num_matched += summary.num_matched;
+  PrintMatchingSummary(stage, summary, min_num_inliers, timer.ElapsedSeconds());
+  return !summary.interrupted;
+}
+
+ImageIdPairs ExpansionPairs(const VladHnswMatchingOptions& options,
+                            const int min_num_inliers, const int round,
+                            const colmap::Database& database,
+                            const ChosenPairs& chosen) {
+  const ImageIdPairs pairs = retrieval::TransitivePairs(
+      chosen.Verified(database, min_num_inliers),
+      options.transitive_max_pairs_per_image,
+      [&chosen](uint32_t a, uint32_t b) { return chosen.Contains(a, b); });
+  colmap::PrintHeading1(colmap::StringPrintf(
+      "Match-graph expansion [%d/%d]: %zu pairs closing verified triangles",
+      round, options.transitive_iterations, pairs.size()));
+  return pairs;
+}
+
+int ReportInterrupted(const size_t num_matched) {
+  std::cerr << "ERROR: interrupted; the " << num_matched
+            << " pairs matched in this run are committed to the database. Run "
+               "the same command again to continue: it matches only the pairs "
+               "that are still missing."
+            << std::endl;
+  return kExitInterrupted;
 }
 
 int MatchPairs(const colmap::SiftMatchingOptions& sift_options,
                const VladHnswMatchingOptions& options, const ImageIdPairs& pairs,
                colmap::Database* database) {
-  colmap::Timer timer;
-  timer.Start();
+  const ScopedExitNote note(
+      "matching stopped on the SQLite error above; every block committed "
+      "before it is kept. 'database is locked': another program held the "
+      "database longer than --VladHnswMatching.lock_timeout; 'disk is full': "
+      "free space beside the database. Then run the same command again: it "
+      "matches only the missing pairs.");
   colmap::PrintHeading1("Matching and verifying the retrieved pairs");
-  PairMatcher matcher(MatchingOptionsForThisBuild(sift_options), database,
-                      &Stop);
-  const PairMatchingSummary summary = matcher.Match(pairs);
-  bool interrupted = summary.interrupted;
-  if (!interrupted) {
-    PrintMatchingSummary("Matching", summary, sift_options.min_num_inliers,
-                         timer.ElapsedSeconds());
+  const int min_num_inliers = sift_options.min_num_inliers;
+  PairMatcher matcher(MatchingOptionsForThisBuild(sift_options),
+                      options.block_size, database, &Stop);
+  size_t num_matched = 0;
+  ChosenPairs chosen;
+  chosen.Add(pairs);
+  if (!MatchStage("Matching", pairs, min_num_inliers, &matcher, &num_matched)) {
+    return ReportInterrupted(num_matched);
   }
-  for (int round = 1; round <= options.transitive_iterations && !interrupted;
-       ++round) {
-    interrupted = !MatchTransitivePairs(options, sift_options.min_num_inliers,
-                                        round, database, &matcher);
+  for (int round = 1; round <= options.transitive_iterations; ++round) {
+    const ImageIdPairs expansion =
+        ExpansionPairs(options, min_num_inliers, round, *database, chosen);
+    chosen.Add(expansion);
+    if (!MatchStage(colmap::StringPrintf("Expansion %d", round), expansion,
+                    min_num_inliers, &matcher, &num_matched)) {
+      return ReportInterrupted(num_matched);
+    }
   }
-  if (interrupted) {
-    std::cerr << "ERROR: interrupted; nothing was written, the database is "
-                 "as it was. Run the command again to match."
-              << std::endl;
-    return kExitInterrupted;  // ~PairMatcher rolls back
-  }
-  matcher.Commit();
   return EXIT_SUCCESS;
+}
+
+DatabaseCheckOptions CheckOptions(const VladHnswMatchingOptions& options) {
+  DatabaseCheckOptions check;
+  check.access = options.retrieval_only ? DatabaseAccess::kRead
+                                        : DatabaseAccess::kWrite;
+  check.lock_timeout = options.lock_timeout;
+  // Matching reads every keypoint; retrieval validates the few it reads.
+  check.check_keypoint_values = !options.retrieval_only;
+  return check;
 }
 
 int Run(const colmap::OptionManager& manager,
@@ -208,7 +253,7 @@ int Run(const colmap::OptionManager& manager,
   colmap::Timer timer;
   timer.Start();
   ScopedInterruptHandler interrupt_handler;
-  CheckColmapDatabase(*manager.database_path);
+  CheckColmapDatabase(*manager.database_path, CheckOptions(options));
   colmap::Database database(*manager.database_path);
   DatabaseFeatureSource source(&database);
   WarnAboutSkippedImages(source);

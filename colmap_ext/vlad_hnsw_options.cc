@@ -11,6 +11,8 @@ bool VladHnswMatchingOptions::Check() const {
   // Expansion matches; a retrieval-only run cannot expand.
   CHECK_OPTION(!retrieval_only || transitive_iterations == 0);
   CHECK_OPTION_GT(transitive_max_pairs_per_image, 0);
+  CHECK_OPTION_GT(block_size, 0);
+  CHECK_OPTION_GE(lock_timeout, 0);
   return retrieval.Check();
 }
 
@@ -108,6 +110,12 @@ void AddVladHnswMatchingOptions(colmap::OptionManager* manager,
   manager->AddDefaultOption("VladHnswMatching.transitive_max_pairs_per_image",
                             &options->transitive_max_pairs_per_image,
                             "expansion pairs kept per image and round");
+  manager->AddDefaultOption("VladHnswMatching.block_size",
+                            &options->block_size,
+                            "pairs matched and committed at a time");
+  manager->AddDefaultOption("VladHnswMatching.lock_timeout",
+                            &options->lock_timeout,
+                            "seconds to wait for another process's lock");
 }
 
 }  // namespace colmap_ext

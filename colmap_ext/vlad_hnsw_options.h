@@ -27,6 +27,11 @@ struct VladHnswMatchingOptions {
   int transitive_iterations = 0;
   // Expansion candidates kept per image and round, best supported first, > 0.
   int transitive_max_pairs_per_image = 8;
+  // Pairs matched and committed to the database at a time, > 0: what an
+  // interruption can lose at most, and how long Ctrl-C may take to stop.
+  int block_size = 100;
+  // Seconds to wait for a database lock that another process holds, >= 0.
+  double lock_timeout = 60;
 
   [[nodiscard]] bool Check() const;
 };

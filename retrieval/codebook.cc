@@ -100,20 +100,16 @@ Codebook Codebook::Read(const std::string& path) {
   return Codebook(std::move(words));
 }
 
-void Codebook::Write(const std::string& path) const {
-  std::ofstream file(path, std::ios::binary | std::ios::trunc);
+void Codebook::Write(std::ostream* stream) const {
   const uint32_t version = kVersion;
   const int32_t num_words = NumWords();
   const int32_t dim = Dimension();
-  file.write(kMagic, sizeof(kMagic));
-  file.write(reinterpret_cast<const char*>(&version), sizeof(version));
-  file.write(reinterpret_cast<const char*>(&num_words), sizeof(num_words));
-  file.write(reinterpret_cast<const char*>(&dim), sizeof(dim));
-  file.write(reinterpret_cast<const char*>(words_.data()),
-             sizeof(float) * words_.size());
-  if (!file) {
-    throw std::runtime_error("cannot write codebook file " + path);
-  }
+  stream->write(kMagic, sizeof(kMagic));
+  stream->write(reinterpret_cast<const char*>(&version), sizeof(version));
+  stream->write(reinterpret_cast<const char*>(&num_words), sizeof(num_words));
+  stream->write(reinterpret_cast<const char*>(&dim), sizeof(dim));
+  stream->write(reinterpret_cast<const char*>(words_.data()),
+                sizeof(float) * words_.size());
 }
 
 std::vector<int> Codebook::Assign(const FloatMatrix& descriptors) const {

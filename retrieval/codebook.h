@@ -2,6 +2,7 @@
 // Lloyd k-means on a subset of the survey's own descriptors.
 #pragma once
 
+#include <ostream>
 #include <string>
 #include <vector>
 
@@ -38,7 +39,9 @@ class Codebook {
   // Read throws std::runtime_error naming the problem for a missing, foreign,
   // truncated or newer-version file.
   static Codebook Read(const std::string& path);
-  void Write(const std::string& path) const;
+  // Writes the file format to `stream`; the caller checks the stream (and
+  // writes to a temporary file first: colmap_ext/atomic_file.h).
+  void Write(std::ostream* stream) const;
 
   int NumWords() const { return static_cast<int>(words_.rows()); }
   int Dimension() const { return static_cast<int>(words_.cols()); }

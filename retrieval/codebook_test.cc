@@ -30,6 +30,12 @@ std::string TempPath(const std::string& name) {
   return testing::TempDir() + "/" + name;
 }
 
+void WriteCodebook(const Codebook& codebook, const std::string& path) {
+  std::ofstream file(path, std::ios::binary | std::ios::trunc);
+  codebook.Write(&file);
+  ASSERT_TRUE(file.good());
+}
+
 TEST(Codebook, TrainIsReproducibleWithSeed) {
   const FloatMatrix points = ClusteredPoints(8, 50, 16, 3);
   CodebookOptions options;
@@ -82,7 +88,7 @@ TEST(Codebook, WriteReadRoundTrip) {
   options.num_words = 4;
   const Codebook codebook = Codebook::Train(options, points);
   const std::string path = TempPath("codebook_roundtrip.bin");
-  codebook.Write(path);
+  WriteCodebook(codebook, path);
   const Codebook read = Codebook::Read(path);
   EXPECT_EQ(read.Words(), codebook.Words());
   EXPECT_EQ(read.Assign(points), codebook.Assign(points));
@@ -98,7 +104,7 @@ TEST(Codebook, ReadRejectsForeignAndTruncatedFiles) {
 
   FloatMatrix words = FloatMatrix::Ones(4, 8);
   const std::string truncated = TempPath("codebook_truncated.bin");
-  Codebook(words).Write(truncated);
+  WriteCodebook(Codebook(words), truncated);
   std::ifstream in(truncated, std::ios::binary);
   std::string bytes((std::istreambuf_iterator<char>(in)),
                     std::istreambuf_iterator<char>());

@@ -1,5 +1,7 @@
 #include "retrieval/global_index.h"
 
+#include <omp.h>
+
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
@@ -34,7 +36,13 @@ class FaissGlobalIndex : public GlobalIndex {
     num_vectors_ = static_cast<int>(vectors.rows());
     dim_ = static_cast<int>(vectors.cols());
     index_ = MakeIndex(dim_);
+    // faiss inserts HNSW nodes in parallel, and the graph it builds then
+    // depends on thread timing; one thread makes retrieval reproducible, so
+    // that a rerun after an interruption retrieves (and skips) the same pairs.
+    const int num_threads = omp_get_max_threads();
+    omp_set_num_threads(1);
     index_->add(vectors.rows(), vectors.data());
+    omp_set_num_threads(num_threads);
   }
 
   std::vector<std::vector<Neighbor>> SearchAll(

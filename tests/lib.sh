@@ -56,3 +56,31 @@ verified_pairs() {
 
 sha() { sha256sum "$1" | cut -d' ' -f1; }
 
+
+# db_consistent DB: PRAGMA integrity_check is ok, every pair with matches has
+# a two-view geometry and the other way round, and no pair is stored twice.
+db_consistent() {
+  local db=$1
+  [[ "$(sqlite3 "$db" 'PRAGMA integrity_check;')" == ok ]] || return 1
+  [[ "$(sqlite3 "$db" 'SELECT COUNT(*) FROM matches m LEFT JOIN two_view_geometries t
+        USING(pair_id) WHERE t.pair_id IS NULL;')" == 0 ]] || return 1
+  [[ "$(sqlite3 "$db" 'SELECT COUNT(*) FROM two_view_geometries t LEFT JOIN matches m
+        USING(pair_id) WHERE m.pair_id IS NULL;')" == 0 ]] || return 1
+  [[ "$(sqlite3 "$db" 'SELECT COUNT(*) - COUNT(DISTINCT pair_id) FROM matches;')" == 0 ]]
+}
+
+# matched_pairs DB: the pair ids that have matches, sorted.
+matched_pairs() {
+  sqlite3 "$1" "SELECT pair_id FROM matches;" | LC_ALL=C sort
+}
+
+# wait_for_line PATTERN LOG [TENTHS]: waits (up to TENTHS / 10 s, default
+# 90 s) until LOG contains PATTERN; false if it never does.
+wait_for_line() {
+  local pattern=$1 log=$2 tenths=${3:-900}
+  for _ in $(seq "$tenths"); do
+    grep -q -- "$pattern" "$log" 2>/dev/null && return 0
+    sleep 0.1
+  done
+  return 1
+}

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Bad input to vlad_hnsw_matcher: a clear message, a non-zero exit and the
-# database byte-identical; plus the codebook and retrieval-only paths.
+# database byte-identical; the codebook and retrieval-only paths; Ctrl-C.
 source "$(dirname "$0")/lib.sh"
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
@@ -102,37 +102,42 @@ check "codebook written" grep -q "Codebook: written to" "$work/out.log"
 check "codebook read back" grep -q "Codebook: read 256 words" "$work/out.log"
 check "same codebook, same pairs" cmp -s "$work/a.txt" "$work/b.txt"
 
-# interrupt_when PATTERN LOG ARGS...: runs vlad_hnsw_matcher ARGS on the
-# database, sends Ctrl-C once LOG shows PATTERN, and checks exit 130 and a
-# byte-identical database.
+# interrupt_when PATTERN DB LOG ARGS...: runs vlad_hnsw_matcher ARGS on DB
+# and sends Ctrl-C once LOG shows PATTERN; checks exit 130, the message, and
+# a consistent database that keeps the committed blocks.
 interrupt_when() {
-  local pattern=$1 log=$2; shift 2
-  local before pid status=0
-  before=$(sha "$db")
-  "$COLMAP" vlad_hnsw_matcher --database_path "$db" "$@" >"$log" 2>&1 &
+  local pattern=$1 target=$2 log=$3; shift 3
+  local pid status=0
+  "$COLMAP" vlad_hnsw_matcher --database_path "$target" "$@" >"$log" 2>&1 &
   pid=$!
-  for _ in $(seq 900); do
-    grep -q -- "$pattern" "$log" && break
-    sleep 0.1
-  done
+  wait_for_line "$pattern" "$log" || true
   kill -INT "$pid"
   wait "$pid" || status=$?
   check "interrupted at '$pattern': exits 130" test "$status" -eq 130
-  check "interrupted at '$pattern': says nothing was written" grep -q "nothing was written" "$log"
-  check "interrupted at '$pattern': database byte-identical" test "$before" = "$(sha "$db")"
+  check "interrupted at '$pattern': says the matched pairs are kept" \
+    grep -q "pairs matched in this run are committed" "$log"
+  check "interrupted at '$pattern': database consistent" db_consistent "$target"
 }
 
-# Ctrl-C while matching.
-interrupt_when "Matching block" "$work/int.log" --VladHnswMatching.selection fixed \
-  --VladHnswMatching.fixed_num_neighbors 9 --SiftMatching.num_threads 1
-check "interrupted run leaves no matches" \
-  test "$(sqlite3 "$db" 'SELECT COUNT(*) FROM matches;')" -eq 0
+# Ctrl-C while matching: the blocks finished so far stay; a rerun continues.
+cp "$db" "$work/int.db"
+match_args=(--VladHnswMatching.selection fixed --VladHnswMatching.fixed_num_neighbors 9
+            --VladHnswMatching.block_size 5 --SiftMatching.num_threads 1)
+interrupt_when "Matching block \[2/" "$work/int.db" "$work/int.log" "${match_args[@]}"
+kept=$(sqlite3 "$work/int.db" 'SELECT COUNT(*) FROM matches;')
+check "the interrupted run kept its finished blocks ($kept pairs)" test "$kept" -ge 5
+check "... and did not finish (45 pairs)" test "$kept" -lt 45
+"$COLMAP" vlad_hnsw_matcher --database_path "$work/int.db" "${match_args[@]}" >"$work/rerun.log" 2>&1
+check "the rerun skips what was kept" grep -q "^Matching: 45 pairs, $kept already matched" "$work/rerun.log"
+check "the rerun completes the pairs" test "$(sqlite3 "$work/int.db" 'SELECT COUNT(*) FROM matches;')" -eq 45
 
-# Ctrl-C in a match-graph expansion round: the retrieved pairs matched before
-# it are rolled back too (one transaction).
-interrupt_when "Match-graph expansion \[1/3\]" "$work/int2.log" \
+# Ctrl-C in a match-graph expansion round: the retrieved pairs stay matched.
+cp "$db" "$work/int2.db"
+interrupt_when "Match-graph expansion \[1/3\]" "$work/int2.db" "$work/int2.log" \
   --SiftMatching.num_threads 1 --VladHnswMatching.transitive_iterations 3 \
-  --VladHnswMatching.transitive_max_pairs_per_image 20
-check "it had matched the retrieved pairs first" grep -q "^Matching: " "$work/int2.log"
+  --VladHnswMatching.transitive_max_pairs_per_image 20 --VladHnswMatching.block_size 5
+retrieved=$(grep -oP '^Matching: \K[0-9]+' "$work/int2.log" || echo 0)
+check "the retrieved pairs ($retrieved) stay matched" \
+  test "$(sqlite3 "$work/int2.db" 'SELECT COUNT(*) FROM matches;')" -ge "$retrieved"
 
 finish

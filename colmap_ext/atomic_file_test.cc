@@ -1,0 +1,81 @@
+#include "colmap_ext/atomic_file.h"
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+
+#include <gtest/gtest.h>
+
+namespace colmap_ext {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string ReadAll(const fs::path& path) {
+  std::ifstream file(path);
+  std::stringstream text;
+  text << file.rdbuf();
+  return text.str();
+}
+
+fs::path FreshFolder(const std::string& name) {
+  const fs::path dir = fs::path(::testing::TempDir()) / name;
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  return dir;
+}
+
+TEST(WriteFileAtomically, WritesAndReplaces) {
+  const fs::path path = FreshFolder("atomic_write") / "list.txt";
+  WriteFileAtomically(path.string(), [](std::ostream& f) { f << "first\n"; });
+  EXPECT_EQ(ReadAll(path), "first\n");
+  WriteFileAtomically(path.string(), [](std::ostream& f) { f << "second\n"; });
+  EXPECT_EQ(ReadAll(path), "second\n");
+  EXPECT_FALSE(fs::exists(TemporarySibling(path.string())));
+}
+
+TEST(WriteFileAtomically, FailedWriterLeavesTheOldFile) {
+  const fs::path path = FreshFolder("atomic_fail") / "list.txt";
+  WriteFileAtomically(path.string(), [](std::ostream& f) { f << "kept\n"; });
+  EXPECT_THROW(WriteFileAtomically(path.string(),
+                                   [](std::ostream& f) {
+                                     f << "half";
+                                     throw std::runtime_error("writer failed");
+                                   }),
+               std::runtime_error);
+  EXPECT_EQ(ReadAll(path), "kept\n");
+  EXPECT_FALSE(fs::exists(TemporarySibling(path.string())));
+}
+
+TEST(WriteFileAtomically, StreamErrorIsReportedAndLeavesTheOldFile) {
+  const fs::path path = FreshFolder("atomic_badbit") / "list.txt";
+  WriteFileAtomically(path.string(), [](std::ostream& f) { f << "kept\n"; });
+  try {
+    // What a full disk does to the stream.
+    WriteFileAtomically(path.string(), [](std::ostream& f) {
+      f << "half";
+      f.setstate(std::ios::badbit);
+    });
+    FAIL() << "no error";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find(path.string()), std::string::npos)
+        << e.what();
+  }
+  EXPECT_EQ(ReadAll(path), "kept\n");
+  EXPECT_FALSE(fs::exists(TemporarySibling(path.string())));
+}
+
+TEST(WriteFileAtomically, MissingFolderNamesThePath) {
+  const fs::path path = FreshFolder("atomic_missing") / "no" / "list.txt";
+  try {
+    WriteFileAtomically(path.string(), [](std::ostream& f) { f << "x"; });
+    FAIL() << "no error";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("list.txt"), std::string::npos);
+  }
+  EXPECT_FALSE(fs::exists(path));
+}
+
+}  // namespace
+}  // namespace colmap_ext
