@@ -65,7 +65,9 @@ void ThrowForFailedRead(const std::string& path, const int rc,
         path + "-wal and " + path + "-shm beside it; is its folder read-only? "
         "Copy the database to a writable folder");
   }
-  throw std::runtime_error(path + " is not a readable SQLite database (" +
+  const char* what = rc == SQLITE_NOTADB ? " is not an SQLite database ("
+                                         : " is not a readable SQLite database (";
+  throw std::runtime_error(path + what +
                            db.LastError() +
                            "); pass the database.db that COLMAP created");
 }

@@ -187,7 +187,7 @@ TEST(CheckColmapDatabase, MissingAndForeignFiles) {
   EXPECT_FALSE(fs::exists(::testing::TempDir() + "/none.db"));
   const std::string text = ::testing::TempDir() + "/text.db";
   { std::ofstream(text) << "not a database, just some text of some length\n"; }
-  EXPECT_NE(CheckMessage(text).find("not a readable SQLite database"),
+  EXPECT_NE(CheckMessage(text).find("is not an SQLite database"),
             std::string::npos);
 }
 

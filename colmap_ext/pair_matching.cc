@@ -42,6 +42,18 @@ ImageIdPairs DistinctPairs(const ImageIdPairs& pairs) {
 
 }  // namespace
 
+// COLMAP ends a transaction with SQLITE3_EXEC, which only prints a failed
+// COMMIT (a full disk, an I/O error) and goes on: check that it held.
+void PairMatcher::CheckCommitted(const ImageIdPairs& block,
+                                 const size_t num_committed) const {
+  if (PairsToMatch(block, *database_).empty()) return;
+  throw std::runtime_error(
+      "the database did not keep the last block of matches (see the SQLite "
+      "error above: is the disk full?); the " + std::to_string(num_committed) +
+      " pairs committed before it are kept. Mend the cause and run the same "
+      "command again: it matches only the missing pairs.");
+}
+
 std::vector<retrieval::VerifiedPair> ReadVerifiedPairs(
     const colmap::Database& database, const int min_num_inliers) {
   ImageIdPairs pairs;
@@ -109,12 +121,14 @@ PairMatchingSummary PairMatcher::Match(const ImageIdPairs& pairs) {
               << std::flush;
     const auto first = todo.begin() + b * block_size_;
     const auto last = todo.begin() + std::min(todo.size(), (b + 1) * block_size_);
+    const ImageIdPairs block(first, last);
     {
       // As COLMAP's matchers: one transaction per block.
       colmap::DatabaseTransaction transaction(database_);
-      matcher_->Match(ImageIdPairs(first, last));
+      matcher_->Match(block);
     }
-    summary.num_matched += last - first;
+    CheckCommitted(block, summary.num_matched);
+    summary.num_matched += block.size();
     std::cout << colmap::StringPrintf(" in %.3fs", timer.ElapsedSeconds())
               << std::endl;
   }

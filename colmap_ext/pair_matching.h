@@ -55,6 +55,9 @@ class PairMatcher {
   [[nodiscard]] PairMatchingSummary Match(const ImageIdPairs& pairs);
 
  private:
+  // Throws when a block's pairs are not in the database after its commit.
+  void CheckCommitted(const ImageIdPairs& block, size_t num_committed) const;
+
   const colmap::SiftMatchingOptions options_;
   const size_t block_size_;
   colmap::Database* database_;

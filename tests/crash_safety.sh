@@ -1,70 +1,97 @@
 #!/usr/bin/env bash
 # kill -9 at seeded random moments: vlad_hnsw_matcher 10 times during
 # matching and its expansion round, parallel_mapper 5 times. After each kill
-# the database is consistent; the rerun completes; the matcher's final pairs
-# equal those of an uninterrupted run, and parallel_mapper's output is either
-# empty or complete models, then the full model after the rerun.
+# the database is consistent and the rerun completes; the matcher's final
+# pairs are those an uninterrupted run matches (see below for COLMAP's own
+# run-to-run noise), and parallel_mapper's output holds only complete models,
+# then after the rerun the full model.
 source "$(dirname "$0")/lib.sh"
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
-make_survey "$work" 3 6 21
+# Few features per image, so that matching and mapping are quick.
+MAX_FEATURES=1000 make_survey "$work" 3 6 21
 base=$work/base.db
 mv "$work/db.db" "$base"
 args=(--VladHnswMatching.selection fixed --VladHnswMatching.fixed_num_neighbors 5
       --VladHnswMatching.transitive_iterations 1
       --VladHnswMatching.transitive_max_pairs_per_image 3
-      --VladHnswMatching.block_size 4 --SiftMatching.num_threads 1)
-match() { "$COLMAP" vlad_hnsw_matcher --database_path "$1" "${args[@]}"; }
+      --VladHnswMatching.block_size 4)
+match() { "$COLMAP" vlad_hnsw_matcher --database_path "$1" "${args[@]}" "${@:2}"; }
 
-# delays SEED N MAX: N seeded random delays in [0, MAX) seconds.
-delays() { python3 -c "import random; r = random.Random($1); print(' '.join('%.2f' % r.uniform(0, $3) for _ in range($2)))"; }
+# delays SEED N MIN MAX: N seeded random delays in [MIN, MAX) seconds.
+delays() { python3 -c "import random; r = random.Random($1); print(' '.join('%.2f' % r.uniform($3, $4) for _ in range($2)))"; }
 now() { date +%s.%N; }
 
 # The uninterrupted reference run, timed from its first block to its end.
 cp "$base" "$work/ref.db"
-match "$work/ref.db" >"$work/ref.log" 2>&1 &
+"$COLMAP" vlad_hnsw_matcher --database_path "$work/ref.db" "${args[@]}" \
+  --VladHnswMatching.match_list_path "$work/ref_list.txt" >"$work/ref.log" 2>&1 &
 pid=$!
 wait_for_line "Matching block \[1/" "$work/ref.log"
 t0=$(now)
+wait_for_line "Match-graph expansion" "$work/ref.log" 1200
+t1=$(now)
 wait "$pid"
+expansion_start=$(python3 -c "print($t1 - $t0)")
 span=$(python3 -c "print($(now) - $t0)")
 matched_pairs "$work/ref.db" >"$work/ref.pairs"
 echo "reference: $(wc -l <"$work/ref.pairs") pairs matched, matching took ${span} s"
 check "the reference run expanded" grep -q "^Expansion 1: " "$work/ref.log"
 
+# COLMAP's CPU matcher is not deterministic from run to run (FLANN's
+# randomised trees and RANSAC share the global rand()), so inlier counts, and
+# with them the ranking of expansion candidates, vary a little between two
+# uninterrupted runs. What a resumed run must get exactly: the retrieved pairs
+# (retrieval is deterministic), the expansion round that the committed
+# verifications call for (a further run matches nothing more), and no pair
+# beyond those; against the uninterrupted reference it may differ by that
+# noise only.
+expected_retrieved=$(wc -l <"$work/ref_list.txt")
 survived=0 tried=0 in_expansion=0
-for d in $(delays 7 10 "$span"); do
-  tried=$((tried + 1))
+# kill_trial N DELAY: one kill and its checks; false on any failure.
+kill_trial() {
+  local n=$1 d=$2 pid kept expanded num_matched differ
   cp "$base" "$work/k.db"; rm -f "$work/k.db-wal" "$work/k.db-shm"
-  match "$work/k.db" >"$work/k.log" 2>&1 &
-  pid=$!
+  "$COLMAP" vlad_hnsw_matcher --database_path "$work/k.db" "${args[@]}" >"$work/k.log" 2>&1 &
+  pid=$!  # colmap itself (a function run with & would be a subshell)
   wait_for_line "Matching block \[1/" "$work/k.log"
   sleep "$d"
   kill -9 "$pid" 2>/dev/null || true
   wait "$pid" 2>/dev/null || true
   grep -q "Match-graph expansion" "$work/k.log" && in_expansion=$((in_expansion + 1))
   kept=$(sqlite3 "$work/k.db" 'SELECT COUNT(*) FROM matches;')
-  ok=1
-  db_consistent "$work/k.db" || { ok=0; fail "kill $tried after ${d} s: database inconsistent"; }
-  match "$work/k.db" >"$work/k2.log" 2>&1 || { ok=0; fail "kill $tried: rerun failed"; }
-  db_consistent "$work/k.db" || { ok=0; fail "kill $tried: inconsistent after the rerun"; }
-  if ! cmp -s "$work/ref.pairs" <(matched_pairs "$work/k.db"); then
-    ok=0; fail "kill $tried after ${d} s: final pairs differ from the reference"
-    diff "$work/ref.pairs" <(matched_pairs "$work/k.db") | head -5
-  fi
-  echo "kill $tried after ${d} s: $kept pairs kept; rerun: $(grep -E '^(Matching|Expansion 1): ' "$work/k2.log" | tr '\n' ' ')"
-  survived=$((survived + ok))
+  db_consistent "$work/k.db" || { fail "kill $n after $d s: database inconsistent"; return 1; }
+  match "$work/k.db" --VladHnswMatching.match_list_path "$work/k_list.txt" >"$work/k2.log" 2>&1 \
+    || { fail "kill $n: rerun failed"; tail -5 "$work/k2.log"; return 1; }
+  db_consistent "$work/k.db" || { fail "kill $n: inconsistent after the rerun"; return 1; }
+  cmp -s "$work/ref_list.txt" "$work/k_list.txt" || { fail "kill $n: other pairs retrieved"; return 1; }
+  expanded=$(grep -oP '^Expansion 1: \K[0-9]+' "$work/k2.log")
+  num_matched=$(sqlite3 "$work/k.db" 'SELECT COUNT(*) FROM matches;')
+  [[ $num_matched -eq $((expected_retrieved + expanded)) ]] \
+    || { fail "kill $n: $num_matched pairs matched, not $expected_retrieved + $expanded"; return 1; }
+  match "$work/k.db" >"$work/k3.log" 2>&1
+  [[ $(grep -c ' 0 matched now' "$work/k3.log") -eq 2 ]] \
+    || { fail "kill $n: a further run still matched pairs"; return 1; }
+  differ=$(LC_ALL=C comm -3 "$work/ref.pairs" <(matched_pairs "$work/k.db") | wc -l)
+  echo "kill $n after $d s: $kept pairs kept; rerun matched the rest, $expanded expansion pairs;" \
+       "$differ pair(s) differ from the uninterrupted run"
+  [[ $differ -le $(( num_matched / 20 + 2 )) ]] \
+    || { fail "kill $n: $differ pairs differ from the uninterrupted run"; return 1; }
+}
+# 7 kills while the retrieved pairs are matched, 3 in the expansion round.
+for d in $(delays 7 7 0 "$expansion_start") $(delays 8 3 "$expansion_start" "$span"); do
+  tried=$((tried + 1))
+  if kill_trial "$tried" "$d"; then survived=$((survived + 1)); fi
 done
 echo "vlad_hnsw_matcher kills survived: $survived / $tried ($in_expansion in the expansion round)"
 check "every matcher kill survived ($survived / $tried)" test "$survived" -eq "$tried"
-check "some kills hit the expansion round ($in_expansion)" test "$in_expansion" -ge 1
+check "kills hit the expansion round ($in_expansion)" test "$in_expansion" -ge 3
 
 # parallel_mapper: killed at random moments, then rerun with --overwrite 1.
-pm() {
-  "$COLMAP" parallel_mapper --database_path "$work/ref.db" --image_path "$work/survey/images" \
-    --output_path "$1" --overwrite 1 --ParallelMapping.max_cluster_size 8 \
-    --ParallelMapping.image_overlap 4 --Mapper.min_model_size 6
-}
+pm_args=(--database_path "$work/ref.db" --image_path "$work/survey/images" --overwrite 1
+         --ParallelMapping.max_cluster_size 8 --ParallelMapping.image_overlap 4
+         --Mapper.min_model_size 6)
+pm() { "$COLMAP" parallel_mapper "${pm_args[@]}" --output_path "$1"; }
 num_images=$(sqlite3 "$work/ref.db" "SELECT COUNT(*) FROM images;")
 before=$(sha "$work/ref.db")
 t0=$(now)
@@ -72,10 +99,10 @@ pm "$work/pm_ref" >"$work/pm_ref.log" 2>&1
 pm_span=$(python3 -c "print($(now) - $t0)")
 echo "parallel_mapper uninterrupted: ${pm_span} s"
 survived=0 tried=0
-for d in $(delays 11 5 "$pm_span"); do
+for d in $(delays 11 5 0 "$pm_span"); do
   tried=$((tried + 1))
   rm -rf "$work/pm"
-  pm "$work/pm" >"$work/pm.log" 2>&1 &
+  "$COLMAP" parallel_mapper "${pm_args[@]}" --output_path "$work/pm" >"$work/pm.log" 2>&1 &
   pid=$!
   sleep "$d"
   kill -9 "$pid" 2>/dev/null || true

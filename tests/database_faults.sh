@@ -29,12 +29,16 @@ run_expecting() {
   else fail "$name: no '$text' in:"; cat "$work/out.log"; fi
 }
 
-# hold_lock DB SQL SECONDS: an sqlite3 shell that runs SQL and keeps its lock
+# hold_lock DB SQL SECONDS: another process that runs SQL and keeps its lock
 # for SECONDS (waiting up to 30 s to get it); returns once the lock is held.
 hold_lock() {
-  local target=$1 sql=$2 seconds=$3 flag=$work/held.$RANDOM
-  { echo ".timeout 30000"; echo "$sql"; echo ".shell touch $flag"; sleep "$seconds"; } \
-    | sqlite3 "$target" >/dev/null 2>&1 &
+  local flag=$work/held.$RANDOM
+  python3 -c "
+import sqlite3, sys, time
+con = sqlite3.connect(sys.argv[1], timeout=30, isolation_level=None)
+con.executescript(sys.argv[2])
+open(sys.argv[3], 'w').close()
+time.sleep(float(sys.argv[4]))" "$1" "$2" "$flag" "$3" &
   holders+=($!)
   for _ in $(seq 300); do [[ -e $flag ]] && return 0; sleep 0.1; done
   return 1
@@ -47,6 +51,9 @@ tmpfs_at() {
   mounts+=("$1")
 }
 
+section() { echo "== [${SECONDS} s] $*"; }
+
+section "locked at the start"
 ## Locked at the start: a bounded wait, then a message; the file unchanged.
 cp "$db" "$work/locked.db"
 before=$(sha "$work/locked.db")
@@ -59,6 +66,7 @@ check "it waited about the lock timeout (${waited} s)" test "$waited" -ge 2 -a "
 kill "${holders[-1]}"; wait "${holders[-1]}" 2>/dev/null || true
 check "the locked database is byte-identical" test "$before" = "$(sha "$work/locked.db")"
 
+section "reader under a lock"
 # A reader (parallel_mapper) meets a writer's lock only outside WAL mode.
 cp "$db" "$work/rollback.db"
 sqlite3 "$work/rollback.db" "PRAGMA journal_mode=DELETE;" >/dev/null
@@ -68,6 +76,7 @@ run_expecting "parallel_mapper on a locked database" "is locked by another proce
   --output_path "$work/locked_sparse" --ParallelMapping.lock_timeout 1
 kill "${holders[-1]}"; wait "${holders[-1]}" 2>/dev/null || true
 
+section "locked mid-run"
 ## Locked in the middle of matching: COLMAP's statement fails after the
 ## timeout; the blocks committed before stay, and a rerun continues.
 cp "$db" "$work/midlock.db"
@@ -86,6 +95,7 @@ check "matcher locked out mid-run: finished blocks kept ($kept pairs)" test "$ke
 "$COLMAP" vlad_hnsw_matcher --database_path "$work/midlock.db" "${match_args[@]}" >"$work/out.log" 2>&1
 check "the rerun completes (45 pairs)" test "$(sqlite3 "$work/midlock.db" 'SELECT COUNT(*) FROM matches;')" -eq 45
 
+section "read-only"
 ## A read-only file system.
 tmpfs_at "$work/ro" 64m
 cp "$db" "$work/ro/db.db"
@@ -101,6 +111,7 @@ run_expecting "parallel_mapper output on a read-only folder" "$work/ro/sparse" \
   --output_path "$work/ro/sparse"
 check "the read-only database is byte-identical" test "$before" = "$(sha "$work/ro/db.db")"
 
+section "full disk, matcher"
 ## A full disk under the database while matching.
 size=$(( $(stat -c %s "$db") + 96 * 1024 ))
 tmpfs_at "$work/full" "$size"
@@ -115,6 +126,7 @@ cp "$work/full/db.db" "$work/after_full.db"
 check "with space again the rerun continues from $kept pairs to 45" \
   test "$(sqlite3 "$work/after_full.db" 'SELECT COUNT(*) FROM matches;')" -eq 45
 
+section "full disk, parallel_mapper"
 ## A full disk under parallel_mapper's output: no partial model appears, and
 ## an existing model is left as it was.
 "$COLMAP" vlad_hnsw_matcher --database_path "$db" "${match_args[@]}" >"$work/out.log" 2>&1
@@ -129,4 +141,5 @@ check "full disk: the old model is untouched" grep -q "an old model" "$work/smal
 check "full disk: no staging folder left" test ! -e "$work/small/sparse/.colmap_ext-staging"
 check "full disk: no other model folder" test "$(ls "$work/small/sparse")" = 0
 
+section "done"
 finish

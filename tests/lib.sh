@@ -37,7 +37,8 @@ finish() {
 
 # make_survey DIR STRIPS STATIONS SEED [SIMULATOR OPTIONS...]: renders a
 # survey into DIR/survey (images/, truth/, truth_pairs.txt) and extracts SIFT
-# features into DIR/db.db with the built colmap (CPU, one camera).
+# features into DIR/db.db with the built colmap (CPU, one camera; at most
+# $MAX_FEATURES per image, default COLMAP's 8192).
 make_survey() {
   local dir=$1 strips=$2 stations=$3 seed=$4
   shift 4
@@ -45,7 +46,8 @@ make_survey() {
     --stations_per_strip "$stations" --seed "$seed" "$@" >"$dir/simulator.log"
   "$COLMAP" feature_extractor --database_path "$dir/db.db" \
     --image_path "$dir/survey/images" --SiftExtraction.use_gpu 0 \
-    --ImageReader.single_camera 1 >"$dir/feature_extractor.log" 2>&1
+    --ImageReader.single_camera 1 --SiftExtraction.max_num_features "${MAX_FEATURES:-8192}" \
+    >"$dir/feature_extractor.log" 2>&1
 }
 
 # verified_pairs DB [MIN_INLIERS]: pair ids with >= MIN_INLIERS (15)
