@@ -2,8 +2,8 @@
 """Seeded fuzzing of COLMAP databases: writes corrupted variants of a small
 valid database (one fault each, at a random image or pair) and runs
 vlad_hnsw_matcher and parallel_mapper on every variant. None may crash or
-hang: each must exit 0 or 1, with an "ERROR:" line on 1 and a "WARNING" line
-on 0. Prints a tally per fault kind and exits non-zero on any failure.
+hang: each must exit 1 with an "ERROR:" line, or 0 where the fault is one the
+command does not read (IGNORED_BY) or ignores with a WARNING (WARNED). Prints a tally per fault kind and exits non-zero on any failure.
 
 usage: fuzz_database.py COLMAP VALID_DB IMAGE_DIR WORK_DIR [--variants N]
                         [--seed S] [--jobs J]
@@ -103,7 +103,7 @@ def drop_table(con, rng):
 
 
 def newer_user_version(con, rng):
-    con.execute(f"PRAGMA user_version = {rng.choice([3900, 3100, 40000])}")
+    con.execute(f"PRAGMA user_version = {rng.choice([3900, 4000, 40000])}")
 
 
 def orphan_rows(con, rng):
@@ -149,6 +149,14 @@ FAULTS = {
 }
 
 
+# Faults a command may pass over with exit 0, because it never reads that
+# data (the matcher reads only the inlier counts of two-view geometries), or
+# because COLMAP ignores it too (then a WARNING must say so).
+IGNORED_BY = {"inlier index out of range": {"vlad_hnsw_matcher"}}
+WARNED = {"orphan keypoint rows": "not in its images table",
+          "orphan pair rows": "not in its images table"}
+
+
 def make_variant(valid_db, path, kind, seed):
     shutil.copyfile(valid_db, path)
     con = sqlite3.connect(path)
@@ -166,11 +174,14 @@ def run(cmd):
         return "timeout", (e.stdout or b"").decode(errors="replace") if isinstance(e.stdout, bytes) else (e.stdout or "")
 
 
-def judge(status, out):
+def judge(kind, command, status, out):
+    lines = out.splitlines()
     if status == 1 and "ERROR:" in out:
-        return True, next(l for l in out.splitlines() if "ERROR:" in l)
-    if status == 0 and "WARNING" in out:
-        return True, next(l for l in out.splitlines() if "WARNING" in l)
+        return True, next(l for l in lines if "ERROR:" in l)
+    if status == 0 and kind in WARNED and WARNED[kind] in out:
+        return True, next(l for l in lines if WARNED[kind] in l)
+    if status == 0 and command in IGNORED_BY.get(kind, ()):
+        return True, "(exit 0: this command does not read that data)"
     return False, f"exit {status}: " + " | ".join(out.strip().splitlines()[-3:])
 
 
@@ -180,14 +191,16 @@ def trial(args, i, kind):
     out_dir = os.path.join(args.work, f"sparse{i}")
     commands = {
         "vlad_hnsw_matcher": [args.colmap, "vlad_hnsw_matcher", "--database_path", db,
-                              "--SiftMatching.num_threads", "1"],
+                              "--SiftMatching.num_threads", "1",
+                              "--VladHnswMatching.num_neighbors", "5",
+                              "--VladHnswMatching.fixed_num_neighbors", "5"],
         "parallel_mapper": [args.colmap, "parallel_mapper", "--database_path", db,
                             "--image_path", args.image_dir, "--output_path", out_dir,
                             "--Mapper.num_threads", "1"],
     }
     results = []
     for name, cmd in commands.items():
-        ok, message = judge(*run(cmd))
+        ok, message = judge(kind, name, *run(cmd))
         results.append((kind, name, ok, message))
     for f in os.listdir(args.work):
         if f.startswith(f"v{i}.db"):

@@ -12,10 +12,12 @@ trap 'rm -rf "$work"' EXIT
   --ImageReader.single_camera 1 >"$work/fe.log" 2>&1
 "$COLMAP" exhaustive_matcher --database_path "$work/db.db" --SiftMatching.use_gpu 0 >"$work/em.log" 2>&1
 check "the valid database passes vlad_hnsw_matcher" \
-  "$COLMAP" vlad_hnsw_matcher --database_path "$work/db.db" --SiftMatching.num_threads 1
+  "$COLMAP" vlad_hnsw_matcher --database_path "$work/db.db" --SiftMatching.num_threads 1 \
+  --VladHnswMatching.num_neighbors 5 --VladHnswMatching.fixed_num_neighbors 5 \
+  >"$work/valid_matcher.log" 2>&1
 check "the valid database passes parallel_mapper" \
   "$COLMAP" parallel_mapper --database_path "$work/db.db" --image_path "$work/survey/images" \
-  --output_path "$work/valid_sparse"
+  --output_path "$work/valid_sparse" >"$work/valid_mapper.log" 2>&1
 check "fuzz: no variant crashes or hangs" \
   python3 "$(dirname "$0")/fuzz_database.py" "$COLMAP" "$work/db.db" "$work/survey/images" \
   "$work/variants" --variants "${FUZZ_VARIANTS:-520}"
