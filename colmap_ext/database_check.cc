@@ -1,6 +1,7 @@
 #include "colmap_ext/database_check.h"
 
 #include <filesystem>
+#include <iostream>
 #include <map>
 #include <set>
 #include <stdexcept>
@@ -9,6 +10,8 @@
 #include "base/database.h"
 #include "colmap_ext/database_content_check.h"
 #include "colmap_ext/sqlite_connection.h"
+#include "util/misc.h"
+#include "util/timer.h"
 #include "util/version.h"
 
 namespace colmap_ext {
@@ -151,6 +154,15 @@ void CheckColmapDatabase(const std::string& path,
   CheckDatabaseContent(path, content, &db);
   colmap::Database::SetConnectionSettings(
       static_cast<int>(options.lock_timeout * 1000), /*durable=*/true);
+}
+
+void CheckColmapDatabaseTimed(const std::string& path,
+                              const DatabaseCheckOptions& options) {
+  colmap::Timer timer;
+  timer.Start();
+  CheckColmapDatabase(path, options);
+  std::cout << colmap::StringPrintf("Database check: %.3fs", timer.ElapsedSeconds())
+            << std::endl;
 }
 
 }  // namespace colmap_ext

@@ -34,4 +34,8 @@ struct DatabaseCheckOptions {
 void CheckColmapDatabase(const std::string& path,
                          const DatabaseCheckOptions& options);
 
+// CheckColmapDatabase, then "Database check: <seconds>s" on stdout.
+void CheckColmapDatabaseTimed(const std::string& path,
+                              const DatabaseCheckOptions& options);
+
 }  // namespace colmap_ext

@@ -89,7 +89,7 @@ int Run(const colmap::OptionManager& manager,
   check.lock_timeout = options.lock_timeout;
   check.check_keypoint_values = true;
   check.check_match_indices = true;
-  CheckColmapDatabase(*manager.database_path, check);
+  CheckColmapDatabaseTimed(*manager.database_path, check);
   const ScopedExitNote note(
       "parallel_mapper stopped on the SQLite error above; nothing was written "
       "to " + options.output_path + ". 'database is locked': another program "

@@ -253,7 +253,7 @@ int Run(const colmap::OptionManager& manager,
   colmap::Timer timer;
   timer.Start();
   ScopedInterruptHandler interrupt_handler;
-  CheckColmapDatabase(*manager.database_path, CheckOptions(options));
+  CheckColmapDatabaseTimed(*manager.database_path, CheckOptions(options));
   colmap::Database database(*manager.database_path);
   DatabaseFeatureSource source(&database);
   WarnAboutSkippedImages(source);

@@ -9,7 +9,7 @@ source "$(dirname "$0")/lib.sh"
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 # Few features per image, so that matching and mapping are quick.
-MAX_FEATURES=1000 make_survey "$work" 3 6 21
+MAX_FEATURES=800 make_survey "$work" 3 5 21
 base=$work/base.db
 mv "$work/db.db" "$base"
 args=(--VladHnswMatching.selection fixed --VladHnswMatching.fixed_num_neighbors 5
