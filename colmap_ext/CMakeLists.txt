@@ -1,7 +1,8 @@
 colmap_ext_add_library(colmap_ext_commands
   SOURCES atomic_file.cc command_util.cc commands.cc database_check.cc
           database_content_check.cc database_feature_source.cc sqlite_connection.cc
-          interrupt.cc model_output.cc pair_matching.cc parallel_mapper_command.cc
+          interrupt.cc mapping_workspace.cc model_output.cc pair_matching.cc
+          parallel_mapper_command.cc
           parallel_mapper_options.cc view_graph_reader.cc vlad_hnsw_matcher.cc
           vlad_hnsw_options.cc
   LINK colmap_ext_retrieval colmap_ext_parallel_sfm SQLite::SQLite3
@@ -27,4 +28,6 @@ colmap_ext_add_test(atomic_file_test SOURCES atomic_file_test.cc
 colmap_ext_add_test(model_output_test SOURCES model_output_test.cc
                     LINK colmap_ext_commands)
 colmap_ext_add_test(database_check_test SOURCES database_check_test.cc
+                    LINK colmap_ext_commands)
+colmap_ext_add_test(mapping_workspace_test SOURCES mapping_workspace_test.cc
                     LINK colmap_ext_commands)

@@ -50,7 +50,7 @@ void CheckCreatable(const fs::path& file) {
   }
 }
 
-void WriteCheckedModel(const colmap::Reconstruction& model, const fs::path& dir,
+void WriteAndSyncModel(const colmap::Reconstruction& model, const fs::path& dir,
                        const std::function<void(const std::string&)>& extra) {
   fs::create_directories(dir);
   const std::vector<ExpectedFile> files = BinaryModelFiles(model);
@@ -83,6 +83,11 @@ void SwapIntoPlace(const fs::path& from, const fs::path& to) {
 
 }  // namespace
 
+void WriteCheckedModel(const colmap::Reconstruction& model,
+                       const std::string& folder) {
+  WriteAndSyncModel(model, folder, nullptr);
+}
+
 std::string StagingFolder(const std::string& output_path) {
   return (fs::path(output_path) / ".colmap_ext-staging").string();
 }
@@ -102,7 +107,7 @@ void WriteModelsAtomically(
   fs::remove_all(staging);
   try {
     for (size_t i = 0; i < models.size(); ++i) {
-      WriteCheckedModel(models[i], staging / std::to_string(i), write_extra);
+      WriteAndSyncModel(models[i], staging / std::to_string(i), write_extra);
     }
   } catch (...) {
     std::error_code ignored;

@@ -11,6 +11,12 @@
 
 namespace colmap_ext {
 
+// Writes `model` in COLMAP's binary format into `folder` (created), checks
+// each file's size against what the format needs (COLMAP's writers do not
+// report a full disk) and syncs it. Throws std::runtime_error naming the file.
+void WriteCheckedModel(const colmap::Reconstruction& model,
+                       const std::string& folder);
+
 // The staging folder inside output_path (a killed run may leave it behind).
 std::string StagingFolder(const std::string& output_path);
 

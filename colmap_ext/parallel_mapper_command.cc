@@ -1,13 +1,18 @@
 #include "colmap_ext/parallel_mapper_command.h"
 
 #include <filesystem>
+#include <fstream>
+#include <regex>
+#include <sstream>
 #include <iostream>
 #include <stdexcept>
 
 #include "base/database.h"
 #include "colmap_ext/command_util.h"
 #include "colmap_ext/database_check.h"
+#include "colmap_ext/atomic_file.h"
 #include "colmap_ext/interrupt.h"
+#include "colmap_ext/mapping_workspace.h"
 #include "colmap_ext/model_output.h"
 #include "colmap_ext/parallel_mapper_options.h"
 #include "colmap_ext/view_graph_reader.h"
@@ -21,19 +26,60 @@ namespace fs = std::filesystem;
 
 bool Stop() { return ScopedInterruptHandler::Interrupted(); }
 
-// Refuses a non-empty output folder unless told to overwrite; the staging
-// folder that a killed run leaves behind does not count and is removed.
-void PrepareOutput(const std::string& output_path, const bool overwrite) {
+std::string WorkspacePath(const ParallelMapperCommandOptions& options) {
+  return options.workspace_path.empty()
+             ? (fs::path(options.output_path) / "workspace").string()
+             : options.workspace_path;
+}
+
+// Refuses an output folder with other content unless told to overwrite or
+// resuming; the workspace and the staging folder that a killed run leaves
+// behind do not count (the latter is removed).
+void PrepareOutput(const std::string& output_path, const bool allow_models,
+                   const std::string& workspace_path) {
   if (fs::exists(output_path) && !fs::is_directory(output_path)) {
     throw std::runtime_error("output_path " + output_path + " is not a folder");
   }
   fs::remove_all(StagingFolder(output_path));
-  if (fs::exists(output_path) && !fs::is_empty(output_path) && !overwrite) {
-    throw std::runtime_error("output_path " + output_path +
-                             " is not empty; choose an empty folder or pass "
-                             "--overwrite 1 to replace its models");
+  if (fs::exists(output_path) && !allow_models) {
+    for (const auto& entry : fs::directory_iterator(output_path)) {
+      std::error_code error;  // false when the workspace does not exist yet
+      if (fs::equivalent(entry.path(), workspace_path, error)) continue;
+      throw std::runtime_error("output_path " + output_path +
+                               " is not empty; choose an empty folder or pass "
+                               "--overwrite 1 to replace its models");
+    }
   }
   fs::create_directories(output_path);
+}
+
+// The options that change the result, one "section.name=value" per line:
+// COLMAP's (its ini) and ours, without the paths, thread counts and waits.
+std::string ResultOptionsText(const colmap::OptionManager& manager,
+                              const OptionRegistry& ours) {
+  const std::string tmp =
+      TemporarySibling((fs::temp_directory_path() / "parallel_mapper.ini").string());
+  manager.Write(tmp);
+  std::ifstream file(tmp);
+  std::string line, section, all;
+  while (std::getline(file, line)) {
+    if (!line.empty() && line[0] == '[') {
+      section = line.substr(1, line.size() - 2) + ".";
+    } else {
+      all += section + line + "\n";
+    }
+  }
+  fs::remove(tmp);
+  all += ours.ValuesText();
+  const std::regex ignored(
+      "(database_path|image_path|output_path|overwrite|ParallelMapping\\."
+      "(workspace_path|lock_timeout|num_workers)|Mapper\\.num_threads)=.*");
+  std::istringstream lines(all);
+  std::string text;
+  while (std::getline(lines, line)) {
+    if (!std::regex_match(line, ignored)) text += line + "\n";
+  }
+  return text;
 }
 
 // COLMAP's mapper discards models smaller than Mapper.min_model_size, so
@@ -80,27 +126,8 @@ void PrintReport(const parallel_sfm::ParallelMapperReport& report,
             << std::endl;
 }
 
-int Run(const colmap::OptionManager& manager,
-        const ParallelMapperCommandOptions& options) {
-  colmap::Timer timer;
-  timer.Start();
-  ScopedInterruptHandler interrupt_handler;
-  DatabaseCheckOptions check;
-  check.lock_timeout = options.lock_timeout;
-  check.check_keypoint_values = true;
-  check.check_match_indices = true;
-  CheckColmapDatabaseTimed(*manager.database_path, check);
-  const ScopedExitNote note(
-      "parallel_mapper stopped on the SQLite error above; nothing was written "
-      "to " + options.output_path + ". 'database is locked': another program "
-      "held the database longer than --ParallelMapping.lock_timeout.");
-  if (!fs::is_directory(*manager.image_path)) {
-    throw std::runtime_error("image_path " + *manager.image_path +
-                             " is not a folder; pass the images' folder");
-  }
-  CheckClusterSizeIsWorkable(options, *manager.mapper);
-  PrepareOutput(options.output_path, options.overwrite);
-
+DatabaseViewGraph ReadGraph(const colmap::OptionManager& manager,
+                            const ParallelMapperCommandOptions& options) {
   colmap::PrintHeading1("Reading the view graph");
   DatabaseViewGraph view_graph = [&] {
     colmap::Database database(*manager.database_path);
@@ -115,11 +142,42 @@ int Run(const colmap::OptionManager& manager,
         std::to_string(options.mapper.view_graph.min_num_inliers) +
         " verified inliers; run a matcher first (e.g. colmap vlad_hnsw_matcher)");
   }
+  return view_graph;
+}
 
-  parallel_sfm::ParallelMapper mapper(options.mapper, *manager.mapper,
-                                      *manager.image_path,
-                                      *manager.database_path,
-                                      view_graph.image_names, &Stop);
+int Run(const colmap::OptionManager& manager, const OptionRegistry& registry,
+        const ParallelMapperCommandOptions& options) {
+  colmap::Timer timer;
+  timer.Start();
+  ScopedInterruptHandler interrupt_handler;
+  DatabaseCheckOptions check;
+  check.lock_timeout = options.lock_timeout;
+  check.check_keypoint_values = true;
+  check.check_match_indices = true;
+  CheckColmapDatabaseTimed(*manager.database_path, check);
+  const ScopedExitNote note(
+      "parallel_mapper stopped on the SQLite error above; no model was "
+      "written to " + options.output_path + ". 'database is locked': another program "
+      "held the database longer than --ParallelMapping.lock_timeout.");
+  if (!fs::is_directory(*manager.image_path)) {
+    throw std::runtime_error("image_path " + *manager.image_path +
+                             " is not a folder; pass the images' folder");
+  }
+  CheckClusterSizeIsWorkable(options, *manager.mapper);
+  const DatabaseViewGraph view_graph = ReadGraph(manager, options);
+  MappingWorkspace workspace(
+      WorkspacePath(options),
+      MappingFingerprint(view_graph.image_names, view_graph.graph,
+                         ResultOptionsText(manager, registry)),
+      view_graph.image_names, options.overwrite);
+  PrepareOutput(options.output_path,
+                options.overwrite || workspace.HasEarlierRun(), workspace.Path());
+  std::cout << "Workspace: " << workspace.Path()
+            << (workspace.HasEarlierRun() ? " (resuming an earlier run)" : "")
+            << std::endl;
+  parallel_sfm::ParallelMapper mapper(
+      options.mapper, *manager.mapper, *manager.image_path,
+      *manager.database_path, view_graph.image_names, &Stop, &workspace);
   std::vector<colmap::Reconstruction> models = mapper.Run(view_graph.graph);
   if (models.empty()) {
     throw std::runtime_error(
@@ -158,17 +216,20 @@ int RunParallelMapper(int argc, char** argv) {
   manager.AddImageOptions();
   SetClusterMapperDefaults(manager.mapper.get());
   manager.AddMapperOptions();
-  AddParallelMapperOptions(&manager, &options);
+  OptionRegistry registry(&manager);
+  AddParallelMapperOptions(&registry, &options);
   manager.Parse(argc, argv);
   if (!ReportOptionCheck(options.Check(), "ParallelMapping", "parallel_mapper")) {
     return EXIT_FAILURE;
   }
   return RunReportingErrors([&] {
     try {
-      return Run(manager, options);
+      return Run(manager, registry, options);
     } catch (const parallel_sfm::Stopped&) {
-      std::cerr << "ERROR: interrupted; nothing was written to "
-                << options.output_path << " and the database is unchanged."
+      std::cerr << "ERROR: interrupted; no model was written to "
+                << options.output_path << " and the database is unchanged. "
+                   "Clusters mapped so far are kept in the workspace: run the "
+                   "same command again to continue."
                 << std::endl;
       return kExitInterrupted;
     }

@@ -13,7 +13,7 @@ bool ParallelMapperCommandOptions::Check() const {
 
 namespace {
 
-void AddGraphAndPartitionOptions(colmap::OptionManager* m,
+void AddGraphAndPartitionOptions(OptionRegistry* m,
                                  parallel_sfm::ParallelMapperOptions* o) {
   m->AddDefaultOption("ParallelMapping.min_num_inliers",
                       &o->view_graph.min_num_inliers,
@@ -32,7 +32,7 @@ void AddGraphAndPartitionOptions(colmap::OptionManager* m,
                       "spectral (Spectra normalized cut) or metis");
 }
 
-void AddMappingAndMergeOptions(colmap::OptionManager* m,
+void AddMappingAndMergeOptions(OptionRegistry* m,
                                parallel_sfm::ParallelMapperOptions* o) {
   m->AddDefaultOption("ParallelMapping.num_workers", &o->mapping.num_workers,
                       "clusters mapped at once; -1: min(clusters, cores, 8)");
@@ -53,7 +53,7 @@ void AddMappingAndMergeOptions(colmap::OptionManager* m,
                       "reprojection threshold (px) of the track merge");
 }
 
-void AddRefinementOptions(colmap::OptionManager* m,
+void AddRefinementOptions(OptionRegistry* m,
                           parallel_sfm::ParallelMapperOptions* o) {
   auto& r = o->refinement;
   m->AddDefaultOption("ParallelMapping.global_ba", &r.enabled,
@@ -76,12 +76,16 @@ void AddRefinementOptions(colmap::OptionManager* m,
 
 }  // namespace
 
-void AddParallelMapperOptions(colmap::OptionManager* manager,
+void AddParallelMapperOptions(OptionRegistry* manager,
                               ParallelMapperCommandOptions* options) {
   manager->AddRequiredOption("output_path", &options->output_path,
                              "folder for the models 0/, 1/, ...");
   manager->AddDefaultOption("overwrite", &options->overwrite,
                             "write into a non-empty output_path");
+  manager->AddDefaultOption("ParallelMapping.workspace_path",
+                            &options->workspace_path,
+                            "finished stages kept for a rerun; empty: "
+                            "output_path/workspace");
   manager->AddDefaultOption("ParallelMapping.lock_timeout",
                             &options->lock_timeout,
                             "seconds to wait for another process's lock");

@@ -6,6 +6,7 @@
 #include <string>
 
 #include "parallel_sfm/parallel_mapper.h"
+#include "colmap_ext/option_registry.h"
 #include "util/option_manager.h"
 
 namespace colmap_ext {
@@ -16,6 +17,9 @@ struct ParallelMapperCommandOptions {
   std::string output_path;
   // Write into a non-empty output_path (its model folders are replaced).
   bool overwrite = false;
+  // Folder of the finished stages (partition, cluster models) that a rerun
+  // reuses; empty: output_path/workspace.
+  std::string workspace_path;
   // Seconds to wait for a database lock that another process holds, >= 0.
   double lock_timeout = 60;
 
@@ -24,7 +28,7 @@ struct ParallelMapperCommandOptions {
 
 // Registers every field as --ParallelMapping.<name> with its default, and
 // --output_path (required) and --overwrite.
-void AddParallelMapperOptions(colmap::OptionManager* manager,
+void AddParallelMapperOptions(OptionRegistry* manager,
                               ParallelMapperCommandOptions* options);
 
 }  // namespace colmap_ext

@@ -54,7 +54,7 @@ std::vector<ClusterModels> MapClusters(
     const colmap::IncrementalMapperOptions& mapper_options,
     const std::string& image_path, const std::string& database_path,
     const std::vector<std::set<std::string>>& clusters,
-    const std::function<bool()>& stop) {
+    const std::function<bool()>& stop, const ClusterDoneCallback& done) {
   CHECK(options.Check());
   const int num_clusters = static_cast<int>(clusters.size());
   const int num_threads = colmap::GetEffectiveNumThreads(-1);
@@ -85,6 +85,7 @@ std::vector<ClusterModels> MapClusters(
     }
     pool.AddTask([&, c, cluster_options]() {
       results[c] = MapOneCluster(cluster_options, image_path, database_path, stop);
+      if (done && !(stop && stop())) done(c, results[c]);
     });
   }
   pool.Wait();

@@ -30,14 +30,20 @@ struct ClusterModels {
   double seconds = 0;
 };
 
+// Called from a mapping worker when cluster `index` is mapped (not when it
+// was stopped).
+using ClusterDoneCallback =
+    std::function<void(int index, const ClusterModels& result)>;
+
 // Maps each cluster (a set of image names). `stop` is polled; a stopped
-// mapper ends early and its cluster's result is incomplete.
+// mapper ends early and its cluster's result is incomplete (and not passed to
+// `done`).
 std::vector<ClusterModels> MapClusters(
     const ClusterMappingOptions& options,
     const colmap::IncrementalMapperOptions& mapper_options,
     const std::string& image_path, const std::string& database_path,
     const std::vector<std::set<std::string>>& clusters,
-    const std::function<bool()>& stop);
+    const std::function<bool()>& stop, const ClusterDoneCallback& done = nullptr);
 
 }  // namespace parallel_sfm
 }  // namespace colmap_ext

@@ -20,13 +20,15 @@ ParallelMapper::ParallelMapper(
     const ParallelMapperOptions& options,
     const colmap::IncrementalMapperOptions& mapper_options,
     std::string image_path, std::string database_path,
-    std::vector<std::string> image_names, std::function<bool()> stop)
+    std::vector<std::string> image_names, std::function<bool()> stop,
+    StageStore* store)
     : options_(options),
       mapper_options_(mapper_options),
       image_path_(std::move(image_path)),
       database_path_(std::move(database_path)),
       image_names_(std::move(image_names)),
-      stop_(std::move(stop)) {
+      stop_(std::move(stop)),
+      store_(store) {
   CHECK(options_.Check());
 }
 
@@ -46,9 +48,19 @@ std::vector<Cluster> ParallelMapper::PartitionScene(const ViewGraph& graph) {
   colmap::Timer timer;
   timer.Start();
   colmap::PrintHeading1("Partitioning the view graph (normalized cut)");
-  ScenePartitioner partitioner(options_.partition);
-  std::vector<Cluster> clusters = partitioner.Partition(graph);
-  report_.partition = partitioner.Summary();
+  std::optional<std::vector<Cluster>> stored =
+      store_ ? store_->LoadPartition() : std::nullopt;
+  std::vector<Cluster> clusters;
+  if (stored) {
+    clusters = std::move(*stored);
+    report_.partition_reused = true;
+    std::cout << "  Reused the partition of an earlier run" << std::endl;
+  } else {
+    ScenePartitioner partitioner(options_.partition);
+    clusters = partitioner.Partition(graph);
+    report_.partition = partitioner.Summary();
+    if (store_) store_->SavePartition(clusters);
+  }
   for (const auto& cut : report_.partition.cuts) {
     std::cout << "  Cut into " << colmap::VectorToCSV(cut.sizes)
               << colmap::StringPrintf(" images, Ncut %.4f", cut.ncut) << std::endl;
@@ -72,13 +84,7 @@ std::vector<colmap::Reconstruction> ParallelMapper::MapClusters(
   colmap::Timer timer;
   timer.Start();
   colmap::PrintHeading1("Mapping the clusters in parallel");
-  std::vector<std::set<std::string>> names(clusters.size());
-  for (size_t i = 0; i < clusters.size(); ++i) {
-    for (const int v : clusters[i].images) names[i].insert(image_names_[v]);
-  }
-  std::vector<ClusterModels> results =
-      parallel_sfm::MapClusters(options_.mapping, mapper_options_, image_path_,
-                                database_path_, names, stop_);
+  std::vector<ClusterModels> results = MapOrReuseClusters(clusters);
   CheckStop();
   std::vector<colmap::Reconstruction> models;
   for (ClusterModels& result : results) {
@@ -105,6 +111,40 @@ std::vector<colmap::Reconstruction> ParallelMapper::MapClusters(
   }
   report_.mapping_seconds = timer.ElapsedSeconds();
   return models;
+}
+
+// Clusters an earlier run finished come from the store; the others are
+// mapped, and each is stored as soon as it is done.
+std::vector<ClusterModels> ParallelMapper::MapOrReuseClusters(
+    const std::vector<Cluster>& clusters) {
+  std::vector<ClusterModels> results(clusters.size());
+  std::vector<int> todo;
+  std::vector<std::set<std::string>> names;
+  for (size_t i = 0; i < clusters.size(); ++i) {
+    std::optional<ClusterModels> stored =
+        store_ ? store_->LoadCluster(static_cast<int>(i)) : std::nullopt;
+    if (stored) {
+      results[i] = std::move(*stored);
+      report_.clusters_reused.push_back(static_cast<int>(i));
+      std::cout << "  Cluster " << i + 1 << ": reused from an earlier run"
+                << std::endl;
+      continue;
+    }
+    todo.push_back(static_cast<int>(i));
+    names.emplace_back();
+    for (const int v : clusters[i].images) names.back().insert(image_names_[v]);
+  }
+  ClusterDoneCallback done = nullptr;
+  if (store_) {
+    done = [this, &todo](const int k, const ClusterModels& result) {
+      store_->SaveCluster(todo[k], result);
+    };
+  }
+  std::vector<ClusterModels> mapped =
+      parallel_sfm::MapClusters(options_.mapping, mapper_options_, image_path_,
+                                database_path_, names, stop_, done);
+  for (size_t k = 0; k < todo.size(); ++k) results[todo[k]] = std::move(mapped[k]);
+  return results;
 }
 
 std::vector<colmap::Reconstruction> ParallelMapper::MergeModels(

@@ -13,6 +13,7 @@
 #include "parallel_sfm/global_refinement.h"
 #include "parallel_sfm/model_merger.h"
 #include "parallel_sfm/partition.h"
+#include "parallel_sfm/stage_store.h"
 #include "parallel_sfm/view_graph.h"
 
 namespace colmap_ext {
@@ -39,6 +40,8 @@ struct ParallelMapperReport {
     double seconds = 0;
   };
   std::vector<ClusterStats> clusters;
+  bool partition_reused = false;            // read from the stage store
+  std::vector<int> clusters_reused;         // indices read from the store
   PartitionSummary partition;
   std::vector<MergeLogEntry> merges;
   std::vector<RefinementSummary> refinements;  // one per final model
@@ -49,12 +52,14 @@ struct ParallelMapperReport {
 
 class ParallelMapper {
  public:
-  // `image_names[v]` names vertex v of the graph given to Run().
+  // `image_names[v]` names vertex v of the graph given to Run(). With a
+  // `store`, finished stages of an earlier run are reused and new ones kept.
   ParallelMapper(const ParallelMapperOptions& options,
                  const colmap::IncrementalMapperOptions& mapper_options,
                  std::string image_path, std::string database_path,
                  std::vector<std::string> image_names,
-                 std::function<bool()> stop = nullptr);
+                 std::function<bool()> stop = nullptr,
+                 StageStore* store = nullptr);
 
   // Models of the survey, largest first. Throws Stopped when stopped.
   std::vector<colmap::Reconstruction> Run(const ViewGraph& graph);
@@ -70,6 +75,8 @@ class ParallelMapper {
 
  private:
   void CheckStop() const;
+  std::vector<ClusterModels> MapOrReuseClusters(
+      const std::vector<Cluster>& clusters);
   void ListImagesLeftOut(const std::vector<colmap::Reconstruction>& models);
 
   ParallelMapperOptions options_;
@@ -78,6 +85,7 @@ class ParallelMapper {
   std::string database_path_;
   std::vector<std::string> image_names_;
   std::function<bool()> stop_;
+  StageStore* store_;
   ParallelMapperReport report_;
 };
 

@@ -87,18 +87,19 @@ echo "vlad_hnsw_matcher kills survived: $survived / $tried ($in_expansion in the
 check "every matcher kill survived ($survived / $tried)" test "$survived" -eq "$tried"
 check "kills hit the expansion round ($in_expansion)" test "$in_expansion" -ge 3
 
-# parallel_mapper: killed at random moments, then rerun with --overwrite 1.
-pm_args=(--database_path "$work/ref.db" --image_path "$work/survey/images" --overwrite 1
-         --ParallelMapping.max_cluster_size 8 --ParallelMapping.image_overlap 4
-         --Mapper.min_model_size 6)
-pm() { "$COLMAP" parallel_mapper "${pm_args[@]}" --output_path "$1"; }
+# parallel_mapper: killed at random moments, then the same command again,
+# which must reuse the clusters the killed run had finished (its workspace).
+pm_args=(--database_path "$work/ref.db" --image_path "$work/survey/images"
+         --ParallelMapping.max_cluster_size 6 --ParallelMapping.image_overlap 3
+         --Mapper.min_model_size 5)
+pm() { "$COLMAP" parallel_mapper "${pm_args[@]}" --output_path "$1" "${@:2}"; }
 num_images=$(sqlite3 "$work/ref.db" "SELECT COUNT(*) FROM images;")
 before=$(sha "$work/ref.db")
 t0=$(now)
 pm "$work/pm_ref" >"$work/pm_ref.log" 2>&1
 pm_span=$(python3 -c "print($(now) - $t0)")
 echo "parallel_mapper uninterrupted: ${pm_span} s"
-survived=0 tried=0
+survived=0 tried=0 total_reused=0
 for d in $(delays 11 5 0 "$pm_span"); do
   tried=$((tried + 1))
   rm -rf "$work/pm"
@@ -108,18 +109,36 @@ for d in $(delays 11 5 0 "$pm_span"); do
   kill -9 "$pid" 2>/dev/null || true
   wait "$pid" 2>/dev/null || true
   ok=1
+  finished=$(find "$work/pm/workspace" -maxdepth 1 -regextype posix-extended -regex '.*/cluster_[0-9]+' 2>/dev/null | wc -l)
+  state="$(find "$work/pm" -maxdepth 1 -name '[0-9]*' 2>/dev/null | wc -l) model folder(s),"
+  state+=" $finished finished cluster(s)"
+  [[ -d $work/pm/.colmap_ext-staging ]] && state+=", a staging folder"
   for m in "$work"/pm/[0-9]*; do
     [[ -d $m ]] || continue
     "$COLMAP" model_analyzer --path "$m" >/dev/null 2>&1 || { ok=0; fail "kill $tried: $m is not a complete model"; }
   done
-  pm "$work/pm" >"$work/pm2.log" 2>&1 || { ok=0; fail "kill $tried: rerun failed"; }
+  pm "$work/pm" >"$work/pm2.log" 2>&1 || { ok=0; fail "kill $tried: rerun failed"; tail -3 "$work/pm2.log"; }
+  reused=$(grep -c 'reused from an earlier run' "$work/pm2.log" || true)
+  [[ $reused -eq $finished ]] || { ok=0; fail "kill $tried: $finished clusters were finished, $reused reused"; }
   registered=$("$COLMAP" model_analyzer --path "$work/pm/0" 2>&1 | grep -oP 'Registered images: \K[0-9]+' || echo 0)
   [[ $registered -eq $num_images ]] || { ok=0; fail "kill $tried: $registered of $num_images registered after the rerun"; }
   [[ ! -e $work/pm/.colmap_ext-staging ]] || { ok=0; fail "kill $tried: staging folder left after the rerun"; }
-  echo "parallel_mapper kill $tried after ${d} s: rerun registered $registered of $num_images"
+  echo "parallel_mapper kill $tried after ${d} s: left $state; rerun reused $reused," \
+       "registered $registered of $num_images"
+  total_reused=$((total_reused + reused))
   survived=$((survived + ok))
 done
 echo "parallel_mapper kills survived: $survived / $tried"
 check "every parallel_mapper kill survived ($survived / $tried)" test "$survived" -eq "$tried"
+check "reruns reused finished clusters ($total_reused)" test "$total_reused" -ge 1
+pm "$work/pm" >"$work/pm3.log" 2>&1
+check "a rerun of a finished run maps nothing again" \
+  test "$(grep -c 'reused from an earlier run' "$work/pm3.log")" -eq \
+       "$(grep -c '^  Cluster [0-9]*: [0-9]* images (' "$work/pm3.log")"
+"$COLMAP" parallel_mapper "${pm_args[@]}" --output_path "$work/pm" \
+  --ParallelMapping.tie_max_points_per_image 100 >"$work/pm4.log" 2>&1 || true
+check "changed options under the workspace are refused" grep -q "holds a run of other inputs" "$work/pm4.log"
+pm "$work/pm" --overwrite 1 >"$work/pm5.log" 2>&1
+check "--overwrite 1 maps afresh" bash -c "! grep -q 'reused from an earlier run' '$work/pm5.log'"
 check "parallel_mapper left the database byte-identical" test "$before" = "$(sha "$work/ref.db")"
 finish

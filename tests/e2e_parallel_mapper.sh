@@ -32,12 +32,16 @@ check "stock colmap reads the model" \
   "$COLMAP" model_converter --input_path "$work/sparse/0" --output_path "$work/model.txt.ply" --output_type PLY
 check "the database is unchanged" test "$before" = "$(sha "$work/db.db")"
 
+# An output folder with models of another run (no workspace of these inputs).
+mkdir -p "$work/foreign"
+cp -r "$work/sparse/0" "$work/foreign/0"
 status=0
-pm --output_path "$work/sparse" >"$work/again.log" 2>&1 || status=$?
+pm --output_path "$work/foreign" >"$work/again.log" 2>&1 || status=$?
 check "a non-empty output folder is refused" test "$status" -ne 0
 check "... with a message naming it" grep -q "is not empty" "$work/again.log"
-check "--overwrite 1 replaces the models" pm --output_path "$work/sparse" --overwrite 1 \
+check "--overwrite 1 replaces the models" pm --output_path "$work/foreign" --overwrite 1 \
   >"$work/overwrite.log" 2>&1
+check "... and maps afresh" grep -q "Cluster 1: [0-9]* images, [0-9]* registered" "$work/overwrite.log"
 
 # Two surveys that share nothing: one model per connected part.
 # The same world 5 km away: no view overlaps the first survey.
@@ -89,6 +93,7 @@ status=0
 wait "$pid" || status=$?
 check "interrupted run exits 130" test "$status" -eq 130
 check "interrupted run writes no model" test ! -e "$work/interrupted/0"
+check "... and says a rerun continues" grep -q "run the same command again to continue" "$work/int.log"
 check "interrupted run leaves the database unchanged" test "$before" = "$(sha "$work/db.db")"
 
 finish
