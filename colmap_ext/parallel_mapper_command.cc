@@ -73,7 +73,8 @@ std::string ResultOptionsText(const colmap::OptionManager& manager,
   all += ours.ValuesText();
   const std::regex ignored(
       "(database_path|image_path|output_path|overwrite|ParallelMapping\\."
-      "(workspace_path|lock_timeout|num_workers)|Mapper\\.num_threads)=.*");
+      "(workspace_path|lock_timeout|num_workers|stage|cluster_index)|"
+      "Mapper\\.num_threads)=.*");
   std::istringstream lines(all);
   std::string text;
   while (std::getline(lines, line)) {
@@ -178,6 +179,18 @@ int Run(const colmap::OptionManager& manager, const OptionRegistry& registry,
   parallel_sfm::ParallelMapper mapper(
       options.mapper, *manager.mapper, *manager.image_path,
       *manager.database_path, view_graph.image_names, &Stop, &workspace);
+  if (options.stage == "partition") {
+    const size_t n = mapper.RunPartitionStage(view_graph.graph);
+    std::cout << "Partition: " << n << " clusters in " << workspace.Path()
+              << ". Next: one job per cluster (--ParallelMapping.stage cluster "
+                 "--ParallelMapping.cluster_index 0 to " << n - 1
+              << "), then --ParallelMapping.stage merge" << std::endl;
+    return EXIT_SUCCESS;
+  }
+  if (options.stage == "cluster") {
+    mapper.RunClusterStage(options.cluster_index);
+    return EXIT_SUCCESS;
+  }
   std::vector<colmap::Reconstruction> models = mapper.Run(view_graph.graph);
   if (models.empty()) {
     throw std::runtime_error(

@@ -1,5 +1,7 @@
 #include "colmap_ext/parallel_mapper_options.h"
 
+#include <iostream>
+
 namespace colmap_ext {
 
 using colmap::__CheckOptionImpl;
@@ -8,6 +10,13 @@ using colmap::__CheckOptionOpImpl;
 bool ParallelMapperCommandOptions::Check() const {
   CHECK_OPTION(!output_path.empty());
   CHECK_OPTION_GE(lock_timeout, 0);
+  if (stage != "all" && stage != "partition" && stage != "cluster" &&
+      stage != "merge") {
+    std::cerr << "ERROR: --ParallelMapping.stage '" << stage
+              << "' is not one of: all, partition, cluster, merge" << std::endl;
+    return false;
+  }
+  CHECK_OPTION(stage != "cluster" || cluster_index >= 0);
   return mapper.Check();
 }
 
@@ -82,6 +91,11 @@ void AddParallelMapperOptions(OptionRegistry* manager,
                              "folder for the models 0/, 1/, ...");
   manager->AddDefaultOption("overwrite", &options->overwrite,
                             "write into a non-empty output_path");
+  manager->AddDefaultOption("ParallelMapping.stage", &options->stage,
+                            "all, or one stage: partition, cluster, merge");
+  manager->AddDefaultOption("ParallelMapping.cluster_index",
+                            &options->cluster_index,
+                            "stage cluster: which cluster, from 0");
   manager->AddDefaultOption("ParallelMapping.workspace_path",
                             &options->workspace_path,
                             "finished stages kept for a rerun; empty: "

@@ -17,6 +17,12 @@ struct ParallelMapperCommandOptions {
   std::string output_path;
   // Write into a non-empty output_path (its model folders are replaced).
   bool overwrite = false;
+  // What this run does: all (default), or one stage on the workspace for a
+  // batch scheduler: partition, cluster (one cluster, cluster_index), merge
+  // (merge the stored clusters, refine, write the models).
+  std::string stage = "all";
+  // The cluster of stage cluster, 0 .. number of clusters - 1.
+  int cluster_index = -1;
   // Folder of the finished stages (partition, cluster models) that a rerun
   // reuses; empty: output_path/workspace.
   std::string workspace_path;

@@ -1,6 +1,7 @@
 #include "parallel_sfm/parallel_mapper.h"
 
 #include <iostream>
+#include <stdexcept>
 #include <unordered_set>
 
 #include "base/database.h"
@@ -42,6 +43,47 @@ std::vector<colmap::Reconstruction> ParallelMapper::Run(const ViewGraph& graph) 
   RefineModels(&models);
   ListImagesLeftOut(models);
   return models;
+}
+
+size_t ParallelMapper::RunPartitionStage(const ViewGraph& graph) {
+  CHECK_NOTNULL(store_);
+  return PartitionScene(graph).size();
+}
+
+void ParallelMapper::RunClusterStage(const int index) {
+  CHECK_NOTNULL(store_);
+  const std::optional<std::vector<Cluster>> clusters = store_->LoadPartition();
+  if (!clusters) {
+    throw std::runtime_error(
+        "the workspace has no partition of these inputs; run the partition "
+        "stage first (--ParallelMapping.stage partition)");
+  }
+  if (index < 0 || static_cast<size_t>(index) >= clusters->size()) {
+    throw std::runtime_error(
+        "cluster_index " + std::to_string(index) + " is beyond the partition's " +
+        std::to_string(clusters->size()) + " clusters (0 to " +
+        std::to_string(clusters->size() - 1) + ")");
+  }
+  colmap::PrintHeading1("Mapping cluster " + std::to_string(index + 1) + " of " +
+                        std::to_string(clusters->size()));
+  if (store_->LoadCluster(index)) {
+    std::cout << "  Cluster " << index + 1 << ": reused from an earlier run"
+              << std::endl;
+    return;
+  }
+  std::set<std::string> names;
+  for (const int v : (*clusters)[index].images) names.insert(image_names_[v]);
+  const std::vector<ClusterModels> result = parallel_sfm::MapClusters(
+      options_.mapping, mapper_options_, image_path_, database_path_, {names},
+      stop_, [this, index](int, const ClusterModels& r) {
+        store_->SaveCluster(index, r);
+      });
+  CheckStop();
+  size_t registered = 0;
+  for (const auto& model : result[0].models) registered += model.NumRegImages();
+  std::cout << "  Cluster " << index + 1 << ": " << names.size() << " images, "
+            << registered << " registered in " << result[0].models.size()
+            << " model(s), " << result[0].seconds << "s" << std::endl;
 }
 
 std::vector<Cluster> ParallelMapper::PartitionScene(const ViewGraph& graph) {

@@ -64,6 +64,15 @@ class ParallelMapper {
   // Models of the survey, largest first. Throws Stopped when stopped.
   std::vector<colmap::Reconstruction> Run(const ViewGraph& graph);
 
+  // One stage at a time on the store (a batch scheduler's jobs sharing a
+  // workspace; Run() afterwards merges what the stages stored):
+  // the partition only, stored; returns the number of clusters.
+  size_t RunPartitionStage(const ViewGraph& graph);
+  // Cluster `index` of the stored partition, stored when mapped (nothing
+  // when an earlier job stored it). Throws std::runtime_error without a
+  // stored partition or for an index beyond it.
+  void RunClusterStage(int index);
+
   std::vector<Cluster> PartitionScene(const ViewGraph& graph);
   std::vector<colmap::Reconstruction> MapClusters(
       const std::vector<Cluster>& clusters);

@@ -140,5 +140,33 @@ check "a rerun of a finished run maps nothing again" \
 check "changed options under the workspace are refused" grep -q "holds a run of other inputs" "$work/pm4.log"
 pm "$work/pm" --overwrite 1 >"$work/pm5.log" 2>&1
 check "--overwrite 1 maps afresh" bash -c "! grep -q 'reused from an earlier run' '$work/pm5.log'"
+
+# The same mapping one stage per job, as a batch scheduler runs it
+# (scripts/slurm_parallel_mapper.sh): partition, each cluster, merge.
+staged=$work/staged
+pm "$staged" --ParallelMapping.stage partition >"$work/st_partition.log" 2>&1
+n=$(grep -c '^cluster ' "$staged/workspace/partition.txt")
+check "stage partition stores $n clusters and maps none" \
+  bash -c "test $n -ge 3 && ! ls '$staged/workspace' | grep -q '^cluster_'"
+for k in $(seq 0 $((n - 1))); do
+  pm "$staged" --ParallelMapping.stage cluster --ParallelMapping.cluster_index "$k" \
+    >"$work/st_cluster$k.log" 2>&1
+done
+check "stage cluster stores each cluster" \
+  test "$(ls -d "$staged"/workspace/cluster_* | wc -l)" -eq "$n"
+pm "$staged" --ParallelMapping.stage merge >"$work/st_merge.log" 2>&1
+check "stage merge reuses every cluster" \
+  test "$(grep -c 'reused from an earlier run' "$work/st_merge.log")" -eq "$n"
+registered=$("$COLMAP" model_analyzer --path "$staged/0" 2>&1 | grep -oP 'Registered images: \K[0-9]+' || echo 0)
+check "stage by stage: every image registered ($registered of $num_images)" test "$registered" -eq "$num_images"
+status=0
+pm "$work/nopartition" --ParallelMapping.stage cluster --ParallelMapping.cluster_index 0 \
+  >"$work/st_bad.log" 2>&1 || status=$?
+check "stage cluster without a partition is refused" \
+  bash -c "test $status -eq 1 && grep -q 'run the partition stage first' '$work/st_bad.log'"
+status=0
+pm "$staged" --ParallelMapping.stage clusters >"$work/st_typo.log" 2>&1 || status=$?
+check "a mistyped stage names the allowed ones" \
+  bash -c "test $status -eq 1 && grep -q 'not one of: all, partition, cluster, merge' '$work/st_typo.log'"
 check "parallel_mapper left the database byte-identical" test "$before" = "$(sha "$work/ref.db")"
 finish
