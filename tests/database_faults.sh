@@ -139,7 +139,10 @@ run_expecting "parallel_mapper on a full disk" "disk full" \
   --ParallelMapping.max_cluster_size 6 --ParallelMapping.image_overlap 4
 check "full disk: the old model is untouched" grep -q "an old model" "$work/small/sparse/0/cameras.txt"
 check "full disk: no staging folder left" test ! -e "$work/small/sparse/.colmap_ext-staging"
-check "full disk: no other model folder" test "$(ls "$work/small/sparse")" = 0
+check "full disk: no other model folder" \
+  test "$(find "$work/small/sparse" -maxdepth 1 -regextype posix-extended -regex '.*/[0-9]+' | wc -l)" -eq 1
+check "full disk: the cluster that could not be kept is a warning" \
+  grep -q "could not be kept in the workspace" "$work/out.log"
 
 section "done"
 finish
