@@ -107,7 +107,7 @@ run_expecting "retrieval-only on a read-only folder" "Copy the database to a wri
   vlad_hnsw_matcher --database_path "$work/ro/db.db" --VladHnswMatching.retrieval_only 1 \
   --VladHnswMatching.match_list_path "$work/ro_pairs.txt"
 run_expecting "parallel_mapper output on a read-only folder" "$work/ro/sparse" \
-  parallel_mapper --database_path "$db" --image_path "$work/survey/images" \
+  parallel_mapper --database_path "$work/midlock.db" --image_path "$work/survey/images" \
   --output_path "$work/ro/sparse"
 check "the read-only database is byte-identical" test "$before" = "$(sha "$work/ro/db.db")"
 
