@@ -33,3 +33,5 @@ colmap_ext_add_test(mapping_workspace_test SOURCES mapping_workspace_test.cc
                     LINK colmap_ext_commands)
 colmap_ext_add_test(parallel_mapper_options_test SOURCES parallel_mapper_options_test.cc
                     LINK colmap_ext_commands)
+colmap_ext_add_test(option_registry_test SOURCES option_registry_test.cc
+                    LINK colmap_ext_commands)

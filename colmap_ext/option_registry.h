@@ -38,6 +38,23 @@ class OptionRegistry {
     return text;
   }
 
+  // The options named "Section.name" as ini sections ("[Section]", then
+  // "name=value" lines), in order of registration; to be appended to what
+  // OptionManager::Write wrote, so that a project.ini holds them too.
+  std::string IniSections() const {
+    std::string text, section;
+    for (const auto& [name, value] : values_) {
+      const size_t dot = name.find('.');
+      if (dot == std::string::npos) continue;  // command-line level
+      if (name.substr(0, dot) != section) {
+        section = name.substr(0, dot);
+        text += "[" + section + "]\n";
+      }
+      text += name.substr(dot + 1) + "=" + value() + "\n";
+    }
+    return text;
+  }
+
  private:
   template <typename T>
   void Record(const std::string& name, const T* value) {

@@ -127,6 +127,15 @@ void PrintReport(const parallel_sfm::ParallelMapperReport& report,
             << std::endl;
 }
 
+// COLMAP's options (OptionManager::Write), then ours, which it does not know.
+void WriteProjectIni(const colmap::OptionManager& manager,
+                     const OptionRegistry& ours, const std::string& path) {
+  manager.Write(path);
+  std::ofstream file(path, std::ios::app);
+  file << ours.IniSections();
+  if (!file) throw std::runtime_error("cannot write " + path);
+}
+
 DatabaseViewGraph ReadGraph(const colmap::OptionManager& manager,
                             const ParallelMapperCommandOptions& options) {
   colmap::PrintHeading1("Reading the view graph");
@@ -198,8 +207,8 @@ int Run(const colmap::OptionManager& manager, const OptionRegistry& registry,
         "mapper on the same database shows why) or raise max_cluster_size");
   }
   WriteModelsAtomically(options.output_path, models,
-                        [&manager](const std::string& folder) {
-                          manager.Write(folder + "/project.ini");
+                        [&](const std::string& folder) {
+                          WriteProjectIni(manager, registry, folder + "/project.ini");
                         });
   PrintReport(mapper.Report(), models);
   std::cout << "Models written to " << options.output_path << std::endl;

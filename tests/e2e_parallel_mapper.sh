@@ -31,6 +31,9 @@ check_centres "$work/sparse/0" "$work/survey/truth" "$num_images" 0.3
 check "stock colmap reads the model" \
   "$COLMAP" model_converter --input_path "$work/sparse/0" --output_path "$work/model.txt.ply" --output_type PLY
 check "the database is unchanged" test "$before" = "$(sha "$work/db.db")"
+check "project.ini holds our options too" \
+  grep -qx "max_cluster_size=12" "$work/sparse/0/project.ini"
+check "... under their section" grep -qx "\[ParallelMapping\]" "$work/sparse/0/project.ini"
 
 # An output folder with models of another run (no workspace of these inputs).
 mkdir -p "$work/foreign"
