@@ -40,13 +40,26 @@ ImageIdPairs DistinctPairs(const ImageIdPairs& pairs) {
   return distinct;
 }
 
+// The pairs of `distinct` without COLMAP's matches or two-view geometry.
+ImageIdPairs MissingPairs(const ImageIdPairs& distinct,
+                          const colmap::Database& database) {
+  ImageIdPairs missing;
+  for (const auto& pair : distinct) {
+    if (!database.ExistsMatches(pair.first, pair.second) ||
+        !database.ExistsInlierMatches(pair.first, pair.second)) {
+      missing.push_back(pair);
+    }
+  }
+  return missing;
+}
+
 }  // namespace
 
 // COLMAP ends a transaction with SQLITE3_EXEC, which only prints a failed
 // COMMIT (a full disk, an I/O error) and goes on: check that it held.
 void PairMatcher::CheckCommitted(const ImageIdPairs& block,
                                  const size_t num_committed) const {
-  if (PairsToMatch(block, *database_).empty()) return;
+  if (MissingPairs(block, *database_).empty()) return;
   throw std::runtime_error(
       "the database did not keep the last block of matches (see the SQLite "
       "error above: is the disk full?); the " + std::to_string(num_committed) +
@@ -68,18 +81,6 @@ std::vector<retrieval::VerifiedPair> ReadVerifiedPairs(
   return verified;
 }
 
-ImageIdPairs PairsToMatch(const ImageIdPairs& pairs,
-                          const colmap::Database& database) {
-  ImageIdPairs todo;
-  for (const auto& pair : DistinctPairs(pairs)) {
-    if (!database.ExistsMatches(pair.first, pair.second) ||
-        !database.ExistsInlierMatches(pair.first, pair.second)) {
-      todo.push_back(pair);
-    }
-  }
-  return todo;
-}
-
 PairMatcher::PairMatcher(const colmap::SiftMatchingOptions& options,
                          const int block_size, colmap::Database* database,
                          std::function<bool()> stop)
@@ -97,16 +98,11 @@ PairMatcher::PairMatcher(const colmap::SiftMatchingOptions& options,
   cache_->Setup();
 }
 
-PairMatcher::~PairMatcher() {
-  matcher_.reset();
-  cache_.reset();
-}
-
 PairMatchingSummary PairMatcher::Match(const ImageIdPairs& pairs) {
   PairMatchingSummary summary;
   const ImageIdPairs distinct = DistinctPairs(pairs);
   summary.num_pairs = distinct.size();
-  const ImageIdPairs todo = PairsToMatch(distinct, *database_);
+  const ImageIdPairs todo = MissingPairs(distinct, *database_);
   summary.num_already_matched = distinct.size() - todo.size();
   const size_t num_blocks = (todo.size() + block_size_ - 1) / block_size_;
   for (size_t b = 0; b < num_blocks; ++b) {

@@ -35,18 +35,12 @@ struct PairMatchingSummary {
 std::vector<retrieval::VerifiedPair> ReadVerifiedPairs(
     const colmap::Database& database, int min_num_inliers);
 
-// The pairs of `pairs` (self-pairs and repeats dropped, either order counting
-// once) that lack COLMAP's matches or two-view geometry in `database`.
-ImageIdPairs PairsToMatch(const ImageIdPairs& pairs,
-                          const colmap::Database& database);
-
 class PairMatcher {
  public:
   // `block_size` pairs are matched and committed at a time; `stop` is polled
   // between blocks.
   PairMatcher(const colmap::SiftMatchingOptions& options, int block_size,
               colmap::Database* database, std::function<bool()> stop);
-  ~PairMatcher();
 
   // Matches every pair not matched yet (in this or an earlier run), honouring
   // all SiftMatching.* options, and commits COLMAP's matches and two-view
@@ -62,6 +56,7 @@ class PairMatcher {
   const size_t block_size_;
   colmap::Database* database_;
   const std::function<bool()> stop_;
+  // Declared after the cache it uses, so destroyed before it.
   std::unique_ptr<colmap::FeatureMatcherCache> cache_;
   std::unique_ptr<colmap::SiftFeatureMatcher> matcher_;
 };
