@@ -6,6 +6,7 @@
 #include <cstring>
 #include <exception>
 #include <future>
+#include <iostream>
 #include <stdexcept>
 #include <thread>
 
@@ -88,7 +89,7 @@ MpiJobScheduler::~MpiJobScheduler() {
 
 bool MpiJobScheduler::Run(const int num_jobs, const MpiJobMaker& make,
                           const MpiResultHandler& handle,
-                          const std::function<bool()>& stop) {
+                          const StopCallback& stop) {
   const auto stopped = [&stop] { return stop && stop(); };
   stats_ = MpiJobStats();
   stats_.num_jobs = static_cast<size_t>(num_jobs);
@@ -190,8 +191,19 @@ bool MpiJobScheduler::Run(const int num_jobs, const MpiJobMaker& make,
     if (!active) std::this_thread::sleep_for(kCoordinatorPoll);
   }
   finish();
-  // A rank's failure while stopping is most likely the stop itself.
   if (failure && !was_stopped) std::rethrow_exception(failure);
+  if (failure) {
+    // Most likely the stop itself (a rank interrupted mid-job), but it may be
+    // a real fault: say so rather than drop it; the run ends as stopped.
+    try {
+      std::rethrow_exception(failure);
+    } catch (const std::exception& error) {
+      std::cerr << "WARNING: a job failed while stopping: " << error.what()
+                << std::endl;
+    } catch (...) {
+      std::cerr << "WARNING: a job failed while stopping" << std::endl;
+    }
+  }
   return !was_stopped;
 #else
   return false;

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "colmap_ext/mpi_session.h"
+#include "common/stop.h"
 
 namespace colmap_ext {
 
@@ -49,7 +50,7 @@ class MpiJobScheduler {
   // rank) stops the others the same way and is rethrown as
   // std::runtime_error naming the rank.
   bool Run(int num_jobs, const MpiJobMaker& make, const MpiResultHandler& handle,
-           const std::function<bool()>& stop);
+           const StopCallback& stop);
 
   // Of the last Run().
   const MpiJobStats& Stats() const { return stats_; }

@@ -22,7 +22,9 @@ int LauncherSize() {
   for (const char* name : {"OMPI_COMM_WORLD_SIZE", "PMI_SIZE", "PMIX_SIZE"}) {
     if (const char* value = std::getenv(name)) return std::atoi(value);
   }
-  // PMIx announces the rank only; the size comes from MPI itself.
+  // A PMIx launcher without a size variable announces the rank only: assume
+  // several ranks and let MPI tell the size (MPI_Init with one rank is
+  // harmless). OpenMPI sets PMIX_RANK too, but its size variable comes first.
   return std::getenv("PMIX_RANK") ? 2 : 0;
 }
 
@@ -30,7 +32,7 @@ int LauncherSize() {
 
 MpiSession::MpiSession() {
   const int launcher_size = LauncherSize();
-  if (launcher_size <= 1 && !std::getenv("PMIX_RANK")) return;
+  if (launcher_size <= 1) return;
 #ifdef COLMAP_EXT_WITH_MPI
   int provided = 0;
   MPI_Init_thread(nullptr, nullptr, MPI_THREAD_FUNNELED, &provided);

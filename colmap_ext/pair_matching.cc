@@ -80,7 +80,7 @@ std::vector<retrieval::VerifiedPair> ReadVerifiedPairs(
 
 PairMatcher::PairMatcher(const colmap::SiftMatchingOptions& options,
                          const int block_size, colmap::Database* database,
-                         std::function<bool()> stop,
+                         StopCallback stop,
                          MpiJobScheduler* scheduler,
                          MatchingJobMaker* job_maker)
     : options_(options),

@@ -18,6 +18,7 @@
 #include "colmap_ext/colmap_matcher.h"
 #include "colmap_ext/mpi_jobs.h"
 #include "colmap_ext/scratch_matcher.h"
+#include "common/stop.h"
 #include "feature/matching.h"
 #include "feature/sift.h"
 #include "retrieval/transitive_pairs.h"
@@ -47,7 +48,7 @@ class PairMatcher {
   // blocks are matched on the MPI ranks (scratch_matcher.h) and committed
   // here as they come back; else by COLMAP's matcher on `database`.
   PairMatcher(const colmap::SiftMatchingOptions& options, int block_size,
-              colmap::Database* database, std::function<bool()> stop,
+              colmap::Database* database, StopCallback stop,
               MpiJobScheduler* scheduler = nullptr,
               MatchingJobMaker* job_maker = nullptr);
 
@@ -69,7 +70,7 @@ class PairMatcher {
   const colmap::SiftMatchingOptions options_;
   const size_t block_size_;
   colmap::Database* database_;
-  const std::function<bool()> stop_;
+  const StopCallback stop_;
   MpiJobScheduler* scheduler_;
   MatchingJobMaker* job_maker_;
   // Per rank, the images its scratch database holds (scratch_matcher.h).

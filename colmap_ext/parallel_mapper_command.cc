@@ -3,16 +3,16 @@
 #include <filesystem>
 #include <fstream>
 #include <regex>
-#include <sstream>
 #include <iostream>
 #include <memory>
-#include <numeric>
+#include <optional>
+#include <sstream>
 #include <stdexcept>
 
 #include "base/database.h"
+#include "colmap_ext/atomic_file.h"
 #include "colmap_ext/command_util.h"
 #include "colmap_ext/database_check.h"
-#include "colmap_ext/atomic_file.h"
 #include "colmap_ext/interrupt.h"
 #include "colmap_ext/mapping_workspace.h"
 #include "colmap_ext/model_output.h"
@@ -195,8 +195,32 @@ void PrintClusterStage(const int cluster, const std::string& result,
             << std::endl;
 }
 
-// What a rank other than 0 needs to map clusters: the view graph, the
-// workspace rank 0 prepared, and a mapper on it; made at its first job.
+// The view graph, the workspace and a mapper on them: what each rank maps
+// clusters with. Rank 0 makes the workspace (`overwrite` clears it); the other
+// ranks open the one rank 0 made.
+struct MappingSetup {
+  DatabaseViewGraph view_graph;
+  std::unique_ptr<MappingWorkspace> workspace;
+  std::unique_ptr<parallel_sfm::ParallelMapper> mapper;
+};
+
+MappingSetup SetUpMapping(const colmap::OptionManager& manager,
+                          const OptionRegistry& registry,
+                          const ParallelMapperCommandOptions& options,
+                          const bool overwrite) {
+  MappingSetup setup{ReadGraph(manager, options), nullptr, nullptr};
+  setup.workspace = std::make_unique<MappingWorkspace>(
+      WorkspacePath(options),
+      MappingFingerprintOf(setup.view_graph, manager, registry),
+      setup.view_graph.image_names, overwrite);
+  setup.mapper = std::make_unique<parallel_sfm::ParallelMapper>(
+      options.mapper, *manager.mapper, *manager.image_path,
+      *manager.database_path, setup.view_graph.image_names,
+      &ScopedInterruptHandler::Interrupted, setup.workspace.get());
+  return setup;
+}
+
+// A rank other than 0: maps the clusters it is sent, set up at its first job.
 class ClusterJobs {
  public:
   ClusterJobs(const colmap::OptionManager& manager,
@@ -205,27 +229,17 @@ class ClusterJobs {
       : manager_(manager), registry_(registry), options_(options) {}
 
   std::string operator()(const std::string& data) {
-    if (!mapper_) {
-      const DatabaseViewGraph view_graph = ReadGraph(manager_, options_);
-      workspace_ = std::make_unique<MappingWorkspace>(
-          WorkspacePath(options_),
-          MappingFingerprintOf(view_graph, manager_, registry_),
-          view_graph.image_names, /*overwrite=*/false);
-      mapper_ = std::make_unique<parallel_sfm::ParallelMapper>(
-          options_.mapper, *manager_.mapper, *manager_.image_path,
-          *manager_.database_path, view_graph.image_names,
-          &ScopedInterruptHandler::Interrupted,
-          workspace_.get());
+    if (!setup_) {
+      setup_ = SetUpMapping(manager_, registry_, options_, /*overwrite=*/false);
     }
-    return EncodeClusterStage(mapper_->RunClusterStage(std::stoi(data)));
+    return EncodeClusterStage(setup_->mapper->RunClusterStage(std::stoi(data)));
   }
 
  private:
   const colmap::OptionManager& manager_;
   const OptionRegistry& registry_;
   const ParallelMapperCommandOptions& options_;
-  std::unique_ptr<MappingWorkspace> workspace_;
-  std::unique_ptr<parallel_sfm::ParallelMapper> mapper_;
+  std::optional<MappingSetup> setup_;
 };
 
 // Maps the clusters of the (stored) partition on all ranks, largest first,
@@ -234,11 +248,9 @@ void MapClustersOnRanks(const parallel_sfm::ViewGraph& graph,
                         parallel_sfm::ParallelMapper* mapper,
                         MpiJobScheduler* scheduler) {
   const std::vector<parallel_sfm::Cluster> clusters = mapper->PartitionScene(graph);
-  std::vector<int> order(clusters.size());
-  std::iota(order.begin(), order.end(), 0);
-  std::stable_sort(order.begin(), order.end(), [&](const int a, const int b) {
-    return clusters[a].images.size() > clusters[b].images.size();
-  });
+  std::vector<size_t> sizes;
+  for (const auto& cluster : clusters) sizes.push_back(cluster.images.size());
+  const std::vector<int> order = parallel_sfm::LargestFirst(sizes);
   colmap::PrintHeading1("Mapping the clusters on the MPI ranks");
   const bool finished = scheduler->Run(
       static_cast<int>(order.size()),
@@ -253,7 +265,7 @@ void MapClustersOnRanks(const parallel_sfm::ViewGraph& graph,
                    "travel through the workspace folder)",
                    stats.num_jobs, stats.seconds, stats.busy_seconds)
             << std::endl;
-  if (!finished) throw parallel_sfm::Stopped();
+  if (!finished) throw Stopped();
 }
 
 int ServeMapping(const MpiSession& session, const colmap::OptionManager& manager,
@@ -264,7 +276,7 @@ int ServeMapping(const MpiSession& session, const colmap::OptionManager& manager
   ServeMpiJobs(session, [&jobs](const std::string& data) {
     try {
       return jobs(data);
-    } catch (const parallel_sfm::Stopped&) {
+    } catch (const Stopped&) {
       throw std::runtime_error("interrupted");
     }
   });
@@ -310,21 +322,18 @@ int Run(const MpiSession& session, const colmap::OptionManager& manager,
                              " is not a folder; pass the images' folder");
   }
   CheckClusterSizeIsWorkable(options, *manager.mapper);
-  const DatabaseViewGraph view_graph = ReadGraph(manager, options);
-  MappingWorkspace workspace(WorkspacePath(options),
-                             MappingFingerprintOf(view_graph, manager, registry),
-                             view_graph.image_names, options.overwrite);
+  const MappingSetup setup =
+      SetUpMapping(manager, registry, options, options.overwrite);
+  const MappingWorkspace& workspace = *setup.workspace;
+  parallel_sfm::ParallelMapper& mapper = *setup.mapper;
+  const parallel_sfm::ViewGraph& graph = setup.view_graph.graph;
   PrepareOutput(options.output_path,
                 options.overwrite || workspace.HasEarlierRun(), workspace.Path());
   std::cout << "Workspace: " << workspace.Path()
             << (workspace.HasEarlierRun() ? " (resuming an earlier run)" : "")
             << std::endl;
-  parallel_sfm::ParallelMapper mapper(
-      options.mapper, *manager.mapper, *manager.image_path,
-      *manager.database_path, view_graph.image_names,
-      &ScopedInterruptHandler::Interrupted, &workspace);
   if (options.stage == "partition") {
-    const size_t n = mapper.RunPartitionStage(view_graph.graph);
+    const size_t n = mapper.RunPartitionStage(graph);
     std::cout << "Partition: " << n << " clusters in " << workspace.Path()
               << ". Next: one job per cluster (--ParallelMapping.stage cluster "
                  "--ParallelMapping.cluster_index 0 to " << n - 1
@@ -337,9 +346,9 @@ int Run(const MpiSession& session, const colmap::OptionManager& manager,
   }
   if (scheduler) {
     local_mapper = &mapper;
-    MapClustersOnRanks(view_graph.graph, &mapper, scheduler.get());
+    MapClustersOnRanks(graph, &mapper, scheduler.get());
   }
-  std::vector<colmap::Reconstruction> models = mapper.Run(view_graph.graph);
+  std::vector<colmap::Reconstruction> models = mapper.Run(graph);
   if (models.empty()) {
     throw std::runtime_error(
         "no cluster could be reconstructed; check the matches (colmap "
@@ -395,7 +404,7 @@ int RunParallelMapper(int argc, char** argv) {
     }
     try {
       return Run(session, manager, registry, options);
-    } catch (const parallel_sfm::Stopped&) {
+    } catch (const Stopped&) {
       std::cerr << "ERROR: interrupted; no model was written to "
                 << options.output_path << " and the database is unchanged. "
                    "Clusters mapped so far are kept in the workspace: run the "

@@ -342,7 +342,7 @@ int RunVladHnswMatcher(int argc, char** argv) {
     if (!session.IsCoordinator()) return ServeMatching(session, manager, options);
     try {
       return Run(session, manager, options);
-    } catch (const retrieval::Interrupted&) {
+    } catch (const Stopped&) {
       std::cerr << "ERROR: interrupted before matching; nothing was written, "
                    "the database is as it was."
                 << std::endl;

@@ -9,3 +9,4 @@ colmap_ext_add_test(partition_test SOURCES partition_test.cc LINK colmap_ext_par
 colmap_ext_add_test(model_merger_test SOURCES model_merger_test.cc LINK colmap_ext_parallel_sfm)
 colmap_ext_add_test(tie_points_test SOURCES tie_points_test.cc LINK colmap_ext_parallel_sfm)
 colmap_ext_add_test(global_refinement_test SOURCES global_refinement_test.cc LINK colmap_ext_parallel_sfm)
+colmap_ext_add_test(cluster_mapper_test SOURCES cluster_mapper_test.cc LINK colmap_ext_parallel_sfm)

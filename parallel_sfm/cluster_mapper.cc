@@ -26,7 +26,7 @@ namespace {
 ClusterModels MapOneCluster(const colmap::IncrementalMapperOptions& options,
                             const std::string& image_path,
                             const std::string& database_path,
-                            const std::function<bool()>& stop) {
+                            const StopCallback& stop) {
   colmap::Timer timer;
   timer.Start();
   colmap::ReconstructionManager manager;
@@ -49,12 +49,20 @@ ClusterModels MapOneCluster(const colmap::IncrementalMapperOptions& options,
 
 }  // namespace
 
+std::vector<int> LargestFirst(const std::vector<size_t>& sizes) {
+  std::vector<int> order(sizes.size());
+  std::iota(order.begin(), order.end(), 0);
+  std::stable_sort(order.begin(), order.end(),
+                   [&](const int a, const int b) { return sizes[a] > sizes[b]; });
+  return order;
+}
+
 std::vector<ClusterModels> MapEachCluster(
     const ClusterMappingOptions& options,
     const colmap::IncrementalMapperOptions& mapper_options,
     const std::string& image_path, const std::string& database_path,
     const std::vector<std::set<std::string>>& clusters,
-    const std::function<bool()>& stop, const ClusterDoneCallback& done) {
+    const StopCallback& stop, const ClusterDoneCallback& done) {
   CHECK(options.Check());
   const int num_clusters = static_cast<int>(clusters.size());
   const int num_threads = colmap::GetEffectiveNumThreads(-1);
@@ -65,11 +73,9 @@ std::vector<ClusterModels> MapEachCluster(
           : std::max(1, std::min({num_clusters, num_threads, kDefaultMaxNumWorkers}));
   const int threads_per_worker = std::max(1, num_threads / num_workers);
 
-  std::vector<int> order(num_clusters);
-  std::iota(order.begin(), order.end(), 0);
-  std::stable_sort(order.begin(), order.end(), [&](int a, int b) {
-    return clusters[a].size() > clusters[b].size();
-  });
+  std::vector<size_t> sizes;
+  for (const auto& cluster : clusters) sizes.push_back(cluster.size());
+  const std::vector<int> order = LargestFirst(sizes);
 
   std::vector<ClusterModels> results(num_clusters);
   colmap::ThreadPool pool(num_workers);

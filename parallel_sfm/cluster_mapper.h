@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "base/reconstruction.h"
+#include "common/stop.h"
 #include "controllers/incremental_mapper.h"
 
 namespace colmap_ext {
@@ -35,6 +36,10 @@ struct ClusterModels {
 using ClusterDoneCallback =
     std::function<void(int index, const ClusterModels& result)>;
 
+// The order in which clusters are mapped: indices into `sizes`, the largest
+// first (the longest job starts first), equal sizes in index order.
+std::vector<int> LargestFirst(const std::vector<size_t>& sizes);
+
 // Maps each cluster (a set of image names). `stop` is polled; a stopped
 // mapper ends early and its cluster's result is incomplete (and not passed to
 // `done`).
@@ -43,7 +48,7 @@ std::vector<ClusterModels> MapEachCluster(
     const colmap::IncrementalMapperOptions& mapper_options,
     const std::string& image_path, const std::string& database_path,
     const std::vector<std::set<std::string>>& clusters,
-    const std::function<bool()>& stop, const ClusterDoneCallback& done = nullptr);
+    const StopCallback& stop, const ClusterDoneCallback& done = nullptr);
 
 }  // namespace parallel_sfm
 }  // namespace colmap_ext

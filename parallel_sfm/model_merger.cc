@@ -201,7 +201,7 @@ ModelMerger::ModelMerger(const MergeOptions& options) : options_(options) {
 
 std::vector<colmap::Reconstruction> ModelMerger::Merge(
     std::vector<colmap::Reconstruction> models,
-    const std::function<bool()>& stop) {
+    const StopCallback& stop) {
   MergeCandidates candidates(models);
   int a = -1, b = -1;
   while (!(stop && stop()) && candidates.Best(models, &a, &b)) {

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "base/reconstruction.h"
+#include "common/stop.h"
 
 namespace colmap_ext {
 namespace parallel_sfm {
@@ -65,7 +66,7 @@ class ModelMerger {
   // Returns the resulting models, largest first.
   std::vector<colmap::Reconstruction> Merge(
       std::vector<colmap::Reconstruction> models,
-      const std::function<bool()>& stop = nullptr);
+      const StopCallback& stop = nullptr);
 
   const std::vector<MergeLogEntry>& Log() const { return log_; }
 

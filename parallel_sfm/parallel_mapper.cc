@@ -21,7 +21,7 @@ ParallelMapper::ParallelMapper(
     const ParallelMapperOptions& options,
     const colmap::IncrementalMapperOptions& mapper_options,
     std::string image_path, std::string database_path,
-    std::vector<std::string> image_names, std::function<bool()> stop,
+    std::vector<std::string> image_names, StopCallback stop,
     StageStore* store)
     : options_(options),
       mapper_options_(mapper_options),
@@ -33,9 +33,7 @@ ParallelMapper::ParallelMapper(
   CHECK(options_.Check());
 }
 
-void ParallelMapper::CheckStop() const {
-  if (stop_ && stop_()) throw Stopped();
-}
+void ParallelMapper::CheckStop() const { ThrowIfStopped(stop_); }
 
 std::vector<colmap::Reconstruction> ParallelMapper::Run(const ViewGraph& graph) {
   const std::vector<Cluster> clusters = PartitionScene(graph);

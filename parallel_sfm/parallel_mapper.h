@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "base/reconstruction.h"
+#include "common/stop.h"
 #include "controllers/incremental_mapper.h"
 #include "parallel_sfm/cluster_mapper.h"
 #include "parallel_sfm/global_refinement.h"
@@ -27,11 +28,6 @@ struct ParallelMapperOptions {
   GlobalRefinementOptions refinement;
 
   [[nodiscard]] bool Check() const;
-};
-
-// Thrown when the stop callback ended the run; nothing is returned.
-struct Stopped : std::runtime_error {
-  Stopped() : std::runtime_error("stopped") {}
 };
 
 struct ParallelMapperReport {
@@ -58,7 +54,7 @@ class ParallelMapper {
                  const colmap::IncrementalMapperOptions& mapper_options,
                  std::string image_path, std::string database_path,
                  std::vector<std::string> image_names,
-                 std::function<bool()> stop = nullptr,
+                 StopCallback stop = nullptr,
                  StageStore* store = nullptr);
 
   // Models of the survey, largest first. Throws Stopped when stopped.
@@ -103,7 +99,7 @@ class ParallelMapper {
   std::string image_path_;
   std::string database_path_;
   std::vector<std::string> image_names_;
-  std::function<bool()> stop_;
+  StopCallback stop_;
   StageStore* store_;
   ParallelMapperReport report_;
 };

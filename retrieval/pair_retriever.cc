@@ -48,7 +48,7 @@ bool PairRetrieverOptions::Check() const {
 }
 
 PairRetriever::PairRetriever(const PairRetrieverOptions& options,
-                             FeatureSource* source, std::function<bool()> stop)
+                             FeatureSource* source, StopCallback stop)
     : options_(options), source_(source), stop_(std::move(stop)) {
   CHECK(options_.Check());
   CHECK_NOTNULL(source_);
@@ -72,11 +72,7 @@ ImageIndexPairs PairRetriever::Run() {
   return SelectPairs();
 }
 
-void PairRetriever::CheckStop() const {
-  if (stop_ && stop_()) {
-    throw Interrupted();
-  }
-}
+void PairRetriever::CheckStop() const { ThrowIfStopped(stop_); }
 
 std::vector<int> PairRetriever::SampleImages(const int count) const {
   std::vector<int> images(source_->NumImages());

@@ -9,6 +9,7 @@
 #include <utility>
 #include <vector>
 
+#include "common/stop.h"
 #include "retrieval/codebook.h"
 #include "retrieval/feature_source.h"
 #include "retrieval/global_index.h"
@@ -50,11 +51,6 @@ struct PairRetrieverOptions {
   [[nodiscard]] bool Check() const;
 };
 
-// Thrown when the stop callback asks the retrieval to end early.
-struct Interrupted : std::runtime_error {
-  Interrupted() : std::runtime_error("interrupted") {}
-};
-
 struct RetrievalTimings {
   double codebook_seconds = 0;
   double vlad_seconds = 0;  // includes reading the descriptors
@@ -70,9 +66,9 @@ using ImageIndexPairs = std::vector<std::pair<int, int>>;
 class PairRetriever {
  public:
   // `stop`, if set, is polled between images; when it returns true the
-  // retrieval throws Interrupted.
+  // retrieval throws Stopped (common/stop.h).
   PairRetriever(const PairRetrieverOptions& options, FeatureSource* source,
-                std::function<bool()> stop = nullptr);
+                StopCallback stop = nullptr);
 
   // Uses this codebook instead of training one.
   void SetCodebook(Codebook codebook);
@@ -110,7 +106,7 @@ class PairRetriever {
 
   PairRetrieverOptions options_;
   FeatureSource* source_;
-  std::function<bool()> stop_;
+  StopCallback stop_;
   Codebook codebook_;
   FloatMatrix descriptors_;
   std::unique_ptr<GlobalIndex> index_;

@@ -167,7 +167,7 @@ TEST(PairRetriever, StopCallbackInterrupts) {
   int polls = 0;
   PairRetriever retriever(SmallOptions(), &source,
                           [&polls]() { return ++polls > 5; });
-  EXPECT_THROW(retriever.Run(), Interrupted);
+  EXPECT_THROW(retriever.Run(), Stopped);
 }
 
 TEST(PairRetriever, TooFewImages) {
