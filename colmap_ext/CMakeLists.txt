@@ -1,9 +1,9 @@
 colmap_ext_add_library(colmap_ext_commands
   SOURCES atomic_file.cc colmap_matcher.cc command_util.cc commands.cc database_check.cc
           database_content_check.cc database_feature_source.cc sqlite_connection.cc
-          interrupt.cc mapping_workspace.cc model_output.cc mpi_jobs.cc
+          interrupt.cc json_writer.cc mapping_workspace.cc model_output.cc mpi_jobs.cc
           mpi_session.cc pair_matching.cc parallel_mapper_command.cc
-          scratch_matcher.cc
+          run_summary.cc scratch_matcher.cc
           parallel_mapper_options.cc view_graph_reader.cc vlad_hnsw_matcher.cc
           vlad_hnsw_options.cc
   LINK colmap_ext_retrieval colmap_ext_parallel_sfm SQLite::SQLite3
@@ -43,4 +43,6 @@ colmap_ext_add_test(option_registry_test SOURCES option_registry_test.cc
 colmap_ext_add_test(scratch_matcher_test SOURCES scratch_matcher_test.cc
                     LINK colmap_ext_commands)
 colmap_ext_add_test(mpi_jobs_test SOURCES mpi_jobs_test.cc
+                    LINK colmap_ext_commands)
+colmap_ext_add_test(json_writer_test SOURCES json_writer_test.cc
                     LINK colmap_ext_commands)

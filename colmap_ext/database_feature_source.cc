@@ -4,6 +4,7 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "base/gps.h"
 #include "feature/utils.h"
 
 namespace colmap_ext {
@@ -25,6 +26,17 @@ void CheckFinite(const colmap::FeatureKeypoints& keypoints,
       }
     }
   }
+}
+
+bool IsGpsPosition(const Eigen::Vector3d& p) {
+  return std::abs(p.x()) <= 90 && std::abs(p.y()) <= 180 &&
+         !(p.x() == 0 && p.y() == 0);
+}
+
+double MedianOf(std::vector<double> values) {
+  std::nth_element(values.begin(), values.begin() + values.size() / 2,
+                   values.end());
+  return values[values.size() / 2];
 }
 
 }  // namespace
@@ -66,6 +78,37 @@ retrieval::FloatMatrix DatabaseFeatureSource::ReadTopScaleDescriptors(
     colmap::ExtractTopScaleFeatures(&keypoints, &descriptors, max_num_features);
   }
   return descriptors.cast<float>();
+}
+
+std::vector<retrieval::PositionPrior> DatabaseFeatureSource::PositionPriors(
+    const bool is_gps) const {
+  std::vector<retrieval::PositionPrior> priors(images_.size());
+  std::vector<size_t> with_prior;
+  for (size_t i = 0; i < images_.size(); ++i) {
+    const Eigen::Vector3d& p = images_[i].TvecPrior();
+    if (p.allFinite() && (!is_gps || IsGpsPosition(p))) with_prior.push_back(i);
+  }
+  if (!is_gps) {
+    for (const size_t i : with_prior) priors[i] = images_[i].TvecPrior();
+    return priors;
+  }
+  if (with_prior.empty()) return priors;
+  std::vector<double> lats, lons;
+  for (const size_t i : with_prior) {
+    lats.push_back(images_[i].TvecPrior().x());
+    lons.push_back(images_[i].TvecPrior().y());
+  }
+  // The median, not the mean: a far outlier must not move the frame.
+  // GPSTransform's ENU is relative to its first point: the origin goes first.
+  const double lat0 = MedianOf(lats), lon0 = MedianOf(lons);
+  std::vector<Eigen::Vector3d> ells = {Eigen::Vector3d(lat0, lon0, 0)};
+  for (const size_t i : with_prior) ells.push_back(images_[i].TvecPrior());
+  const colmap::GPSTransform gps(colmap::GPSTransform::WGS84);
+  const std::vector<Eigen::Vector3d> enu = gps.EllToENU(ells, lat0, lon0);
+  for (size_t k = 0; k < with_prior.size(); ++k) {
+    priors[with_prior[k]] = enu[k + 1];
+  }
+  return priors;
 }
 
 }  // namespace colmap_ext

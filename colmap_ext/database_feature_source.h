@@ -7,6 +7,7 @@
 
 #include "base/database.h"
 #include "retrieval/feature_source.h"
+#include "retrieval/position_priors.h"
 
 namespace colmap_ext {
 
@@ -25,6 +26,13 @@ class DatabaseFeatureSource : public retrieval::FeatureSource {
                                                  int max_num_features) override;
 
   const colmap::Image& Image(int index) const { return images_.at(index); }
+
+  // Each image's position prior (the images table's prior_tx, ty, tz) in a
+  // local metric frame. is_gps: WGS84 latitude, longitude (degrees) and
+  // height, as feature_extractor stores EXIF GPS, converted to east-north-up
+  // metres about the priors' median (COLMAP's GPSTransform); otherwise
+  // already metres. Empty where there is none (NULL, or lat/lon out of range).
+  std::vector<retrieval::PositionPrior> PositionPriors(bool is_gps) const;
   const std::vector<std::string>& SkippedImages() const { return skipped_; }
 
  private:

@@ -125,6 +125,8 @@ bool PairMatcher::MatchHere(const std::vector<ImageIdPairs>& blocks,
     matcher_->MatchInOneTransaction(blocks[b]);
     CheckCommitted(blocks[b], summary->num_matched);
     summary->num_matched += blocks[b].size();
+    summary->blocks_per_rank.resize(1);
+    ++summary->blocks_per_rank[0];
     std::cout << colmap::StringPrintf(" in %.3fs", timer.ElapsedSeconds())
               << std::endl;
   }
@@ -152,6 +154,9 @@ bool PairMatcher::MatchOnRanks(const std::vector<ImageIdPairs>& blocks,
     }
     CheckCommitted(blocks[b], summary->num_matched);
     summary->num_matched += blocks[b].size();
+    auto& per_rank = summary->blocks_per_rank;
+    if (per_rank.size() <= static_cast<size_t>(rank)) per_rank.resize(rank + 1);
+    ++per_rank[rank];
     std::cout << colmap::StringPrintf(
                      "Matching block [%zu/%zu] (block %d on rank %d) in %.3fs",
                      ++num_done, blocks.size(), b + 1, rank, block.seconds)

@@ -35,6 +35,7 @@ struct PairMatchingSummary {
   size_t num_matched = 0;          // matched and committed by this call
   size_t num_verified = 0;         // of all asked, >= min_num_inliers inliers
   bool interrupted = false;        // stopped between blocks; rest not matched
+  std::vector<size_t> blocks_per_rank;  // blocks matched by each MPI rank
 };
 
 // Every pair of `database` with >= min_num_inliers verified inliers.

@@ -19,6 +19,7 @@
 #include "colmap_ext/mpi_jobs.h"
 #include "colmap_ext/mpi_session.h"
 #include "colmap_ext/parallel_mapper_options.h"
+#include "colmap_ext/run_summary.h"
 #include "colmap_ext/view_graph_reader.h"
 #include "util/misc.h"
 #include "util/timer.h"
@@ -136,6 +137,13 @@ void PrintReport(const parallel_sfm::ParallelMapperReport& report,
             << std::endl;
 }
 
+void WriteSummary(const std::string& path, const MapperSummary& summary) {
+  WriteFileAtomically(path, [&](std::ostream& file) {
+    file << MapperSummaryJson(summary);
+  });
+  std::cout << "Summary: written to " << path << std::endl;
+}
+
 // COLMAP's options (OptionManager::Write), then ours, which it does not know.
 void WriteProjectIni(const colmap::OptionManager& manager,
                      const OptionRegistry& ours, const std::string& path) {
@@ -179,19 +187,30 @@ std::string EncodeClusterStage(
                               r.stats.num_models, r.stats.seconds);
 }
 
-void PrintClusterStage(const int cluster, const std::string& result,
-                       const int rank) {
-  std::istringstream in(result);
-  int reused = 0;
+// A cluster job's result as rank 0 reads it back.
+struct ClusterStageText {
+  bool reused = false;
   size_t images = 0, registered = 0, models = 0;
   double seconds = 0;
-  in >> reused >> images >> registered >> models >> seconds;
+};
+
+ClusterStageText DecodeClusterStage(const std::string& result) {
+  std::istringstream in(result);
+  int reused = 0;
+  ClusterStageText r;
+  in >> reused >> r.images >> r.registered >> r.models >> r.seconds;
+  r.reused = reused != 0;
+  return r;
+}
+
+void PrintClusterStage(const int cluster, const ClusterStageText& r,
+                       const int rank) {
   std::cout << colmap::StringPrintf(
                    "Cluster %d on rank %d: %s%zu images, %zu registered in %zu "
                    "model(s), %.1fs%s",
-                   cluster + 1, rank, reused ? "reused, " : "", images,
-                   registered, models, seconds,
-                   models == 0 ? "  -- FAILED to reconstruct" : "")
+                   cluster + 1, rank, r.reused ? "reused, " : "", r.images,
+                   r.registered, r.models, r.seconds,
+                   r.models == 0 ? "  -- FAILED to reconstruct" : "")
             << std::endl;
 }
 
@@ -243,20 +262,24 @@ class ClusterJobs {
 };
 
 // Maps the clusters of the (stored) partition on all ranks, largest first,
-// each stored in the workspace by the rank that mapped it.
-void MapClustersOnRanks(const parallel_sfm::ViewGraph& graph,
-                        parallel_sfm::ParallelMapper* mapper,
-                        MpiJobScheduler* scheduler) {
+// each stored in the workspace by the rank that mapped it; returns where each
+// cluster came from.
+std::vector<ClusterOrigin> MapClustersOnRanks(
+    const parallel_sfm::ViewGraph& graph, parallel_sfm::ParallelMapper* mapper,
+    MpiJobScheduler* scheduler) {
   const std::vector<parallel_sfm::Cluster> clusters = mapper->PartitionScene(graph);
   std::vector<size_t> sizes;
   for (const auto& cluster : clusters) sizes.push_back(cluster.images.size());
   const std::vector<int> order = parallel_sfm::LargestFirst(sizes);
+  std::vector<ClusterOrigin> origins(clusters.size());
   colmap::PrintHeading1("Mapping the clusters on the MPI ranks");
   const bool finished = scheduler->Run(
       static_cast<int>(order.size()),
       [&](const int job, int) { return std::to_string(order[job]); },
       [&](const int job, const std::string& result, const int rank) {
-        PrintClusterStage(order[job], result, rank);
+        const ClusterStageText stage = DecodeClusterStage(result);
+        PrintClusterStage(order[job], stage, rank);
+        origins[order[job]] = {rank, stage.reused};
       },
       &ScopedInterruptHandler::Interrupted);
   const MpiJobStats& stats = scheduler->Stats();
@@ -266,6 +289,7 @@ void MapClustersOnRanks(const parallel_sfm::ViewGraph& graph,
                    stats.num_jobs, stats.seconds, stats.busy_seconds)
             << std::endl;
   if (!finished) throw Stopped();
+  return origins;
 }
 
 int ServeMapping(const MpiSession& session, const colmap::OptionManager& manager,
@@ -344,9 +368,10 @@ int Run(const MpiSession& session, const colmap::OptionManager& manager,
     (void)mapper.RunClusterStage(options.cluster_index);
     return EXIT_SUCCESS;
   }
+  MapperSummary summary;
   if (scheduler) {
     local_mapper = &mapper;
-    MapClustersOnRanks(graph, &mapper, scheduler.get());
+    summary.cluster_origins = MapClustersOnRanks(graph, &mapper, scheduler.get());
   }
   std::vector<colmap::Reconstruction> models = mapper.Run(graph);
   if (models.empty()) {
@@ -354,12 +379,24 @@ int Run(const MpiSession& session, const colmap::OptionManager& manager,
         "no cluster could be reconstructed; check the matches (colmap "
         "mapper on the same database shows why) or raise max_cluster_size");
   }
+  // A crash while the models are replaced leaves no summary rather than
+  // the last run's.
+  const std::string summary_path =
+      (fs::path(options.output_path) / "summary.json").string();
+  fs::remove(summary_path);
   WriteModelsAtomically(options.output_path, models,
                         [&](const std::string& folder) {
                           WriteProjectIni(manager, registry, folder + "/project.ini");
                         });
   PrintReport(mapper.Report(), models);
   std::cout << "Models written to " << options.output_path << std::endl;
+  summary.num_images = graph.NumVertices();
+  summary.num_edges = graph.Edges().size();
+  summary.num_ranks = session.Size();
+  summary.report = &mapper.Report();
+  summary.models = &models;
+  summary.seconds = timer.ElapsedSeconds();
+  WriteSummary(summary_path, summary);
   timer.PrintMinutes();
   return EXIT_SUCCESS;
 }

@@ -1,5 +1,6 @@
 #include "colmap_ext/vlad_hnsw_matcher.h"
 
+#include <cctype>
 #include <filesystem>
 #include <iostream>
 #include <stdexcept>
@@ -14,6 +15,7 @@
 #include "colmap_ext/mpi_jobs.h"
 #include "colmap_ext/mpi_session.h"
 #include "colmap_ext/pair_matching.h"
+#include "colmap_ext/run_summary.h"
 #include "colmap_ext/scratch_matcher.h"
 #include "colmap_ext/vlad_hnsw_options.h"
 #include "retrieval/transitive_pairs.h"
@@ -73,6 +75,58 @@ bool LoadCodebook(const std::string& path, retrieval::PairRetriever* retriever) 
             << path << std::endl;
   retriever->SetCodebook(std::move(codebook));
   return true;
+}
+
+// Hands the database's position priors to the retriever, unless off.
+void SetPriors(const VladHnswMatchingOptions& options,
+               const DatabaseFeatureSource& source,
+               retrieval::PairRetriever* retriever) {
+  if (options.retrieval.priors.use == retrieval::PriorUse::kOff) return;
+  retriever->SetPositionPriors(source.PositionPriors(options.prior_is_gps));
+}
+
+// Says how the priors were used; refuses use_priors on without any.
+void ReportPriors(const VladHnswMatchingOptions& options,
+                  const retrieval::PriorGateSummary* summary) {
+  const retrieval::PriorUse use = options.retrieval.priors.use;
+  if (use == retrieval::PriorUse::kOff || !summary) return;
+  const int without = summary->num_images - summary->num_usable;
+  if (!summary->active) {
+    if (use == retrieval::PriorUse::kOn) {
+      throw std::runtime_error(
+          "--VladHnswMatching.use_priors on, but " +
+          std::to_string(summary->num_usable) + " of " +
+          std::to_string(summary->num_images) +
+          " images have a usable position prior (at least 2 needed); give "
+          "the images GPS (EXIF, or the database's prior_tx/ty/tz) or use "
+          "--VladHnswMatching.use_priors auto or off");
+    }
+    std::cout << "Priors: " << summary->num_usable << " of "
+              << summary->num_images
+              << " images have a usable position prior, fewer than half: "
+                 "pairs from VLAD alone (use_priors on would gate those that "
+                 "have one)"
+              << std::endl;
+    return;
+  }
+  std::cout << colmap::StringPrintf(
+                   "Priors: %d of %d images gated by their position prior "
+                   "(median spacing %.2f m, gate %.1f local spacings, at "
+                   "least %d pairs each)",
+                   summary->num_usable, summary->num_images,
+                   summary->median_spacing, options.retrieval.priors.gate_spacings,
+                   options.retrieval.priors.min_pairs)
+            << std::endl;
+  if (without > 0) {
+    std::cerr << "WARNING: " << without
+              << " image(s) without a usable position prior are paired by "
+                 "VLAD alone: "
+              << summary->num_missing << " without one, " << summary->num_shared
+              << " at a position shared by more than "
+              << options.retrieval.priors.max_images_per_position
+              << " images (a placeholder), " << summary->num_outliers
+              << " far from all others" << std::endl;
+  }
 }
 
 void SaveCodebook(const std::string& path, const retrieval::Codebook& codebook) {
@@ -181,17 +235,26 @@ class ChosenPairs {
   std::unordered_set<colmap::image_pair_t> ids_;
 };
 
-// One stage of matching (the retrieved pairs, or an expansion round); false
-// when interrupted.
+// One stage of matching (the retrieved pairs, or an expansion round), added
+// to `stages`; false when interrupted.
 bool MatchStage(const std::string& stage, const ImageIdPairs& pairs,
                 const int min_num_inliers, PairMatcher* matcher,
-                size_t* num_matched) {
+                std::vector<MatchingStageFigures>* stages) {
   colmap::Timer timer;
   timer.Start();
   const PairMatchingSummary summary = matcher->Match(pairs);
-  *num_matched += summary.num_matched;
-  PrintMatchingSummary(stage, summary, min_num_inliers, timer.ElapsedSeconds());
+  const double seconds = timer.ElapsedSeconds();
+  PrintMatchingSummary(stage, summary, min_num_inliers, seconds);
+  std::string name = stage;
+  name[0] = static_cast<char>(std::tolower(name[0]));
+  stages->push_back({name, summary, seconds});
   return !summary.interrupted;
+}
+
+size_t NumMatchedNow(const std::vector<MatchingStageFigures>& stages) {
+  size_t num_matched = 0;
+  for (const auto& stage : stages) num_matched += stage.pairs.num_matched;
+  return num_matched;
 }
 
 ImageIdPairs ExpansionPairs(const VladHnswMatchingOptions& options,
@@ -217,10 +280,13 @@ int ReportInterrupted(const size_t num_matched) {
   return kExitInterrupted;
 }
 
-int MatchPairs(const colmap::SiftMatchingOptions& sift_options,
-               const VladHnswMatchingOptions& options, const ImageIdPairs& pairs,
-               const std::string& database_path, colmap::Database* database,
-               MpiJobScheduler* scheduler) {
+// Matches the retrieved pairs, then the expansion rounds; each stage's
+// figures go to `stages`. False when interrupted.
+bool MatchPairs(const colmap::SiftMatchingOptions& sift_options,
+                const VladHnswMatchingOptions& options, const ImageIdPairs& pairs,
+                const std::string& database_path, colmap::Database* database,
+                MpiJobScheduler* scheduler,
+                std::vector<MatchingStageFigures>* stages) {
   const ScopedExitNote note(
       "matching stopped on the SQLite error above; every block committed "
       "before it is kept. 'database is locked': another program held the "
@@ -237,22 +303,47 @@ int MatchPairs(const colmap::SiftMatchingOptions& sift_options,
   PairMatcher matcher(sift_options, options.block_size, database,
                       &ScopedInterruptHandler::Interrupted,
                       scheduler, job_maker.get());
-  size_t num_matched = 0;
   ChosenPairs chosen;
   chosen.Add(pairs);
-  if (!MatchStage("Matching", pairs, min_num_inliers, &matcher, &num_matched)) {
-    return ReportInterrupted(num_matched);
+  if (!MatchStage("Matching", pairs, min_num_inliers, &matcher, stages)) {
+    return false;
   }
   for (int round = 1; round <= options.transitive_iterations; ++round) {
     const ImageIdPairs expansion =
         ExpansionPairs(options, min_num_inliers, round, *database, chosen);
     chosen.Add(expansion);
     if (!MatchStage(colmap::StringPrintf("Expansion %d", round), expansion,
-                    min_num_inliers, &matcher, &num_matched)) {
-      return ReportInterrupted(num_matched);
+                    min_num_inliers, &matcher, stages)) {
+      return false;
     }
   }
-  return EXIT_SUCCESS;
+  return true;
+}
+
+MatcherSummary RetrievalFigures(const DatabaseFeatureSource& source,
+                                const retrieval::PairRetriever& retriever,
+                                const bool codebook_read,
+                                const retrieval::ImageIndexPairs& pairs,
+                                const MpiSession& session) {
+  MatcherSummary summary;
+  summary.num_images = source.NumImages();
+  summary.images_skipped = source.SkippedImages();
+  summary.num_codebook_words = retriever.GetCodebook().NumWords();
+  summary.codebook_read = codebook_read;
+  summary.num_retrieved_pairs = pairs.size();
+  summary.pairs_per_image = retriever.NumPairsPerImage();
+  summary.retrieval_seconds = retriever.Timings();
+  summary.num_ranks = session.Size();
+  if (retriever.PriorSummary()) summary.priors = *retriever.PriorSummary();
+  return summary;
+}
+
+void WriteSummary(const std::string& path, const MatcherSummary& summary) {
+  if (path.empty()) return;
+  WriteFileAtomically(path, [&](std::ostream& file) {
+    file << MatcherSummaryJson(summary);
+  });
+  std::cout << "Summary: written to " << path << std::endl;
 }
 
 DatabaseCheckOptions CheckOptions(const VladHnswMatchingOptions& options) {
@@ -306,7 +397,9 @@ int Run(const MpiSession& session, const colmap::OptionManager& manager,
   retrieval::PairRetriever retriever(options.retrieval, &source,
                                      &ScopedInterruptHandler::Interrupted);
   const bool had_codebook = LoadCodebook(options.codebook_path, &retriever);
+  SetPriors(options, source, &retriever);
   const retrieval::ImageIndexPairs pairs = retriever.Run();
+  ReportPriors(options, retriever.PriorSummary());
   if (!had_codebook && !options.codebook_path.empty()) {
     SaveCodebook(options.codebook_path, retriever.GetCodebook());
   }
@@ -314,13 +407,18 @@ int Run(const MpiSession& session, const colmap::OptionManager& manager,
   if (!options.match_list_path.empty()) {
     WriteMatchList(options.match_list_path, pairs, source);
   }
-  int status = EXIT_SUCCESS;
-  if (!options.retrieval_only) {
-    status = MatchPairs(sift_options, options, ToImageIds(pairs, source),
-                        *manager.database_path, &database, scheduler.get());
-  }
+  MatcherSummary summary =
+      RetrievalFigures(source, retriever, had_codebook, pairs, session);
+  summary.complete =
+      options.retrieval_only ||
+      MatchPairs(sift_options, options, ToImageIds(pairs, source),
+                 *manager.database_path, &database, scheduler.get(),
+                 &summary.stages);
+  summary.seconds = timer.ElapsedSeconds();
+  WriteSummary(options.summary_path, summary);
   timer.PrintMinutes();
-  return status;
+  if (!summary.complete) return ReportInterrupted(NumMatchedNow(summary.stages));
+  return EXIT_SUCCESS;
 }
 
 }  // namespace

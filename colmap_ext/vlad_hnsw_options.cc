@@ -90,6 +90,27 @@ void AddSelectionOptions(colmap::OptionManager* m,
                       "VLAD threads; -1 uses all cores");
 }
 
+void AddPriorOptions(colmap::OptionManager* m, VladHnswMatchingOptions* o) {
+  retrieval::PriorOptions* p = &o->retrieval.priors;
+  m->AddDefaultOption("VladHnswMatching.use_priors", &o->use_priors,
+                      "GPS priors gate the VLAD pairs: auto, on or off (paper)");
+  m->AddDefaultOption("VladHnswMatching.prior_is_gps", &o->prior_is_gps,
+                      "priors are latitude, longitude, height; 0: metres");
+  m->AddDefaultOption("VladHnswMatching.prior_gate_spacings", &p->gate_spacings,
+                      "gate radius in local spacings of the priors");
+  m->AddDefaultOption("VladHnswMatching.prior_min_pairs", &p->min_pairs,
+                      "adaptive: pairs kept per gated image at least");
+  m->AddDefaultOption("VladHnswMatching.prior_spacing_neighbors",
+                      &p->spacing_neighbors,
+                      "nearest priors whose spacing sets the local scale");
+  m->AddDefaultOption("VladHnswMatching.prior_outlier_spacings",
+                      &p->outlier_spacings,
+                      "a prior this many spacings from all others is ignored");
+  m->AddDefaultOption("VladHnswMatching.prior_max_images_per_position",
+                      &p->max_images_per_position,
+                      "more images at one position: a placeholder, ignored");
+}
+
 }  // namespace
 
 void AddVladHnswMatchingOptions(colmap::OptionManager* manager,
@@ -97,12 +118,16 @@ void AddVladHnswMatchingOptions(colmap::OptionManager* manager,
   AddCodebookOptions(manager, &options->retrieval);
   AddIndexOptions(manager, options);
   AddSelectionOptions(manager, options);
+  AddPriorOptions(manager, options);
   manager->AddDefaultOption("VladHnswMatching.codebook_path",
                             &options->codebook_path,
                             "codebook file: read if it exists, else written");
   manager->AddDefaultOption("VladHnswMatching.match_list_path",
                             &options->match_list_path,
                             "also write the pairs here (matches_importer format)");
+  manager->AddDefaultOption("VladHnswMatching.summary_path",
+                            &options->summary_path,
+                            "write the run's figures here as JSON");
   manager->AddDefaultOption("VladHnswMatching.retrieval_only",
                             &options->retrieval_only,
                             "only write match_list_path; do not match");
@@ -123,6 +148,7 @@ void AddVladHnswMatchingOptions(colmap::OptionManager* manager,
 
 bool ParseModes(VladHnswMatchingOptions* options) {
   using retrieval::IndexType;
+  using retrieval::PriorUse;
   using retrieval::SelectionMode;
   return ParseMode<IndexType>("VladHnswMatching.index_type", options->index_type,
                               {{"auto", IndexType::kAuto},
@@ -133,7 +159,12 @@ bool ParseModes(VladHnswMatchingOptions* options) {
                                   options->selection,
                                   {{"adaptive", SelectionMode::kAdaptive},
                                    {"fixed", SelectionMode::kFixed}},
-                                  &options->retrieval.selection.mode);
+                                  &options->retrieval.selection.mode) &&
+         ParseMode<PriorUse>("VladHnswMatching.use_priors", options->use_priors,
+                             {{"auto", PriorUse::kAuto},
+                              {"on", PriorUse::kOn},
+                              {"off", PriorUse::kOff}},
+                             &options->retrieval.priors.use);
 }
 
 }  // namespace colmap_ext

@@ -18,12 +18,22 @@ struct VladHnswMatchingOptions {
   std::string index_type = "auto";
   // Pairs kept per image: adaptive (paper, Eqs. 3-4) or fixed.
   std::string selection = "adaptive";
+  // Position priors (GPS) gating the VLAD neighbours: auto (when at least
+  // half of the images have one), on, or off (the paper's method).
+  std::string use_priors = "auto";
+  // The priors are WGS84 latitude, longitude, height (feature_extractor's
+  // EXIF GPS); 0: already metres in a local frame.
+  bool prior_is_gps = true;
   // Codebook file: read when it exists (a later flight of the same survey
   // reuses it), otherwise trained and written there. Empty: train, no file.
   std::string codebook_path;
   // Also write the retrieved pairs here, one "name1 name2" per line (what
   // `colmap matches_importer --match_type pairs` reads). Empty: no file.
   std::string match_list_path;
+  // Write the run's figures here as JSON (images, pairs per image, each
+  // matching stage's pairs and times; colmap_ext/run_summary.h), also when
+  // interrupted. Empty: no file.
+  std::string summary_path;
   // Retrieve and write match_list_path only; leave the database untouched.
   bool retrieval_only = false;
   // Rounds of match-graph expansion after matching the retrieved pairs: each

@@ -44,7 +44,7 @@ bool PairRetrieverOptions::Check() const {
   PcaOptions resolved_pca = pca;
   resolved_pca.dim = std::max(pca.dim, 0);
   return codebook.Check() && resolved_pca.Check() && index.Check() &&
-         selection.Check();
+         selection.Check() && priors.Check();
 }
 
 PairRetriever::PairRetriever(const PairRetrieverOptions& options,
@@ -58,6 +58,16 @@ void PairRetriever::SetCodebook(Codebook codebook) {
   codebook_ = std::move(codebook);
 }
 
+void PairRetriever::SetPositionPriors(std::vector<PositionPrior> priors) {
+  if (!priors.empty() &&
+      priors.size() != static_cast<size_t>(source_->NumImages())) {
+    throw std::invalid_argument(
+        std::to_string(priors.size()) + " position priors for " +
+        std::to_string(source_->NumImages()) + " images");
+  }
+  priors_ = std::move(priors);
+}
+
 ImageIndexPairs PairRetriever::Run() {
   if (source_->NumImages() < 2) {
     throw std::invalid_argument(
@@ -69,6 +79,9 @@ ImageIndexPairs PairRetriever::Run() {
   }
   ComputeGlobalDescriptors();
   BuildIndex();
+  if (!priors_.empty() && options_.priors.use != PriorUse::kOff) {
+    gate_ = std::make_unique<PriorGate>(options_.priors, priors_);
+  }
   return SelectPairs();
 }
 
@@ -268,6 +281,17 @@ std::vector<std::vector<Neighbor>> PairRetriever::ExpandQueries(
   return index_->Search(queries, options_.selection.num_neighbors, self_ids);
 }
 
+int PairRetriever::NumToKeep(const int query,
+                             const std::vector<Neighbor>& candidates) const {
+  const int keep = NumPairsToKeep(options_.selection, candidates);
+  const bool gated = gate_ && gate_->Active() && gate_->Usable(query);
+  if (!gated || options_.selection.mode != SelectionMode::kAdaptive) return keep;
+  // The gate removed the far false positives; the descriptor's best
+  // min_pairs of what is left are near, and the cut alone may stop short.
+  return std::max(keep, std::min(options_.priors.min_pairs,
+                                 static_cast<int>(candidates.size())));
+}
+
 ImageIndexPairs PairRetriever::SelectPairs() {
   colmap::Timer timer;
   timer.Start();
@@ -279,11 +303,13 @@ ImageIndexPairs PairRetriever::SelectPairs() {
   std::set<std::pair<int, int>> pairs;
   num_kept_.assign(neighbors.size(), 0);
   for (size_t query = 0; query < neighbors.size(); ++query) {
-    const int keep = NumPairsToKeep(options_.selection, neighbors[query]);
+    const int a = static_cast<int>(query);
+    const std::vector<Neighbor> candidates =
+        gate_ ? gate_->Filter(a, neighbors[query]) : neighbors[query];
+    const int keep = NumToKeep(a, candidates);
     num_kept_[query] = keep;
     for (int j = 0; j < keep; ++j) {
-      const int a = static_cast<int>(query);
-      const int b = neighbors[query][j].id;
+      const int b = candidates[j].id;
       pairs.emplace(std::min(a, b), std::max(a, b));
     }
   }

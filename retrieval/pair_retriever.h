@@ -15,6 +15,7 @@
 #include "retrieval/global_index.h"
 #include "retrieval/pair_selection.h"
 #include "retrieval/pca_projection.h"
+#include "retrieval/position_priors.h"
 
 namespace colmap_ext {
 namespace retrieval {
@@ -47,6 +48,9 @@ struct PairRetrieverOptions {
   // to auto_max_exact_images images, HNSW above (measured; docs/design.md).
   GlobalIndexOptions index{IndexType::kAuto};
   PairSelectionOptions selection;
+  // Position priors gating the ranked neighbours (SetPositionPriors; not in
+  // the paper, whose method is priors.use kOff).
+  PriorOptions priors;
 
   [[nodiscard]] bool Check() const;
 };
@@ -74,6 +78,14 @@ class PairRetriever {
   void SetCodebook(Codebook codebook);
   const Codebook& GetCodebook() const { return codebook_; }
 
+  // One prior per image of the source (an empty vector: none), used as
+  // options.priors says.
+  void SetPositionPriors(std::vector<PositionPrior> priors);
+  // How the priors were used, after Run(); nullptr without priors.
+  const PriorGateSummary* PriorSummary() const {
+    return gate_ ? &gate_->Summary() : nullptr;
+  }
+
   // The whole retrieval, its stages in order. Throws std::invalid_argument
   // for unusable input.
   ImageIndexPairs Run();
@@ -93,6 +105,8 @@ class PairRetriever {
   void ComputeGlobalDescriptors();
   void BuildIndex();
   ImageIndexPairs SelectPairs();
+  // How many of `candidates` (query's neighbours after the prior gate) to keep.
+  int NumToKeep(int query, const std::vector<Neighbor>& candidates) const;
 
   std::vector<int> SampleImages(int count) const;
   std::vector<std::vector<Neighbor>> ExpandQueries(
@@ -110,6 +124,8 @@ class PairRetriever {
   Codebook codebook_;
   FloatMatrix descriptors_;
   std::unique_ptr<GlobalIndex> index_;
+  std::vector<PositionPrior> priors_;
+  std::unique_ptr<PriorGate> gate_;
   std::vector<int> num_kept_;
   RetrievalTimings timings_;
 };

@@ -25,7 +25,8 @@ now() { date +%s.%N; }
 # The uninterrupted reference run, timed from its first block to its end.
 cp "$base" "$work/ref.db"
 "$COLMAP" vlad_hnsw_matcher --database_path "$work/ref.db" "${args[@]}" \
-  --VladHnswMatching.match_list_path "$work/ref_list.txt" >"$work/ref.log" 2>&1 &
+  --VladHnswMatching.match_list_path "$work/ref_list.txt" \
+  --VladHnswMatching.summary_path "$work/ref.json" >"$work/ref.log" 2>&1 &
 pid=$!
 wait_for_line "Matching block \[1/" "$work/ref.log"
 t0=$(now)
@@ -36,7 +37,8 @@ expansion_start=$(python3 -c "print($t1 - $t0)")
 span=$(python3 -c "print($(now) - $t0)")
 matched_pairs "$work/ref.db" >"$work/ref.pairs"
 echo "reference: $(wc -l <"$work/ref.pairs") pairs matched, matching took ${span} s"
-check "the reference run expanded" grep -q "^Expansion 1: " "$work/ref.log"
+check "the reference run expanded" \
+  test "$(json_value "$work/ref.json" 'd["stages"][1]["matched_now"] > 0')" = true
 
 # COLMAP's CPU matcher is not deterministic from run to run (FLANN's
 # randomised trees and RANSAC share the global rand()), so inlier counts, and
@@ -61,16 +63,17 @@ kill_trial() {
   grep -q "Match-graph expansion" "$work/k.log" && in_expansion=$((in_expansion + 1))
   kept=$(sqlite3 "$work/k.db" 'SELECT COUNT(*) FROM matches;')
   db_consistent "$work/k.db" || { fail "kill $n after $d s: database inconsistent"; return 1; }
-  match "$work/k.db" --VladHnswMatching.match_list_path "$work/k_list.txt" >"$work/k2.log" 2>&1 \
+  match "$work/k.db" --VladHnswMatching.match_list_path "$work/k_list.txt" \
+    --VladHnswMatching.summary_path "$work/k2.json" >"$work/k2.log" 2>&1 \
     || { fail "kill $n: rerun failed"; tail -5 "$work/k2.log"; return 1; }
   db_consistent "$work/k.db" || { fail "kill $n: inconsistent after the rerun"; return 1; }
   cmp -s "$work/ref_list.txt" "$work/k_list.txt" || { fail "kill $n: other pairs retrieved"; return 1; }
-  expanded=$(grep -oP '^Expansion 1: \K[0-9]+' "$work/k2.log")
+  expanded=$(json_value "$work/k2.json" 'd["stages"][1]["pairs"]')
   num_matched=$(sqlite3 "$work/k.db" 'SELECT COUNT(*) FROM matches;')
   [[ $num_matched -eq $((expected_retrieved + expanded)) ]] \
     || { fail "kill $n: $num_matched pairs matched, not $expected_retrieved + $expanded"; return 1; }
-  match "$work/k.db" >"$work/k3.log" 2>&1
-  [[ $(grep -c ' 0 matched now' "$work/k3.log") -eq 2 ]] \
+  match "$work/k.db" --VladHnswMatching.summary_path "$work/k3.json" >"$work/k3.log" 2>&1
+  [[ $(json_value "$work/k3.json" '[x["matched_now"] for x in d["stages"]]') == "[0, 0]" ]] \
     || { fail "kill $n: a further run still matched pairs"; return 1; }
   differ=$(LC_ALL=C comm -3 "$work/ref.pairs" <(matched_pairs "$work/k.db") | wc -l)
   echo "kill $n after $d s: $kept pairs kept; rerun matched the rest, $expanded expansion pairs;" \
@@ -118,7 +121,7 @@ for d in $(delays 11 5 0 "$pm_span"); do
     "$COLMAP" model_analyzer --path "$m" >/dev/null 2>&1 || { ok=0; fail "kill $tried: $m is not a complete model"; }
   done
   pm "$work/pm" >"$work/pm2.log" 2>&1 || { ok=0; fail "kill $tried: rerun failed"; tail -3 "$work/pm2.log"; }
-  reused=$(grep -c 'reused from the workspace' "$work/pm2.log" || true)
+  reused=$(json_value "$work/pm/summary.json" 'len([c for c in d["clusters"] if c["reused"]])')
   [[ $reused -eq $finished ]] || { ok=0; fail "kill $tried: $finished clusters were finished, $reused reused"; }
   registered=$("$COLMAP" model_analyzer --path "$work/pm/0" 2>&1 | grep -oP 'Registered images: \K[0-9]+' || echo 0)
   [[ $registered -eq $num_images ]] || { ok=0; fail "kill $tried: $registered of $num_images registered after the rerun"; }
@@ -133,13 +136,13 @@ check "every parallel_mapper kill survived ($survived / $tried)" test "$survived
 check "reruns reused finished clusters ($total_reused)" test "$total_reused" -ge 1
 pm "$work/pm" >"$work/pm3.log" 2>&1
 check "a rerun of a finished run maps nothing again" \
-  test "$(grep -c 'reused from the workspace' "$work/pm3.log")" -eq \
-       "$(grep -c '^  Cluster [0-9]*: [0-9]* images (' "$work/pm3.log")"
+  test "$(json_value "$work/pm/summary.json" 'all(c["reused"] for c in d["clusters"]) and d["partition_reused"]')" = true
 "$COLMAP" parallel_mapper "${pm_args[@]}" --output_path "$work/pm" \
   --ParallelMapping.tie_max_points_per_image 100 >"$work/pm4.log" 2>&1 || true
 check "changed options under the workspace are refused" grep -q "holds a run of other inputs" "$work/pm4.log"
 pm "$work/pm" --overwrite 1 >"$work/pm5.log" 2>&1
-check "--overwrite 1 maps afresh" bash -c "! grep -q 'reused from the workspace' '$work/pm5.log'"
+check "--overwrite 1 maps afresh" \
+  test "$(json_value "$work/pm/summary.json" 'any(c["reused"] for c in d["clusters"]) or d["partition_reused"]')" = false
 
 # The same mapping one stage per job, as a batch scheduler runs it
 # (scripts/slurm_parallel_mapper.sh): partition, each cluster, merge.
@@ -156,7 +159,7 @@ check "stage cluster stores each cluster" \
   test "$(ls -d "$staged"/workspace/cluster_* | wc -l)" -eq "$n"
 pm "$staged" --ParallelMapping.stage merge >"$work/st_merge.log" 2>&1
 check "stage merge reuses every cluster" \
-  test "$(grep -c 'reused from the workspace' "$work/st_merge.log")" -eq "$n"
+  test "$(json_value "$staged/summary.json" 'len([c for c in d["clusters"] if c["reused"]])')" -eq "$n"
 registered=$("$COLMAP" model_analyzer --path "$staged/0" 2>&1 | grep -oP 'Registered images: \K[0-9]+' || echo 0)
 check "stage by stage: every image registered ($registered of $num_images)" test "$registered" -eq "$num_images"
 status=0

@@ -17,13 +17,21 @@ pm() { pm_base --ParallelMapping.max_cluster_size 12 --ParallelMapping.image_ove
 
 pm --output_path "$work/sparse" >"$work/pm.log" 2>&1
 grep -E '^  (Cut|Cluster|Merge)|tie points|^  Model|^Elapsed: partition' "$work/pm.log" || true
-num_clusters=$(grep -c '^  Cluster [0-9]*: [0-9]* images (' "$work/pm.log" || true)
-check "at least three clusters" test "$num_clusters" -ge 3
-check "every merge succeeded" bash -c "! grep -q '^  Merge.*: too few' '$work/pm.log'"
+summary=$work/sparse/summary.json
+num_clusters=$(json_value "$summary" 'len(d["clusters"])')
+check "at least three clusters ($num_clusters)" test "$num_clusters" -ge 3
+check "every merge succeeded" \
+  test "$(json_value "$summary" 'all(m["success"] for m in d["merges"]) and len(d["merges"]) > 0')" = true
+check "the final BA converged" \
+  test "$(json_value "$summary" 'd["models"][0]["final_refinement"]["tie_adjustment"]')" = converged
 "$COLMAP" model_analyzer --path "$work/sparse/0" >"$work/analyzer.log" 2>&1
-grep -E 'Registered images|Mean reprojection error' "$work/analyzer.log" || true
+grep -E 'Registered images|Points|Mean reprojection error' "$work/analyzer.log" || true
 registered=$(grep -oP 'Registered images: \K[0-9]+' "$work/analyzer.log" || echo 0)
+points=$(grep -oP '^Points: \K[0-9]+' "$work/analyzer.log" || echo 0)
 error=$(grep -oP 'Mean reprojection error: \K[0-9.]+' "$work/analyzer.log" || echo 99)
+check "summary.json says what model_analyzer says (images, points, error)" \
+  test "$(json_value "$summary" '(d["models"][0]["registered"], d["models"][0]["points"], "%.6f" % d["models"][0]["mean_reprojection_error"])')" = \
+       "($registered, $points, '$error')"
 check "one model" test ! -d "$work/sparse/1"
 check "every image registered ($registered of $num_images)" test "$registered" -eq "$num_images"
 check "mean reprojection error < 1 px ($error)" python3 -c "import sys; sys.exit(0 if $error < 1 else 1)"
@@ -45,7 +53,8 @@ check "a non-empty output folder is refused" test "$status" -ne 0
 check "... with a message naming it" grep -q "is not empty" "$work/again.log"
 check "--overwrite 1 replaces the models" pm --output_path "$work/foreign" --overwrite 1 \
   >"$work/overwrite.log" 2>&1
-check "... and maps afresh" grep -q "Cluster 1: [0-9]* images, [0-9]* registered" "$work/overwrite.log"
+check "... and maps afresh (no cluster reused)" \
+  test "$(json_value "$work/foreign/summary.json" 'not any(c["reused"] for c in d["clusters"]) and not d["partition_reused"]')" = true
 check "... writing a new model in place of the old one" \
   bash -c "! test -e '$work/foreign/0/from_the_other_run' &&
            '$COLMAP' model_analyzer --path '$work/foreign/0' 2>&1 | grep -q 'Registered images: $num_images'"

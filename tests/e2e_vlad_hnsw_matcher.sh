@@ -13,7 +13,8 @@ cp "$work/db.db" "$work/expanded.db"
 "$COLMAP" exhaustive_matcher --database_path "$work/exhaustive.db" \
   --SiftMatching.use_gpu 0 >"$work/exhaustive.log" 2>&1
 "$COLMAP" vlad_hnsw_matcher --database_path "$work/db.db" \
-  --VladHnswMatching.match_list_path "$work/pairs.txt" >"$work/vlad.log" 2>&1
+  --VladHnswMatching.match_list_path "$work/pairs.txt" \
+  --VladHnswMatching.summary_path "$work/vlad.json" >"$work/vlad.log" 2>&1
 cat "$work/vlad.log" | grep -E '^(Retrieval|Elapsed|Matching):' || true
 
 verified_pairs "$work/exhaustive.db" >"$work/exhaustive.pairs"
@@ -24,14 +25,22 @@ num_retrieved=$(wc -l <"$work/pairs.txt")
 echo "exhaustive verified pairs: $num_exhaustive, ours verified: $(wc -l <"$work/vlad.pairs")," \
      "common: $num_common, retrieved: $num_retrieved"
 check "exhaustive_matcher verifies pairs at all" test "$num_exhaustive" -gt "$num_images"
-# The issue asked for >= 90 % of all exhaustive pairs; the adaptive selection
-# keeps the strongly overlapping ones (docs/benchmarks.md, Retrieval). What it must do:
-# retrieve pairs that really overlap (exhaustive verifies them too, and the
-# simulator's footprints overlap), half of all overlapping pairs, and enough
-# for mapper to register every image.
-num_ours=$(wc -l <"$work/vlad.pairs")
-check "our verified pairs are verified by exhaustive_matcher too ($num_common of $num_ours)" \
-  test $((100 * num_common)) -ge $((95 * num_ours))
+# What our retrieval decides, against exhaustive matching as the truth: the
+# pairs it chose verify (precision), and they hold each image's strongest
+# partners (the K with the most verified inliers under exhaustive matching).
+read -r _ precision strong5 strong10 <<<"$(python3 "$(dirname "$0")/../tools/pair_metrics.py" strong \
+  "$work/pairs.txt" "$work/exhaustive.db" 5 10)"
+echo "retrieved pairs against exhaustive matching: precision $precision, strong-partner recall K=5 $strong5, K=10 $strong10"
+check "retrieved pairs verify under exhaustive matching: precision >= 0.95 ($precision)" \
+  python3 -c "import sys; sys.exit(0 if $precision >= 0.95 else 1)"
+check "each image's 5 strongest partners retrieved: recall >= 0.95 ($strong5)" \
+  python3 -c "import sys; sys.exit(0 if $strong5 >= 0.95 else 1)"
+check "the summary counts the retrieved pairs ($(json_value "$work/vlad.json" 'd["retrieval"]["pairs"]'))" \
+  test "$(json_value "$work/vlad.json" 'd["retrieval"]["pairs"]')" -eq "$num_retrieved"
+check "... and says every one was matched now and the run is complete" \
+  test "$(json_value "$work/vlad.json" 'd["stages"][0]["matched_now"] == '"$num_retrieved"' and d["complete"]')" = true
+check "... and as many verified pairs as the database holds" \
+  test "$(json_value "$work/vlad.json" 'd["stages"][0]["verified"]')" -eq "$(wc -l <"$work/vlad.pairs")"
 check "fewer pairs matched than exhaustive" \
   test "$num_retrieved" -lt $((num_images * (num_images - 1) / 2))
 read -r _ precision recall <<<"$(python3 "$(dirname "$0")/../tools/pair_metrics.py" score \
@@ -47,18 +56,26 @@ check "match list has one 'name1 name2' line per pair" \
 # Match-graph expansion (an option; the paper's method stops at retrieval):
 # two rounds must bring the verified pairs to >= 90 % of exhaustive's.
 "$COLMAP" vlad_hnsw_matcher --database_path "$work/expanded.db" \
-  --VladHnswMatching.transitive_iterations 2 >"$work/expanded.log" 2>&1
+  --VladHnswMatching.transitive_iterations 2 \
+  --VladHnswMatching.summary_path "$work/expanded.json" >"$work/expanded.log" 2>&1
 grep -E '^(Matching|Expansion [0-9]):' "$work/expanded.log" || true
 verified_pairs "$work/expanded.db" >"$work/expanded.pairs"
 num_common_expanded=$(LC_ALL=C comm -12 "$work/exhaustive.pairs" "$work/expanded.pairs" | wc -l)
 check "with 2 expansion rounds >= 90 % of exhaustive's verified pairs ($num_common_expanded of $num_exhaustive)" \
   test $((100 * num_common_expanded)) -ge $((90 * num_exhaustive))
-check "expansion logged both rounds" grep -q "^Expansion 2:" "$work/expanded.log"
+check "the summary has the matching stage and both expansion rounds" \
+  test "$(json_value "$work/expanded.json" '[x["name"] for x in d["stages"]]')" = \
+       "['matching', 'expansion 1', 'expansion 2']"
+check "... and the rounds matched new pairs" \
+  test "$(json_value "$work/expanded.json" 'd["stages"][1]["matched_now"] > 0')" = true
 
 # A second run matches nothing again and leaves the database as it was.
 before=$(sha "$work/db.db")
-"$COLMAP" vlad_hnsw_matcher --database_path "$work/db.db" >"$work/vlad2.log" 2>&1
-check "second run skips every pair" grep -q "$num_retrieved already matched" "$work/vlad2.log"
+"$COLMAP" vlad_hnsw_matcher --database_path "$work/db.db" \
+  --VladHnswMatching.summary_path "$work/vlad2.json" >"$work/vlad2.log" 2>&1
+check "second run skips every pair" \
+  test "$(json_value "$work/vlad2.json" '(d["stages"][0]["already_matched"], d["stages"][0]["matched_now"])')" = \
+       "($num_retrieved, 0)"
 check "second run leaves the database byte-identical" test "$before" = "$(sha "$work/db.db")"
 
 mkdir -p "$work/sparse"

@@ -29,6 +29,16 @@ check_centres() {
     python3 -c "import sys; sys.exit(0 if '$rms' != '-' and float('$rms') < $4 and $aligned == $3 else 1)"
 }
 
+# json_value FILE EXPR: the Python expression EXPR evaluated on the JSON
+# document in FILE (bound to `d`), e.g. json_value summary.json 'len(d["clusters"])';
+# booleans print as true/false; "-" if the file is missing or EXPR fails.
+json_value() {
+  python3 -c 'import json, sys
+d = json.load(open(sys.argv[1]))
+v = eval(sys.argv[2])
+print(str(v).lower() if isinstance(v, bool) else v)' "$1" "$2" 2>/dev/null || echo -
+}
+
 # Prints the closing line ctest-independent runners read, and sets the exit code.
 finish() {
   echo "$num_passed passed, $num_failed failed"

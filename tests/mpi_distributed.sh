@@ -20,11 +20,12 @@ match_args=(--VladHnswMatching.block_size 20)
 "$COLMAP" vlad_hnsw_matcher --database_path "$work/single.db" "${match_args[@]}" \
   >"$work/single.log" 2>&1
 mpi "$COLMAP" vlad_hnsw_matcher --database_path "$work/mpi.db" "${match_args[@]}" \
-  >"$work/mpi.log" 2>&1
+  --VladHnswMatching.summary_path "$work/mpi.json" >"$work/mpi.log" 2>&1
 grep -E '^(MPI|Matching):' "$work/mpi.log" || true
-check "the MPI matcher says it runs on 3 ranks" grep -q "^MPI: 3 ranks match" "$work/mpi.log"
-ranks=$(grep -oP '^Matching block .* on rank \K[0-9]+' "$work/mpi.log" | sort -u | wc -l)
-check "blocks were matched on all 3 ranks ($ranks)" test "$ranks" -eq 3
+check "the MPI matcher says it runs on 3 ranks" test "$(json_value "$work/mpi.json" 'd["ranks"]')" -eq 3
+blocks=$(json_value "$work/mpi.json" 'd["stages"][0]["blocks_per_rank"]')
+check "blocks were matched on all 3 ranks ($blocks)" \
+  test "$(json_value "$work/mpi.json" 'len([n for n in d["stages"][0]["blocks_per_rank"] if n > 0])')" -eq 3
 check "the same pairs are matched as in one process" \
   test "$(matched_pairs "$work/single.db" | sha256sum)" = "$(matched_pairs "$work/mpi.db" | sha256sum)"
 verified_pairs "$work/single.db" >"$work/single.pairs"
@@ -42,12 +43,13 @@ check "the MPI database is consistent" db_consistent "$work/mpi.db"
 # matches only its new pairs.
 cp "$work/mpi.db" "$work/expanded.db"
 mpi "$COLMAP" vlad_hnsw_matcher --database_path "$work/expanded.db" "${match_args[@]}" \
-  --VladHnswMatching.transitive_iterations 1 >"$work/expanded.log" 2>&1
+  --VladHnswMatching.transitive_iterations 1 \
+  --VladHnswMatching.summary_path "$work/expanded.json" >"$work/expanded.log" 2>&1
 grep -E '^(Matching|Expansion 1):' "$work/expanded.log" || true
 check "under MPI the retrieved pairs are all skipped" \
-  grep -q "^Matching: [0-9]* pairs, [0-9]* already matched and skipped, 0 matched now" "$work/expanded.log"
+  test "$(json_value "$work/expanded.json" 'd["stages"][0]["matched_now"]')" -eq 0
 check "... and an expansion round is matched on the ranks" \
-  grep -qP "^Expansion 1: [0-9]+ pairs, 0 already matched and skipped, [1-9][0-9]* matched now" "$work/expanded.log"
+  test "$(json_value "$work/expanded.json" 'd["stages"][1]["already_matched"] == 0 and d["stages"][1]["matched_now"] > 0 and len([n for n in d["stages"][1]["blocks_per_rank"] if n > 0]) > 1')" = true
 check "... into a consistent database" db_consistent "$work/expanded.db"
 
 # Killed (mpirun and its ranks, kill -9) after its second block: a rerun
@@ -65,10 +67,10 @@ committed=$(sqlite3 "$work/killed.db" "SELECT COUNT(*) FROM matches;")
 check "the killed run's database is consistent ($committed pairs committed)" \
   db_consistent "$work/killed.db"
 mpi "$COLMAP" vlad_hnsw_matcher --database_path "$work/killed.db" "${match_args[@]}" \
-  >"$work/resumed.log" 2>&1
+  --VladHnswMatching.summary_path "$work/resumed.json" >"$work/resumed.log" 2>&1
 grep '^Matching:' "$work/resumed.log" || true
 check "the rerun skips the $committed committed pairs" \
-  grep -q "^Matching: [0-9]* pairs, $committed already matched" "$work/resumed.log"
+  test "$(json_value "$work/resumed.json" 'd["stages"][0]["already_matched"]')" -eq "$committed"
 check "... and then holds the same pairs as one process" \
   test "$(matched_pairs "$work/single.db" | sha256sum)" = "$(matched_pairs "$work/killed.db" | sha256sum)"
 
@@ -79,7 +81,7 @@ pm_args=(--database_path "$work/mpi.db" --image_path "$work/survey/images"
          --ParallelMapping.max_cluster_size 12 --ParallelMapping.image_overlap 6)
 mpi "$COLMAP" parallel_mapper "${pm_args[@]}" --output_path "$work/sparse" >"$work/pm.log" 2>&1
 grep -E '^(MPI|Cluster [0-9]+ on rank)|^  Model' "$work/pm.log" || true
-ranks=$(grep -oP '^Cluster [0-9]+ on rank \K[0-9]+' "$work/pm.log" | sort -u | wc -l)
+ranks=$(json_value "$work/sparse/summary.json" 'len(set(c["rank"] for c in d["clusters"]))')
 check "clusters were mapped on all 3 ranks ($ranks)" test "$ranks" -eq 3
 model_checks() {  # model_checks LABEL MODEL
   local stats registered error
@@ -115,8 +117,8 @@ check "the killed job left finished clusters ($finished) and no model" \
   bash -c "test $finished -ge 1 && ! test -d '$work/resumed/0'"
 mpi "$COLMAP" parallel_mapper "${pm_args[@]}" --output_path "$work/resumed" >"$work/pm_resumed.log" 2>&1
 grep -E '^Cluster [0-9]+ on rank' "$work/pm_resumed.log" || true
-reused=$(grep -c '^Cluster [0-9]* on rank [0-9]*: reused' "$work/pm_resumed.log" || true)
-mapped=$(grep -c '^Cluster [0-9]* on rank [0-9]*: [0-9]' "$work/pm_resumed.log" || true)
+reused=$(json_value "$work/resumed/summary.json" 'len([c for c in d["clusters"] if c["reused"]])')
+mapped=$(json_value "$work/resumed/summary.json" 'len([c for c in d["clusters"] if not c["reused"]])')
 check "the rerun reused the $finished finished cluster(s) ($reused)" test "$reused" -eq "$finished"
 check "... and mapped only the others ($mapped)" test "$mapped" -ge 1
 model_checks "MPI, resumed" "$work/resumed/0"
@@ -130,8 +132,7 @@ check "changed options under the workspace are refused under MPI" \
 mpi "$COLMAP" parallel_mapper "${pm_args[@]}" --output_path "$work/resumed" \
   --ParallelMapping.tie_max_points_per_image 100 --overwrite 1 >"$work/pm_overwrite.log" 2>&1
 check "--overwrite 1 maps every cluster afresh under MPI" \
-  bash -c "! grep -q '^Cluster [0-9]* on rank [0-9]*: reused' '$work/pm_overwrite.log' &&
-           grep -q '^Cluster 1 on rank' '$work/pm_overwrite.log'"
+  test "$(json_value "$work/resumed/summary.json" 'len(d["clusters"]) > 0 and not any(c["reused"] for c in d["clusters"])')" = true
 status=0
 mpi "$COLMAP" parallel_mapper "${pm_args[@]}" --output_path "$work/staged" \
   --ParallelMapping.stage partition >"$work/pm_stage.log" 2>&1 || status=$?

@@ -8,6 +8,13 @@
   pair_metrics.py retriever LOG [TOP_K]    pairs from vocab_tree_retriever's
                                            output (self matches dropped)
   pair_metrics.py score PAIRS TRUTH        "pairs precision recall"
+  pair_metrics.py strong PAIRS DB [K...]   "pairs precision recall_K..." against
+                                           an exhaustively matched DB:
+                                           precision = share of PAIRS with >= 15
+                                           verified inliers there; recall_K =
+                                           share of the union of each image's K
+                                           partners with the most inliers
+                                           (default K = 5 10)
 """
 import re
 import sqlite3
@@ -40,6 +47,44 @@ def pairs_of_table(db, table, min_rows):
             id1 = (pair_id - id2) // PAIR_ID_FACTOR
             pairs.add(canonical(names[id1], names[id2]))
     return pairs
+
+
+def inlier_counts(db):
+    """{(name1, name2): verified inliers} of every pair in two_view_geometries."""
+    con = sqlite3.connect(f"file:{db}?mode=ro", uri=True)
+    names = dict(con.execute("SELECT image_id, name FROM images"))
+    counts = {}
+    for pair_id, rows in con.execute("SELECT pair_id, rows FROM two_view_geometries"):
+        id2 = pair_id % PAIR_ID_FACTOR
+        id1 = (pair_id - id2) // PAIR_ID_FACTOR
+        counts[canonical(names[id1], names[id2])] = rows
+    return counts
+
+
+def strong_partners(counts, k, min_inliers=15):
+    """The union over images of each image's k verified partners with the most
+    inliers (ties broken by name)."""
+    partners = {}
+    for (a, b), n in counts.items():
+        if n >= min_inliers:
+            partners.setdefault(a, []).append((-n, b))
+            partners.setdefault(b, []).append((-n, a))
+    strong = set()
+    for image, ranked in partners.items():
+        for _, other in sorted(ranked)[:k]:
+            strong.add(canonical(image, other))
+    return strong
+
+
+def strong_scores(pairs, counts, ks, min_inliers=15):
+    """(precision, [recall_K for K in ks]) of `pairs` against `counts`."""
+    verified = {p for p, n in counts.items() if n >= min_inliers}
+    precision = len(pairs & verified) / len(pairs) if pairs else 0.0
+    recalls = []
+    for k in ks:
+        strong = strong_partners(counts, k, min_inliers)
+        recalls.append(len(pairs & strong) / len(strong) if strong else 0.0)
+    return precision, recalls
 
 
 def truth(db, min_inliers=15):
@@ -77,6 +122,12 @@ def main(argv):
         precision = hits / len(found) if found else 0.0
         recall = hits / len(true) if true else 0.0
         print(f"{len(found)} {precision:.3f} {recall:.3f}")
+        return 0
+    elif len(argv) >= 3 and argv[0] == "strong":
+        found = read_pairs(argv[1])
+        ks = [int(k) for k in argv[3:]] or [5, 10]
+        precision, recalls = strong_scores(found, inlier_counts(argv[2]), ks)
+        print(len(found), f"{precision:.3f}", " ".join(f"{r:.3f}" for r in recalls))
         return 0
     else:
         print(__doc__, file=sys.stderr)

@@ -2,6 +2,8 @@
 
 #include <cmath>
 #include <fstream>
+#include <map>
+#include <random>
 #include <sstream>
 #include <stdexcept>
 
@@ -55,9 +57,29 @@ void WriteJpeg(const RgbImage& image, const std::string& path, const int quality
   }
 }
 
-void WriteExif(const std::string& path, const View& view,
+std::vector<Eigen::Vector3d> GpsErrors(const std::vector<View>& views,
+                                       const double std_dev, const int seed) {
+  std::vector<Eigen::Vector3d> errors(views.size(), Eigen::Vector3d::Zero());
+  if (std_dev <= 0) return errors;
+  // Its own stream, so that the GPS error does not change the flight.
+  std::mt19937 rng(static_cast<uint32_t>(seed) ^ 0x9e3779b9u);
+  std::normal_distribution<double> noise(0, std_dev);
+  std::map<std::pair<int, int>, Eigen::Vector3d> per_station;
+  for (size_t i = 0; i < views.size(); ++i) {
+    const auto station = std::make_pair(views[i].strip, views[i].station);
+    auto it = per_station.find(station);
+    if (it == per_station.end()) {
+      const Eigen::Vector3d error(noise(rng), noise(rng), noise(rng));
+      it = per_station.emplace(station, error).first;
+    }
+    errors[i] = it->second;
+  }
+  return errors;
+}
+
+void WriteExif(const std::string& path, const Eigen::Vector3d& gps_position,
                const CameraOptions& camera, const GeoOrigin& origin) {
-  const Eigen::Vector3d gps = WorldToGps(view.center, origin);
+  const Eigen::Vector3d gps = WorldToGps(gps_position, origin);
   auto image = Exiv2::ImageFactory::open(path);
   image->readMetadata();
   Exiv2::ExifData& exif = image->exifData();

@@ -26,9 +26,16 @@ struct GeoOrigin {
 Eigen::Vector3d WorldToGps(const Eigen::Vector3d& world, const GeoOrigin& origin);
 
 void WriteJpeg(const RgbImage& image, const std::string& path, int quality);
-// Adds the EXIF tags COLMAP's image reader uses to an existing JPEG file.
-void WriteExif(const std::string& path, const View& view,
+// Adds the EXIF tags COLMAP's image reader uses to an existing JPEG file;
+// the GPS tags give `gps_position` (world frame; the camera centre plus the
+// receiver's error).
+void WriteExif(const std::string& path, const Eigen::Vector3d& gps_position,
                const CameraOptions& camera, const GeoOrigin& origin);
+
+// The receiver's error at each view: normal with `std_dev` metres per axis,
+// one draw per station (a rig's cameras share one receiver); zero for 0.
+std::vector<Eigen::Vector3d> GpsErrors(const std::vector<View>& views,
+                                       double std_dev, int seed);
 
 // cameras.txt (one SIMPLE_RADIAL camera per rig camera), images.txt (the
 // poses), empty points3D.txt, into `directory`.

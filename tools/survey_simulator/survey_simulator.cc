@@ -33,6 +33,7 @@ struct Options {
   sim::OverlapOptions overlap;
   sim::GeoOrigin geo;
   int seed = 1;
+  double gps_noise = 0;  // m, std. dev. of the EXIF position per axis
   int jpeg_quality = 92;
   bool write_images = true;
   int num_threads = -1;
@@ -55,6 +56,7 @@ bool Parse(int argc, char** argv, Options* o) {
   add("origin_x", po::value(&o->plan.origin_x)->default_value(o->plan.origin_x), "x of the first station (m)");
   add("origin_y", po::value(&o->plan.origin_y)->default_value(o->plan.origin_y), "y of the first station (m)");
   add("position_noise", po::value(&o->plan.position_noise)->default_value(o->plan.position_noise), "station position noise (m, std. dev.)");
+  add("gps_noise", po::value(&o->gps_noise)->default_value(o->gps_noise), "GPS error of the EXIF position (m, std. dev. per axis; per station)");
   add("attitude_noise", po::value(&o->plan.attitude_noise_deg)->default_value(o->plan.attitude_noise_deg), "attitude noise (degrees, std. dev.)");
   add("prefix", po::value(&o->plan.prefix)->default_value(o->plan.prefix), "image name prefix");
   add("width", po::value(&o->camera.width)->default_value(o->camera.width), "image width (pixels)");
@@ -83,7 +85,7 @@ bool Parse(int argc, char** argv, Options* o) {
   o->plan.seed = o->seed;
   o->scene.seed = o->seed;
   if (!o->plan.Check() || !o->camera.Check() || !o->scene.Check() ||
-      !o->overlap.Check() || o->jpeg_quality < 1 || o->jpeg_quality > 100) {
+      !o->overlap.Check() || o->gps_noise < 0 || o->jpeg_quality < 1 || o->jpeg_quality > 100) {
     throw std::invalid_argument("an option is out of range (see the message above)");
   }
   return true;
@@ -102,6 +104,7 @@ Eigen::AlignedBox2d SceneExtent(const std::vector<sim::View>& views,
 
 void RenderAll(const Options& o, const sim::Scene& scene, const sim::CameraRays& rays,
                const std::vector<sim::View>& views, const std::string& image_dir) {
+  const std::vector<Eigen::Vector3d> gps_errors = sim::GpsErrors(views, o.gps_noise, o.seed);
   colmap::Timer timer;
   timer.Start();
   const int threads = o.num_threads > 0 ? o.num_threads : omp_get_max_threads();
@@ -116,7 +119,7 @@ void RenderAll(const Options& o, const sim::Scene& scene, const sim::CameraRays&
       t.Restart();
       const std::string path = image_dir + "/" + views[i].name;
       sim::WriteJpeg(image, path, o.jpeg_quality);
-      sim::WriteExif(path, views[i], o.camera, o.geo);
+      sim::WriteExif(path, views[i].center + gps_errors[i], o.camera, o.geo);
       write_seconds += t.ElapsedSeconds();
     }
   }

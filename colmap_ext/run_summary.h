@@ -1,0 +1,62 @@
+// The commands' machine-readable summaries (summary.json): the figures they
+// log, in a stable form for scripts and tests. vlad_hnsw_matcher writes one
+// when given --VladHnswMatching.summary_path; parallel_mapper writes
+// <output_path>/summary.json next to its models.
+#pragma once
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "base/reconstruction.h"
+#include "colmap_ext/pair_matching.h"
+#include "parallel_sfm/parallel_mapper.h"
+#include "retrieval/pair_retriever.h"
+
+namespace colmap_ext {
+
+struct MatchingStageFigures {
+  std::string name;  // "matching", "expansion 1", ...
+  PairMatchingSummary pairs;
+  double seconds = 0;
+};
+
+struct MatcherSummary {
+  int num_images = 0;                       // with descriptors
+  std::vector<std::string> images_skipped;  // without descriptors
+  size_t num_codebook_words = 0;
+  bool codebook_read = false;  // from codebook_path, not trained
+  size_t num_retrieved_pairs = 0;
+  std::vector<int> pairs_per_image;  // neighbours kept by each image's query
+  std::optional<retrieval::PriorGateSummary> priors;  // none: not read (off)
+  retrieval::RetrievalTimings retrieval_seconds;
+  int num_ranks = 1;
+  std::vector<MatchingStageFigures> stages;
+  bool complete = false;  // false: interrupted, rerun to continue
+  double seconds = 0;
+};
+
+std::string MatcherSummaryJson(const MatcherSummary& summary);
+
+// Where an MPI run's cluster came from: the rank that mapped it, or that
+// found it in the workspace from an earlier run (reused).
+struct ClusterOrigin {
+  int rank = -1;
+  bool reused = false;
+};
+
+struct MapperSummary {
+  size_t num_images = 0;  // in the view graph
+  size_t num_edges = 0;
+  int num_ranks = 1;
+  // MPI runs, per cluster: rank 0 reads every cluster back from the
+  // workspace, so the report's clusters_reused says nothing there.
+  std::vector<ClusterOrigin> cluster_origins;
+  const parallel_sfm::ParallelMapperReport* report = nullptr;
+  const std::vector<colmap::Reconstruction>* models = nullptr;
+  double seconds = 0;
+};
+
+std::string MapperSummaryJson(const MapperSummary& summary);
+
+}  // namespace colmap_ext

@@ -1,0 +1,90 @@
+// Position priors (GPS) fused with the VLAD ranking: each image's retrieved
+// neighbours are gated to those whose prior lies within a radius that scales
+// with the survey's own spacing around the image, and the descriptor ranks
+// what is left (the adaptive cut, with a floor of min_pairs). The priors only
+// veto; they never add a pair the descriptor did not rank, so rig cameras
+// that share one position but see other ground are still told apart by
+// their VLADs. Images without a usable prior keep the VLAD-only selection.
+// Not in the paper; measured in docs/benchmarks.md ("Pairs from priors").
+#pragma once
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "retrieval/global_index.h"
+
+namespace colmap_ext {
+namespace retrieval {
+
+// kAuto: use the priors when at least half of the images have a usable one.
+enum class PriorUse { kAuto, kOn, kOff };
+
+struct PriorOptions {
+  PriorUse use = PriorUse::kAuto;
+  // Gate radius in local spacings (> 0): a neighbour is kept when its prior
+  // lies within this many times the image's local spacing.
+  double gate_spacings = 6;
+  // Pairs kept per image among the gated neighbours at least, >= 0 (the
+  // adaptive cut may keep more; fewer only when fewer pass the gate).
+  int min_pairs = 10;
+  // Local spacing: median nearest-neighbour distance over this many nearest
+  // images (> 0), so that flights at other heights get their own scale.
+  int spacing_neighbors = 8;
+  // A prior farther than this many survey spacings from every other prior
+  // is an outlier (> 1): the image is treated as having none.
+  double outlier_spacings = 50;
+  // More images than this at exactly one position (> 0) is a placeholder
+  // (a camera without a fix writing one value), not a rig: no prior.
+  int max_images_per_position = 10;
+
+  [[nodiscard]] bool Check() const;
+};
+
+// One image's prior in a local metric frame (metres, x east, y north, z up),
+// or none.
+using PositionPrior = std::optional<Eigen::Vector3d>;
+
+struct PriorGateSummary {
+  int num_images = 0;
+  int num_usable = 0;
+  int num_missing = 0;   // no prior, or not finite (COLMAP's NULL)
+  int num_shared = 0;    // at a position shared by too many images
+  int num_outliers = 0;  // far from every other prior
+  double median_spacing = 0;  // m, nearest distinct neighbour, usable priors
+  bool active = false;  // the gate is used (PriorUse and num_usable decide)
+};
+
+// Which neighbours pass the gate. Planar (x, y) distances, as COLMAP's
+// spatial_matcher with ignore_z: the height of a GPS fix is its worst axis.
+class PriorGate {
+ public:
+  // `priors[i]` belongs to image i (the FeatureSource's order).
+  PriorGate(const PriorOptions& options, const std::vector<PositionPrior>& priors);
+
+  const PriorGateSummary& Summary() const { return summary_; }
+  bool Active() const { return summary_.active; }
+  bool Usable(int image) const { return usable_[image] != 0; }
+  // The gate radius around image `image` (m); 0 when it has no usable prior.
+  double Radius(int image) const { return radius_[image]; }
+
+  // The neighbours of `query` that pass: all of them when the gate is
+  // inactive or the query has no usable prior; otherwise those with a
+  // usable prior within Radius(query), in their order.
+  std::vector<Neighbor> Filter(int query,
+                               const std::vector<Neighbor>& neighbors) const;
+
+ private:
+  void MarkUnusable(const PriorOptions& options);
+  void ComputeRadii(const PriorOptions& options);
+
+  std::vector<Eigen::Vector2d> xy_;
+  std::vector<char> usable_;
+  std::vector<double> radius_;
+  PriorGateSummary summary_;
+};
+
+}  // namespace retrieval
+}  // namespace colmap_ext

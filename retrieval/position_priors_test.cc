@@ -1,0 +1,144 @@
+#include "retrieval/position_priors.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+
+#include <gtest/gtest.h>
+
+namespace colmap_ext {
+namespace retrieval {
+namespace {
+
+// A grid of `columns` x `rows` priors, `dx` and `dy` metres apart, from
+// (x0, y0); row by row.
+std::vector<PositionPrior> Grid(int columns, int rows, double dx, double dy,
+                                double x0 = 100, double y0 = 100) {
+  std::vector<PositionPrior> priors;
+  for (int r = 0; r < rows; ++r) {
+    for (int c = 0; c < columns; ++c) {
+      priors.emplace_back(Eigen::Vector3d(x0 + c * dx, y0 + r * dy, 50));
+    }
+  }
+  return priors;
+}
+
+// Every other image as a neighbour of `query`, in id order.
+std::vector<Neighbor> AllBut(int query, int n) {
+  std::vector<Neighbor> all;
+  for (int i = 0; i < n; ++i) {
+    if (i != query) all.push_back({i, static_cast<float>(all.size())});
+  }
+  return all;
+}
+
+std::vector<int> Ids(const std::vector<Neighbor>& neighbors) {
+  std::vector<int> ids;
+  for (const Neighbor& n : neighbors) ids.push_back(n.id);
+  return ids;
+}
+
+TEST(PriorGate, GridKeepsNeighboursWithinSixSpacingsInTheirOrder) {
+  const auto priors = Grid(12, 3, 10, 20);  // strips 20 m apart, 10 m along
+  PriorOptions options;
+  const PriorGate gate(options, priors);
+  EXPECT_TRUE(gate.Active());
+  EXPECT_EQ(gate.Summary().num_usable, 36);
+  EXPECT_DOUBLE_EQ(gate.Summary().median_spacing, 10);
+  EXPECT_DOUBLE_EQ(gate.Radius(0), 60);
+  // Image 0 at (100, 100): x within 60 m on its strip, and the next strip
+  // (20 m) within sqrt(60^2 - 20^2) = 56.6 m, the third (40 m) within 44.7.
+  std::vector<int> expected = {1, 2, 3, 4, 5, 6, 12, 13, 14, 15, 16, 17, 24, 25, 26, 27, 28};
+  EXPECT_EQ(Ids(gate.Filter(0, AllBut(0, 36))), expected);
+  // The order of the descriptor ranking is kept.
+  std::vector<Neighbor> reversed = AllBut(0, 36);
+  std::reverse(reversed.begin(), reversed.end());
+  std::reverse(expected.begin(), expected.end());
+  EXPECT_EQ(Ids(gate.Filter(0, reversed)), expected);
+}
+
+TEST(PriorGate, EachFlightGetsTheRadiusOfItsOwnSpacing) {
+  auto priors = Grid(10, 2, 10, 20);            // low flight, 10 m spacing
+  const auto high = Grid(10, 2, 40, 80, 5000);  // high flight, 40 m
+  priors.insert(priors.end(), high.begin(), high.end());
+  const PriorGate gate(PriorOptions(), priors);
+  EXPECT_DOUBLE_EQ(gate.Radius(0), 60);
+  EXPECT_DOUBLE_EQ(gate.Radius(20), 240);
+  // The high flight's first image keeps its strip up to 240 m (6 images)
+  // and the next strip (80 m away) within 226 m (6 images).
+  EXPECT_EQ(gate.Filter(20, AllBut(20, 40)).size(), 12u);
+}
+
+TEST(PriorGate, RigCamerasAtOnePositionStayUsableAndPassTheGate) {
+  std::vector<PositionPrior> priors;
+  for (int station = 0; station < 10; ++station) {
+    for (int camera = 0; camera < 5; ++camera) {
+      priors.emplace_back(Eigen::Vector3d(station * 15.0, 0, 100));
+    }
+  }
+  const PriorGate gate(PriorOptions(), priors);
+  EXPECT_EQ(gate.Summary().num_shared, 0);
+  EXPECT_EQ(gate.Summary().num_usable, 50);
+  EXPECT_DOUBLE_EQ(gate.Summary().median_spacing, 15);
+  // Stations within 90 m: its own 4 rig cameras and 6 stations of 5.
+  EXPECT_EQ(gate.Filter(0, AllBut(0, 50)).size(), 4u + 6 * 5);
+}
+
+TEST(PriorGate, MissingSharedAndOutlyingPriorsAreNotUsedAndFallBack) {
+  auto priors = Grid(10, 3, 10, 20);  // images 0..29
+  priors[3] = std::nullopt;
+  priors[4] = Eigen::Vector3d::Constant(std::nan(""));  // COLMAP's NULL
+  priors[5] = Eigen::Vector3d(1e5, 1e5, 50);  // 100 km off
+  for (int i = 0; i < 12; ++i) priors.emplace_back(Eigen::Vector3d(7, 7, 7));
+  const PriorGate gate(PriorOptions(), priors);
+  const PriorGateSummary& summary = gate.Summary();
+  EXPECT_EQ(summary.num_images, 42);
+  EXPECT_EQ(summary.num_missing, 2);
+  EXPECT_EQ(summary.num_shared, 12);
+  EXPECT_EQ(summary.num_outliers, 1);
+  EXPECT_EQ(summary.num_usable, 27);
+  EXPECT_TRUE(gate.Active());  // 27 of 42 >= half
+  for (const int unusable : {3, 4, 5, 30, 41}) {
+    EXPECT_FALSE(gate.Usable(unusable));
+    // An image without a usable prior keeps every neighbour ...
+    EXPECT_EQ(gate.Filter(unusable, AllBut(unusable, 42)).size(), 41u);
+    // ... and no gated image keeps it.
+    const auto kept = Ids(gate.Filter(0, AllBut(0, 42)));
+    EXPECT_EQ(std::count(kept.begin(), kept.end(), unusable), 0);
+  }
+}
+
+TEST(PriorGate, AutoNeedsHalfTheImagesOnTakesWhatThereIsOffNever) {
+  auto priors = Grid(10, 1, 10, 20);
+  priors.resize(25, std::nullopt);  // 10 of 25 with a prior
+  PriorOptions options;
+  EXPECT_FALSE(PriorGate(options, priors).Active());
+  options.use = PriorUse::kOn;
+  EXPECT_TRUE(PriorGate(options, priors).Active());
+  options.use = PriorUse::kOff;
+  EXPECT_FALSE(PriorGate(options, priors).Active());
+  // An inactive gate passes everything through.
+  EXPECT_EQ(PriorGate(options, priors).Filter(0, AllBut(0, 25)).size(), 24u);
+  options.use = PriorUse::kOn;
+  const std::vector<PositionPrior> one = {Eigen::Vector3d(1, 2, 3)};
+  EXPECT_FALSE(PriorGate(options, one).Active());
+}
+
+TEST(PriorOptions, CheckRejectsOutOfRangeValues) {
+  PriorOptions options;
+  EXPECT_TRUE(options.Check());
+  for (auto breaks : std::vector<void (*)(PriorOptions*)>{
+           [](PriorOptions* o) { o->gate_spacings = 0; },
+           [](PriorOptions* o) { o->min_pairs = -1; },
+           [](PriorOptions* o) { o->spacing_neighbors = 0; },
+           [](PriorOptions* o) { o->outlier_spacings = 1; },
+           [](PriorOptions* o) { o->max_images_per_position = 0; }}) {
+    PriorOptions bad;
+    breaks(&bad);
+    EXPECT_FALSE(bad.Check());
+  }
+}
+
+}  // namespace
+}  // namespace retrieval
+}  // namespace colmap_ext
