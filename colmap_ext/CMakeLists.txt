@@ -46,3 +46,7 @@ colmap_ext_add_test(mpi_jobs_test SOURCES mpi_jobs_test.cc
                     LINK colmap_ext_commands)
 colmap_ext_add_test(json_writer_test SOURCES json_writer_test.cc
                     LINK colmap_ext_commands)
+colmap_ext_add_test(pair_matching_test SOURCES pair_matching_test.cc
+                    LINK colmap_ext_commands)
+colmap_ext_add_test(view_graph_reader_test SOURCES view_graph_reader_test.cc
+                    LINK colmap_ext_commands)

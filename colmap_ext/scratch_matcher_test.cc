@@ -9,57 +9,12 @@
 #include <gtest/gtest.h>
 
 #include "colmap_ext/pair_matching.h"
+#include "colmap_ext/test_databases.h"
 
 namespace colmap_ext {
 namespace {
 
 namespace fs = std::filesystem;
-
-// Three views of one plane, shifted by (30 px, 10 px) each: 200 features
-// with distinct random descriptors, so matching is unambiguous and every
-// match is an inlier of the translation.
-std::string MakeDatabase(const std::string& name) {
-  const std::string path = ::testing::TempDir() + "/" + name + ".db";
-  for (const char* suffix : {"", "-wal", "-shm"}) fs::remove(path + suffix);
-  colmap::Database db(path);
-  colmap::Camera camera;
-  camera.InitializeWithName("SIMPLE_RADIAL", 500, 640, 480);
-  const colmap::camera_t camera_id = db.WriteCamera(camera);
-  std::mt19937 rng(7);
-  std::uniform_real_distribution<float> x(20, 560), y(20, 400);
-  std::normal_distribution<float> gauss(0, 1);
-  const int n = 200;
-  std::vector<Eigen::Vector2f> points(n);
-  for (auto& p : points) p = {x(rng), y(rng)};
-  colmap::FeatureDescriptors descriptors(n, 128);
-  for (int i = 0; i < n; ++i) {
-    // As SIFT's: non-negative, L2 norm 512 (what COLMAP's matcher expects).
-    Eigen::VectorXf d(128);
-    for (int k = 0; k < 128; ++k) d(k) = std::abs(gauss(rng));
-    d *= 512 / d.norm();
-    for (int k = 0; k < 128; ++k) {
-      descriptors(i, k) = static_cast<uint8_t>(std::min(255.f, std::round(d(k))));
-    }
-  }
-  for (int v = 0; v < 3; ++v) {
-    colmap::Image image;
-    image.SetName("view" + std::to_string(v) + ".jpg");
-    image.SetCameraId(camera_id);
-    const colmap::image_t id = db.WriteImage(image);
-    colmap::FeatureKeypoints keypoints;
-    for (const auto& p : points) keypoints.emplace_back(p.x() - 30 * v, p.y() - 10 * v);
-    db.WriteKeypoints(id, keypoints);
-    db.WriteDescriptors(id, descriptors);
-  }
-  return path;
-}
-
-colmap::SiftMatchingOptions Options() {
-  colmap::SiftMatchingOptions options;
-  options.use_gpu = false;
-  options.num_threads = 1;
-  return options;
-}
 
 std::set<std::pair<colmap::point2D_t, colmap::point2D_t>> AsSet(
     const colmap::FeatureMatches& matches) {
@@ -116,19 +71,19 @@ TEST(MatchedBlock, RejectsTruncatedMessages) {
 // database, results written by rank 0) stores what COLMAP's matcher stores
 // when it matches the survey database itself.
 TEST(ScratchMatcher, StoresWhatColmapsMatcherStores) {
-  const std::string here = MakeDatabase("scratch_here");
-  const std::string there = MakeDatabase("scratch_there");
+  const std::string here = test::MakeDatabase("scratch_here");
+  const std::string there = test::MakeDatabase("scratch_there");
   const ImageIdPairs block1 = {{1, 2}, {2, 3}};
   const ImageIdPairs block2 = {{3, 1}};
   {
     colmap::Database db(here);
-    PairMatcher matcher(Options(), 2, &db, nullptr);
+    PairMatcher matcher(test::CpuMatchingOptions(), 2, &db, nullptr);
     ASSERT_EQ(matcher.Match({{1, 2}, {2, 3}, {3, 1}}).num_matched, 3u);
   }
   {
     colmap::Database db(there);
     MatchingJobMaker maker(there, 10);
-    ScratchMatcher scratch(Options());
+    ScratchMatcher scratch(test::CpuMatchingOptions());
     std::set<colmap::image_t> held;
     for (const ImageIdPairs& block : {block1, block2}) {
       const MatchedBlock result = DecodeMatchedBlock(
@@ -153,7 +108,7 @@ TEST(ScratchMatcher, StoresWhatColmapsMatcherStores) {
 // A rank keeps the images of its last block: a block on the same images
 // carries no rows, a block with one new image carries that image's only.
 TEST(MatchingJobMaker, SendsOnlyTheImagesARankLacks) {
-  const std::string path = MakeDatabase("scratch_held");
+  const std::string path = test::MakeDatabase("scratch_held");
   MatchingJobMaker maker(path, 10);
   std::set<colmap::image_t> held;
   const size_t first = maker.Make({{1, 2}}, &held).size();
@@ -165,7 +120,7 @@ TEST(MatchingJobMaker, SendsOnlyTheImagesARankLacks) {
   EXPECT_EQ(same, 4u + 8u + 4u * 4u);
   EXPECT_GT(one_new, same + 200u * 128u);  // one image's descriptors
   EXPECT_LT(one_new, first - 200u * 128u);  // not two
-  ScratchMatcher scratch(Options());
+  ScratchMatcher scratch(test::CpuMatchingOptions());
   held.clear();
   EXPECT_EQ(scratch.Match(maker.Make({{1, 2}}, &held)).pairs.size(), 1u);
   EXPECT_EQ(scratch.Match(maker.Make({{2, 3}}, &held)).pairs.size(), 1u);
@@ -175,7 +130,7 @@ TEST(MatchingJobMaker, SendsOnlyTheImagesARankLacks) {
 // A pair with matches but no geometry (an older, interrupted run) is
 // replaced, as COLMAP's matcher replaces it.
 TEST(WriteMatchedPairs, ReplacesAPartialPair) {
-  const std::string path = MakeDatabase("scratch_partial");
+  const std::string path = test::MakeDatabase("scratch_partial");
   colmap::Database db(path);
   db.WriteMatches(1, 2, {{0, 0}});
   MatchedPair pair;

@@ -1,0 +1,65 @@
+#include "colmap_ext/pair_matching.h"
+
+#include <gtest/gtest.h>
+
+#include "colmap_ext/test_databases.h"
+
+namespace colmap_ext {
+namespace {
+
+TEST(PairMatcher, MatchesEachDistinctPairOnceInBlocks) {
+  const std::string path = test::MakeDatabase("pair_matcher_blocks");
+  colmap::Database db(path);
+  PairMatcher matcher(test::CpuMatchingOptions(), /*block_size=*/1, &db, nullptr);
+  // (2, 1) and the repeated (1, 2) are one pair.
+  const PairMatchingSummary first = matcher.Match({{1, 2}, {2, 3}, {2, 1}, {1, 2}});
+  EXPECT_EQ(first.num_pairs, 2u);
+  EXPECT_EQ(first.num_already_matched, 0u);
+  EXPECT_EQ(first.num_matched, 2u);
+  EXPECT_EQ(first.num_verified, 2u);
+  EXPECT_FALSE(first.interrupted);
+  EXPECT_EQ(first.blocks_per_rank, std::vector<size_t>{2});
+  EXPECT_TRUE(db.ExistsMatches(1, 2));
+  EXPECT_TRUE(db.ExistsInlierMatches(2, 3));
+  EXPECT_FALSE(db.ExistsMatches(1, 3));
+  EXPECT_EQ(ReadVerifiedPairs(db, 15).size(), 2u);
+  EXPECT_TRUE(ReadVerifiedPairs(db, 1000).empty());
+
+  // Pairs with matches and geometry are skipped, the new one is matched.
+  const PairMatchingSummary second = matcher.Match({{1, 2}, {1, 3}});
+  EXPECT_EQ(second.num_already_matched, 1u);
+  EXPECT_EQ(second.num_matched, 1u);
+  EXPECT_EQ(second.num_verified, 2u);
+}
+
+TEST(PairMatcher, StopsBetweenBlocksAndKeepsWhatItCommitted) {
+  const std::string path = test::MakeDatabase("pair_matcher_stop");
+  colmap::Database db(path);
+  int polls = 0;
+  PairMatcher matcher(test::CpuMatchingOptions(), /*block_size=*/1, &db,
+                      [&polls] { return ++polls > 1; });
+  const PairMatchingSummary summary = matcher.Match({{1, 2}, {2, 3}, {1, 3}});
+  EXPECT_TRUE(summary.interrupted);
+  EXPECT_EQ(summary.num_matched, 1u);
+  EXPECT_TRUE(db.ExistsMatches(1, 2));
+  EXPECT_FALSE(db.ExistsMatches(2, 3));
+  // A rerun (no stop) matches only the missing pairs.
+  PairMatcher rerun(test::CpuMatchingOptions(), 100, &db, nullptr);
+  const PairMatchingSummary rest = rerun.Match({{1, 2}, {2, 3}, {1, 3}});
+  EXPECT_EQ(rest.num_already_matched, 1u);
+  EXPECT_EQ(rest.num_matched, 2u);
+}
+
+TEST(PairMatcher, HonoursMinNumInliers) {
+  const std::string path = test::MakeDatabase("pair_matcher_min_inliers");
+  colmap::Database db(path);
+  colmap::SiftMatchingOptions options = test::CpuMatchingOptions();
+  options.min_num_inliers = 1000;  // more than the 200 features
+  PairMatcher matcher(options, 10, &db, nullptr);
+  const PairMatchingSummary summary = matcher.Match({{1, 2}});
+  EXPECT_EQ(summary.num_matched, 1u);
+  EXPECT_EQ(summary.num_verified, 0u);
+}
+
+}  // namespace
+}  // namespace colmap_ext
