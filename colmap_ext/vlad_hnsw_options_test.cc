@@ -81,6 +81,33 @@ TEST(VladHnswMatchingOptions, ModesParseOnceAndNameTheAllowedValues) {
   EXPECT_NE(::testing::internal::GetCapturedStderr().find(
                 "--VladHnswMatching.selection 'top' is not one of: adaptive, fixed"),
             std::string::npos);
+  options.selection = "fixed";
+  EXPECT_EQ(options.retrieval.priors.use, retrieval::PriorUse::kAuto);
+  options.use_priors = "off";
+  ASSERT_TRUE(ParseModes(&options));
+  EXPECT_EQ(options.retrieval.priors.use, retrieval::PriorUse::kOff);
+  options.use_priors = "yes";
+  ::testing::internal::CaptureStderr();
+  EXPECT_FALSE(ParseModes(&options));
+  EXPECT_NE(::testing::internal::GetCapturedStderr().find(
+                "--VladHnswMatching.use_priors 'yes' is not one of: auto, on, off"),
+            std::string::npos);
+}
+
+TEST(VladHnswMatchingOptions, PriorOptionsAreRegisteredAndChecked) {
+  colmap::OptionManager manager;
+  VladHnswMatchingOptions options;
+  AddVladHnswMatchingOptions(&manager, &options);
+  const char* argv[] = {"colmap", "--VladHnswMatching.prior_gate_spacings", "4",
+                        "--VladHnswMatching.prior_min_pairs", "0",
+                        "--VladHnswMatching.prior_is_gps", "0"};
+  manager.Parse(7, const_cast<char**>(argv));
+  EXPECT_EQ(options.retrieval.priors.gate_spacings, 4);
+  EXPECT_EQ(options.retrieval.priors.min_pairs, 0);
+  EXPECT_FALSE(options.prior_is_gps);
+  EXPECT_TRUE(options.Check());
+  options.retrieval.priors.gate_spacings = 0;
+  EXPECT_FALSE(options.Check());
 }
 
 TEST(VladHnswMatchingOptions, CommandLineOutOfRangeFailsCheck) {

@@ -281,15 +281,21 @@ std::vector<std::vector<Neighbor>> PairRetriever::ExpandQueries(
   return index_->Search(queries, options_.selection.num_neighbors, self_ids);
 }
 
-int PairRetriever::NumToKeep(const int query,
-                             const std::vector<Neighbor>& candidates) const {
-  const int keep = NumPairsToKeep(options_.selection, candidates);
-  const bool gated = gate_ && gate_->Active() && gate_->Usable(query);
-  if (!gated || options_.selection.mode != SelectionMode::kAdaptive) return keep;
-  // The gate removed the far false positives; the descriptor's best
-  // min_pairs of what is left are near, and the cut alone may stop short.
-  return std::max(keep, std::min(options_.priors.min_pairs,
-                                 static_cast<int>(candidates.size())));
+std::vector<int> PairRetriever::ChooseNeighbors(
+    const int query, const std::vector<Neighbor>& neighbors) const {
+  const int cut = NumPairsToKeep(options_.selection, neighbors);
+  if (gate_ && options_.selection.mode == SelectionMode::kAdaptive) {
+    return gate_->Choose(query, neighbors, cut);
+  }
+  // Fixed: the first `cut` (in fixed mode fixed_num_neighbors) that pass the
+  // gate, as OpenSfM restricts candidates by GPS, then ranks them by VLAD.
+  const std::vector<Neighbor> candidates =
+      gate_ ? gate_->Filter(query, neighbors) : neighbors;
+  std::vector<int> ids;
+  for (int k = 0; k < std::min(cut, static_cast<int>(candidates.size())); ++k) {
+    ids.push_back(candidates[k].id);
+  }
+  return ids;
 }
 
 ImageIndexPairs PairRetriever::SelectPairs() {
@@ -304,14 +310,9 @@ ImageIndexPairs PairRetriever::SelectPairs() {
   num_kept_.assign(neighbors.size(), 0);
   for (size_t query = 0; query < neighbors.size(); ++query) {
     const int a = static_cast<int>(query);
-    const std::vector<Neighbor> candidates =
-        gate_ ? gate_->Filter(a, neighbors[query]) : neighbors[query];
-    const int keep = NumToKeep(a, candidates);
-    num_kept_[query] = keep;
-    for (int j = 0; j < keep; ++j) {
-      const int b = candidates[j].id;
-      pairs.emplace(std::min(a, b), std::max(a, b));
-    }
+    const std::vector<int> chosen = ChooseNeighbors(a, neighbors[query]);
+    num_kept_[query] = static_cast<int>(chosen.size());
+    for (const int b : chosen) pairs.emplace(std::min(a, b), std::max(a, b));
   }
   timings_.search_seconds = timer.ElapsedSeconds();
   return ImageIndexPairs(pairs.begin(), pairs.end());

@@ -105,8 +105,10 @@ class PairRetriever {
   void ComputeGlobalDescriptors();
   void BuildIndex();
   ImageIndexPairs SelectPairs();
-  // How many of `candidates` (query's neighbours after the prior gate) to keep.
-  int NumToKeep(int query, const std::vector<Neighbor>& candidates) const;
+  // The neighbours of `query` that become pairs, from its ranked
+  // `neighbors`: the selection (paper), through the prior gate if any.
+  std::vector<int> ChooseNeighbors(int query,
+                                   const std::vector<Neighbor>& neighbors) const;
 
   std::vector<int> SampleImages(int count) const;
   std::vector<std::vector<Neighbor>> ExpandQueries(

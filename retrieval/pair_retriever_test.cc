@@ -1,5 +1,6 @@
 #include "retrieval/pair_retriever.h"
 
+#include <algorithm>
 #include <random>
 #include <set>
 
@@ -160,6 +161,41 @@ TEST(PairRetriever, GivenCodebookSkipsTraining) {
   second.Run();
   EXPECT_EQ(again.reads_, 20);
   EXPECT_GT(reads_with_training, 20);
+}
+
+// Priors that contradict the descriptors: the strip's first half 10 km from
+// its second half. With priors no pair crosses; off (the paper), some do.
+TEST(PairRetriever, PriorsVetoPairsTheyPlaceFarApart) {
+  std::vector<PositionPrior> priors;
+  for (int i = 0; i < 30; ++i) {
+    priors.emplace_back(Eigen::Vector3d(20.0 * i + (i >= 15 ? 10000 : 0), 0, 100));
+  }
+  const auto crossing = [](const ImageIndexPairs& pairs) {
+    return std::count_if(pairs.begin(), pairs.end(), [](const auto& p) {
+      return (p.first < 15) != (p.second < 15);
+    });
+  };
+  for (const PriorUse use : {PriorUse::kOff, PriorUse::kAuto}) {
+    StripSource source(30, 40, 200, 11);
+    PairRetrieverOptions options = SmallOptions();
+    options.priors.use = use;
+    PairRetriever retriever(options, &source);
+    retriever.SetPositionPriors(priors);
+    const ImageIndexPairs pairs = retriever.Run();
+    if (use == PriorUse::kOff) {
+      EXPECT_GT(crossing(pairs), 0);
+      EXPECT_EQ(retriever.PriorSummary(), nullptr);
+    } else {
+      EXPECT_EQ(crossing(pairs), 0);
+      ASSERT_NE(retriever.PriorSummary(), nullptr);
+      EXPECT_TRUE(retriever.PriorSummary()->active);
+      EXPECT_EQ(retriever.PriorSummary()->num_usable, 30);
+    }
+  }
+  StripSource source(30, 40, 200, 11);
+  PairRetriever retriever(SmallOptions(), &source);
+  EXPECT_THROW(retriever.SetPositionPriors(std::vector<PositionPrior>(3)),
+               std::invalid_argument);
 }
 
 TEST(PairRetriever, StopCallbackInterrupts) {

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 #include <map>
+#include <numeric>
 
 #include "util/logging.h"
 #include "util/misc.h"
@@ -38,7 +39,8 @@ bool PriorOptions::Check() const {
 
 PriorGate::PriorGate(const PriorOptions& options,
                      const std::vector<PositionPrior>& priors)
-    : xy_(priors.size(), Eigen::Vector2d::Zero()),
+    : options_(options),
+      xy_(priors.size(), Eigen::Vector2d::Zero()),
       usable_(priors.size(), 0),
       radius_(priors.size(), 0.0) {
   CHECK(options.Check());
@@ -153,6 +155,41 @@ std::vector<Neighbor> PriorGate::Filter(
     }
   }
   return kept;
+}
+
+std::vector<int> PriorGate::Choose(const int query,
+                                   const std::vector<Neighbor>& ranked,
+                                   const int cut) const {
+  const int first = std::min(cut, static_cast<int>(ranked.size()));
+  const std::vector<Neighbor> head(ranked.begin(), ranked.begin() + first);
+  std::vector<int> chosen;
+  for (const Neighbor& n : Filter(query, head)) chosen.push_back(n.id);
+  if (!Active() || !usable_[query]) return chosen;
+  const std::vector<Neighbor> passing = Filter(query, ranked);
+  const int m = static_cast<int>(passing.size());
+  std::vector<int> by_distance(m);
+  std::iota(by_distance.begin(), by_distance.end(), 0);
+  const auto distance = [&](const int k) {
+    return (xy_[passing[k].id] - xy_[query]).squaredNorm();
+  };
+  std::stable_sort(by_distance.begin(), by_distance.end(),
+                   [&](const int a, const int b) { return distance(a) < distance(b); });
+  std::vector<int> rank_sum(m);
+  for (int k = 0; k < m; ++k) rank_sum[k] = k;  // the VLAD rank
+  for (int r = 0; r < m; ++r) rank_sum[by_distance[r]] += r;
+  std::vector<int> fused(m);
+  std::iota(fused.begin(), fused.end(), 0);
+  std::stable_sort(fused.begin(), fused.end(), [&](const int a, const int b) {
+    return rank_sum[a] < rank_sum[b];
+  });
+  const int top = std::min(options_.min_pairs, m);
+  for (int r = 0; r < top; ++r) {
+    const int id = passing[fused[r]].id;
+    if (std::find(chosen.begin(), chosen.end(), id) == chosen.end()) {
+      chosen.push_back(id);
+    }
+  }
+  return chosen;
 }
 
 }  // namespace retrieval

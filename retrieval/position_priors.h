@@ -1,7 +1,7 @@
 // Position priors (GPS) fused with the VLAD ranking: each image's retrieved
 // neighbours are gated to those whose prior lies within a radius that scales
 // with the survey's own spacing around the image, and the descriptor ranks
-// what is left (the adaptive cut, with a floor of min_pairs). The priors only
+// what is left (the paper's adaptive cut, topped up to min_pairs). The priors only
 // veto; they never add a pair the descriptor did not rank, so rig cameras
 // that share one position but see other ground are still told apart by
 // their VLADs. Images without a usable prior keep the VLAD-only selection.
@@ -27,9 +27,11 @@ struct PriorOptions {
   // Gate radius in local spacings (> 0): a neighbour is kept when its prior
   // lies within this many times the image's local spacing.
   double gate_spacings = 6;
-  // Pairs kept per image among the gated neighbours at least, >= 0 (the
-  // adaptive cut may keep more; fewer only when fewer pass the gate).
-  int min_pairs = 10;
+  // Adaptive selection: the paper's cut on the whole ranking, less the
+  // neighbours the gate vetoes, topped up to the best min_pairs that pass
+  // (>= 0; fewer only when fewer pass). 15 reaches a strong-partner recall
+  // (K = 10) of 0.98 on the generated surveys (docs/benchmarks.md).
+  int min_pairs = 15;
   // Local spacing: median nearest-neighbour distance over this many nearest
   // images (> 0), so that flights at other heights get their own scale.
   int spacing_neighbors = 8;
@@ -76,10 +78,20 @@ class PriorGate {
   std::vector<Neighbor> Filter(int query,
                                const std::vector<Neighbor>& neighbors) const;
 
+  // The adaptive selection with priors: of `ranked` (the query's VLAD
+  // neighbours, nearest first), the first `cut` (the paper's cut) that pass,
+  // and the min_pairs best that pass when ranked by the sum of their VLAD
+  // rank and their distance rank (either alone misjudges: the descriptor on
+  // repetitive ground, the distance on rig cameras that look elsewhere).
+  // Without a usable prior: the first `cut`. Neighbour ids, no duplicates.
+  std::vector<int> Choose(int query, const std::vector<Neighbor>& ranked,
+                          int cut) const;
+
  private:
   void MarkUnusable(const PriorOptions& options);
   void ComputeRadii(const PriorOptions& options);
 
+  PriorOptions options_;
   std::vector<Eigen::Vector2d> xy_;
   std::vector<char> usable_;
   std::vector<double> radius_;

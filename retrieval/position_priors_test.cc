@@ -124,6 +124,48 @@ TEST(PriorGate, AutoNeedsHalfTheImagesOnTakesWhatThereIsOffNever) {
   EXPECT_FALSE(PriorGate(options, one).Active());
 }
 
+TEST(PriorGate, ChooseKeepsTheCutThatPassesAndTheBestByRankSum) {
+  auto priors = Grid(20, 1, 10, 20);  // a strip, 10 m apart: radius 60 m
+  priors[19] = Eigen::Vector3d(100 + 10 * 19, 100, 50);
+  PriorOptions options;
+  options.min_pairs = 3;
+  const PriorGate gate(options, priors);
+  // The descriptor ranks far image 19 first (repetitive ground) and image 1,
+  // the nearest, only third.
+  std::vector<Neighbor> ranked;
+  for (const int id : {19, 6, 1, 5, 2, 3, 4, 7, 8}) {
+    ranked.push_back({id, static_cast<float>(ranked.size())});
+  }
+  // The cut (2) keeps 19 and 6; the gate vetoes 19. Rank sums (VLAD + distance
+  // rank among those that pass): 1: 1 + 0, 2: 3 + 1, 6: 0 + 5, 5: 2 + 4, ...
+  EXPECT_EQ(gate.Choose(0, ranked, 2), (std::vector<int>{6, 1, 2}));
+  // Without a usable prior the query keeps the paper's cut as it is.
+  auto without = priors;
+  without[0] = std::nullopt;
+  EXPECT_EQ(PriorGate(options, without).Choose(0, ranked, 2),
+            (std::vector<int>{19, 6}));
+}
+
+TEST(PriorGate, RigCamerasLookingElsewhereLoseToTheNextStationsTwin) {
+  // Stations 15 m apart, 5 cameras each (0 = nadir); query: station 0's nadir.
+  std::vector<PositionPrior> priors;
+  for (int station = 0; station < 6; ++station) {
+    for (int camera = 0; camera < 5; ++camera) {
+      priors.emplace_back(Eigen::Vector3d(station * 15.0, 0, 100));
+    }
+  }
+  PriorOptions options;
+  options.min_pairs = 2;
+  const PriorGate gate(options, priors);
+  // VLAD: the nadir cameras of stations 1 and 2 first, the rig-mates (ids
+  // 1..4, distance 0) last.
+  std::vector<Neighbor> ranked;
+  for (const int id : {5, 10, 15, 20, 25, 6, 11, 1, 2, 3, 4}) {
+    ranked.push_back({id, static_cast<float>(ranked.size())});
+  }
+  EXPECT_EQ(gate.Choose(0, ranked, 0), (std::vector<int>{5, 10}));
+}
+
 TEST(PriorOptions, CheckRejectsOutOfRangeValues) {
   PriorOptions options;
   EXPECT_TRUE(options.Check());

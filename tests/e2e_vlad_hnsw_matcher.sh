@@ -5,9 +5,12 @@ source "$(dirname "$0")/lib.sh"
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 
-make_survey "$work" 4 10 3
+# GPS as a consumer receiver gives it: 5 m per axis (the matcher gates the
+# VLAD pairs by it, --VladHnswMatching.use_priors auto).
+make_survey "$work" 4 10 3 --gps_noise 5
 num_images=$(sqlite3 "$work/db.db" "SELECT COUNT(*) FROM images;")
 cp "$work/db.db" "$work/exhaustive.db"
+cp "$work/db.db" "$work/features.db"
 cp "$work/db.db" "$work/expanded.db"
 
 "$COLMAP" exhaustive_matcher --database_path "$work/exhaustive.db" \
@@ -33,8 +36,22 @@ read -r _ precision strong5 strong10 <<<"$(python3 "$(dirname "$0")/../tools/pai
 echo "retrieved pairs against exhaustive matching: precision $precision, strong-partner recall K=5 $strong5, K=10 $strong10"
 check "retrieved pairs verify under exhaustive matching: precision >= 0.95 ($precision)" \
   python3 -c "import sys; sys.exit(0 if $precision >= 0.95 else 1)"
-check "each image's 5 strongest partners retrieved: recall >= 0.95 ($strong5)" \
-  python3 -c "import sys; sys.exit(0 if $strong5 >= 0.95 else 1)"
+check "each image's 10 strongest partners retrieved: recall >= 0.98 ($strong10)" \
+  python3 -c "import sys; sys.exit(0 if $strong10 >= 0.98 else 1)"
+check "the summary says every image was gated by its GPS prior" \
+  test "$(json_value "$work/vlad.json" '(d["retrieval"]["priors"]["gated"], d["retrieval"]["priors"]["usable"])')" = \
+       "(True, $num_images)"
+# The paper's method (priors off) on the same features: the priors must add
+# strong partners at no loss of precision.
+cp "$work/features.db" "$work/paper.db"
+"$COLMAP" vlad_hnsw_matcher --database_path "$work/paper.db" --VladHnswMatching.use_priors off \
+  --VladHnswMatching.retrieval_only 1 --VladHnswMatching.match_list_path "$work/paper_pairs.txt" \
+  >"$work/paper.log" 2>&1
+read -r _ paper_precision _ paper_strong10 <<<"$(python3 "$(dirname "$0")/../tools/pair_metrics.py" strong \
+  "$work/paper_pairs.txt" "$work/exhaustive.db" 5 10)"
+echo "priors off (paper): precision $paper_precision, strong-partner recall K=10 $paper_strong10"
+check "priors raise the strong-partner recall over the paper's method ($paper_strong10 -> $strong10)" \
+  python3 -c "import sys; sys.exit(0 if $strong10 > $paper_strong10 and $precision >= $paper_precision - 0.02 else 1)"
 check "the summary counts the retrieved pairs ($(json_value "$work/vlad.json" 'd["retrieval"]["pairs"]'))" \
   test "$(json_value "$work/vlad.json" 'd["retrieval"]["pairs"]')" -eq "$num_retrieved"
 check "... and says every one was matched now and the run is complete" \
