@@ -77,30 +77,37 @@ bool LoadCodebook(const std::string& path, retrieval::PairRetriever* retriever) 
   return true;
 }
 
-// Hands the database's position priors to the retriever, unless off.
+// Hands the database's position priors to the retriever, unless off;
+// refuses use_priors on without usable priors before the retrieval starts.
 void SetPriors(const VladHnswMatchingOptions& options,
                const DatabaseFeatureSource& source,
                retrieval::PairRetriever* retriever) {
   if (options.retrieval.priors.use == retrieval::PriorUse::kOff) return;
-  retriever->SetPositionPriors(source.PositionPriors(options.prior_is_gps));
-}
-
-// Says how the priors were used; refuses use_priors on without any.
-void ReportPriors(const VladHnswMatchingOptions& options,
-                  const retrieval::PriorGateSummary* summary) {
-  const retrieval::PriorUse use = options.retrieval.priors.use;
-  if (use == retrieval::PriorUse::kOff || !summary) return;
-  const int without = summary->num_images - summary->num_usable;
-  if (!summary->active) {
-    if (use == retrieval::PriorUse::kOn) {
+  std::vector<retrieval::PositionPrior> priors =
+      source.PositionPriors(options.prior_is_gps);
+  if (options.retrieval.priors.use == retrieval::PriorUse::kOn) {
+    const retrieval::PriorGate gate(options.retrieval.priors, priors);
+    if (!gate.Active()) {
       throw std::runtime_error(
           "--VladHnswMatching.use_priors on, but " +
-          std::to_string(summary->num_usable) + " of " +
-          std::to_string(summary->num_images) +
+          std::to_string(gate.Summary().num_usable) + " of " +
+          std::to_string(gate.Summary().num_images) +
           " images have a usable position prior (at least 2 needed); give "
           "the images GPS (EXIF, or the database's prior_tx/ty/tz) or use "
           "--VladHnswMatching.use_priors auto or off");
     }
+  }
+  retriever->SetPositionPriors(std::move(priors));
+}
+
+// Says how the priors were used.
+void ReportPriors(const VladHnswMatchingOptions& options,
+                  const retrieval::PriorGateSummary* summary) {
+  if (options.retrieval.priors.use == retrieval::PriorUse::kOff || !summary) {
+    return;
+  }
+  const int without = summary->num_images - summary->num_usable;
+  if (!summary->active) {
     std::cout << "Priors: " << summary->num_usable << " of "
               << summary->num_images
               << " images have a usable position prior, fewer than half: "

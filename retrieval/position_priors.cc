@@ -103,11 +103,15 @@ void PriorGate::ComputeRadii(const PriorOptions& options) {
   index->Build(points);
   const int k = options.spacing_neighbors + options.max_images_per_position;
   const std::vector<std::vector<Neighbor>> near = index->SearchAll(k);
-  // Each prior's distance to its nearest neighbour at another position.
+  // Each prior's spacing: the distance to its second nearest neighbour at
+  // another position. Along a strip that is the station on its other side;
+  // the nearest alone is biased low by GPS noise (the nearer of two noisy
+  // neighbours: 12.0 m for stations 17 m apart at 5 m noise, a corridor).
   std::vector<double> spacing(ids.size(), std::numeric_limits<double>::quiet_NaN());
   for (size_t a = 0; a < ids.size(); ++a) {
+    int distinct = 0;
     for (const Neighbor& n : near[a]) {
-      if (n.distance > kSamePosition) {
+      if (n.distance > kSamePosition && ++distinct == 2) {
         spacing[a] = n.distance;
         break;
       }

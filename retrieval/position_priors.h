@@ -26,14 +26,15 @@ struct PriorOptions {
   PriorUse use = PriorUse::kAuto;
   // Gate radius in local spacings (> 0): a neighbour is kept when its prior
   // lies within this many times the image's local spacing.
-  double gate_spacings = 6;
+  double gate_spacings = 5;
   // Adaptive selection: the paper's cut on the whole ranking, less the
   // neighbours the gate vetoes, topped up to the best min_pairs that pass
   // (>= 0; fewer only when fewer pass). 15 reaches a strong-partner recall
   // (K = 10) of 0.98 on the generated surveys (docs/benchmarks.md).
   int min_pairs = 15;
-  // Local spacing: median nearest-neighbour distance over this many nearest
-  // images (> 0), so that flights at other heights get their own scale.
+  // Local spacing: the median spacing (distance to the second nearest prior
+  // at another position) over this many nearest images (> 0), so that
+  // flights at other heights get their own scale.
   int spacing_neighbors = 8;
   // A prior farther than this many survey spacings from every other prior
   // is an outlier (> 1): the image is treated as having none.
@@ -55,7 +56,7 @@ struct PriorGateSummary {
   int num_missing = 0;   // no prior, or not finite (COLMAP's NULL)
   int num_shared = 0;    // at a position shared by too many images
   int num_outliers = 0;  // far from every other prior
-  double median_spacing = 0;  // m, nearest distinct neighbour, usable priors
+  double median_spacing = 0;  // m, of the usable priors' spacings
   bool active = false;  // the gate is used (PriorUse and num_usable decide)
 };
 

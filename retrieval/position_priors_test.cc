@@ -41,6 +41,7 @@ std::vector<int> Ids(const std::vector<Neighbor>& neighbors) {
 TEST(PriorGate, GridKeepsNeighboursWithinSixSpacingsInTheirOrder) {
   const auto priors = Grid(12, 3, 10, 20);  // strips 20 m apart, 10 m along
   PriorOptions options;
+  options.gate_spacings = 6;
   const PriorGate gate(options, priors);
   EXPECT_TRUE(gate.Active());
   EXPECT_EQ(gate.Summary().num_usable, 36);
@@ -61,7 +62,9 @@ TEST(PriorGate, EachFlightGetsTheRadiusOfItsOwnSpacing) {
   auto priors = Grid(10, 2, 10, 20);            // low flight, 10 m spacing
   const auto high = Grid(10, 2, 40, 80, 5000);  // high flight, 40 m
   priors.insert(priors.end(), high.begin(), high.end());
-  const PriorGate gate(PriorOptions(), priors);
+  PriorOptions options;
+  options.gate_spacings = 6;
+  const PriorGate gate(options, priors);
   EXPECT_DOUBLE_EQ(gate.Radius(0), 60);
   EXPECT_DOUBLE_EQ(gate.Radius(20), 240);
   // The high flight's first image keeps its strip up to 240 m (6 images)
@@ -76,7 +79,9 @@ TEST(PriorGate, RigCamerasAtOnePositionStayUsableAndPassTheGate) {
       priors.emplace_back(Eigen::Vector3d(station * 15.0, 0, 100));
     }
   }
-  const PriorGate gate(PriorOptions(), priors);
+  PriorOptions options;
+  options.gate_spacings = 6;
+  const PriorGate gate(options, priors);
   EXPECT_EQ(gate.Summary().num_shared, 0);
   EXPECT_EQ(gate.Summary().num_usable, 50);
   EXPECT_DOUBLE_EQ(gate.Summary().median_spacing, 15);
@@ -128,6 +133,7 @@ TEST(PriorGate, ChooseKeepsTheCutThatPassesAndTheBestByRankSum) {
   auto priors = Grid(20, 1, 10, 20);  // a strip, 10 m apart: radius 60 m
   priors[19] = Eigen::Vector3d(100 + 10 * 19, 100, 50);
   PriorOptions options;
+  options.gate_spacings = 6;
   options.min_pairs = 3;
   const PriorGate gate(options, priors);
   // The descriptor ranks far image 19 first (repetitive ground) and image 1,
@@ -155,6 +161,7 @@ TEST(PriorGate, RigCamerasLookingElsewhereLoseToTheNextStationsTwin) {
     }
   }
   PriorOptions options;
+  options.gate_spacings = 6;
   options.min_pairs = 2;
   const PriorGate gate(options, priors);
   // VLAD: the nadir cameras of stations 1 and 2 first, the rig-mates (ids

@@ -15,7 +15,12 @@
 #   TRUTH_DIR      a text model of the true cameras (survey_simulator's truth/)
 # env: COLMAP_STOCK (/usr/bin/colmap), COLMAP_OURS (build/colmap), TOP_K (30),
 #      VOCAB_WORDS (65536), MAPPER (list of methods to map, default
-#      "exhaustive ours_priors ours_paper spatial vocab")
+#      "exhaustive ours_priors ours_paper spatial vocab"), FULL (0): 1 also
+#      runs the full matchers (ours, vocab_tree_matcher, spatial_matcher) for
+#      their times; with 0, spatial_matcher's pairs are its rule applied to
+#      the priors (the 50 nearest within 100 m, ignore_z, as COLMAP 3.8's
+#      defaults), since its matching of up to 50 pairs per image is what
+#      makes it slow on a small survey.
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 features=${1:?usage: bench_priors.sh FEATURES_DB EXHAUSTIVE_DB IMAGE_PATH [TRUTH_DIR] [WORKDIR]}
@@ -50,12 +55,32 @@ retrieve ours_priors --VladHnswMatching.use_priors on
 retrieve ours_paper --VladHnswMatching.use_priors off
 retrieve gps_vlad_top20 --VladHnswMatching.use_priors on --VladHnswMatching.selection fixed \
   --VladHnswMatching.fixed_num_neighbors 20
-fresh ours_full
-timed ours_full "$ours" vlad_hnsw_matcher --database_path "$work/ours_full.db"
-echo "[bench] spatial_matcher (COLMAP defaults)" >&2
-fresh spatial
-timed spatial "$stock" spatial_matcher --database_path "$work/spatial.db" --SiftMatching.use_gpu 0
-$metrics matched "$work/spatial.db" >"$work/spatial.pairs"
+full=${FULL:-0}
+if [[ $full == 1 ]]; then
+  fresh ours_full
+  timed ours_full "$ours" vlad_hnsw_matcher --database_path "$work/ours_full.db"
+  echo "[bench] spatial_matcher (COLMAP defaults)" >&2
+  fresh spatial
+  timed spatial "$stock" spatial_matcher --database_path "$work/spatial.db" --SiftMatching.use_gpu 0
+  $metrics matched "$work/spatial.db" >"$work/spatial.pairs"
+else
+  python3 - "$features" >"$work/spatial.pairs" <<'PY'
+import math, sqlite3, sys
+con = sqlite3.connect(f"file:{sys.argv[1]}?mode=ro", uri=True)
+rows = [r for r in con.execute("SELECT name, prior_tx, prior_ty FROM images")
+        if r[1] is not None and r[2] is not None]
+lat0 = sorted(r[1] for r in rows)[len(rows) // 2]
+pos = {n: (lon * 111320 * math.cos(math.radians(lat0)), lat * 110540) for n, lat, lon in rows}
+pairs = set()
+for a in pos:
+    near = sorted((math.dist(pos[a], pos[b]), b) for b in pos if b != a)
+    for d, b in near[:50]:
+        if d <= 100:
+            pairs.add(tuple(sorted((a, b))))
+for a, b in sorted(pairs):
+    print(a, b)
+PY
+fi
 echo "[bench] vocab tree (top $top_k)" >&2
 fresh vocab
 timed vocab_builder "$stock" vocab_tree_builder --database_path "$work/vocab.db" \
@@ -63,7 +88,7 @@ timed vocab_builder "$stock" vocab_tree_builder --database_path "$work/vocab.db"
 timed vocab_retriever "$stock" vocab_tree_retriever --database_path "$work/vocab.db" \
   --vocab_tree_path "$work/tree.bin" --num_images $((top_k + 1))
 $metrics retriever "$work/vocab_retriever.log" "$top_k" >"$work/vocab.pairs"
-timed vocab_matcher "$stock" vocab_tree_matcher --database_path "$work/vocab.db" \
+[[ $full == 1 ]] && timed vocab_matcher "$stock" vocab_tree_matcher --database_path "$work/vocab.db" \
   --VocabTreeMatching.vocab_tree_path "$work/tree.bin" \
   --VocabTreeMatching.num_images $((top_k + 1)) --SiftMatching.use_gpu 0
 $metrics truth "$exhaustive" 0 >"$work/exhaustive.pairs"  # every pair
@@ -134,10 +159,11 @@ row() {  # row LABEL PAIRS_NAME TIME_NAME
     "$1" "$n" "$per" "$p" "$r5" "$r10" "$(seconds "$3")" "$reg" "$err" "$rt" "$re"
 }
 row "exhaustive_matcher" exhaustive none
-row "vocab_tree_matcher (top $top_k)" vocab vocab_matcher
+row "vocab_tree_retriever (top $top_k, $vocab_words words)" vocab vocab_retriever
 row "spatial_matcher (COLMAP defaults)" spatial spatial
 row "GPS-gated VLAD top 20 (OpenSfM-like)" gps_vlad_top20 gps_vlad_top20
 row "ours, priors off (paper)" ours_paper ours_paper
 row "ours, priors on" ours_priors ours_priors
-echo "Times: retrieval only for ours (its full run with matching: $(seconds ours_full) s), with matching for COLMAP's matchers."
+echo "Times: choosing the pairs (vocab tree: retrieval, without building the tree: $(seconds vocab_builder) s);"
+echo "full runs with matching: ours $(seconds ours_full) s, vocab_tree_matcher $(seconds vocab_matcher) s, spatial_matcher $(seconds spatial) s (FULL=1)."
 echo "Camera centres: RMS (m) after a similarity alignment, to the truth and to the exhaustive model."

@@ -65,6 +65,17 @@ expect_error "fraction out of range" "codebook_image_fraction" "$db" \
   --database_path "$db" --VladHnswMatching.codebook_image_fraction 1.5
 expect_error "unknown index type" "index_type 'ivf' is not one of: auto, hnsw, exact" "$db" \
   --database_path "$db" --VladHnswMatching.index_type ivf
+expect_error "unknown use_priors mode" "use_priors 'yes' is not one of: auto, on, off" "$db" \
+  --database_path "$db" --VladHnswMatching.use_priors yes
+# GPS priors removed: use_priors on is refused, auto falls back to VLAD alone.
+cp "$db" "$work/nogps.db"
+sqlite3 "$work/nogps.db" "UPDATE images SET prior_tx = NULL, prior_ty = NULL, prior_tz = NULL;"
+expect_error "use_priors on without any prior" "use_priors on, but 0 of" "$work/nogps.db" \
+  --database_path "$work/nogps.db" --VladHnswMatching.use_priors on \
+  --VladHnswMatching.retrieval_only 1 --VladHnswMatching.match_list_path "$work/nogps.txt"
+check "use_priors auto without priors: VLAD alone, said so" \
+  bash -c "'$COLMAP' vlad_hnsw_matcher --database_path '$work/nogps.db' --VladHnswMatching.retrieval_only 1 \
+             --VladHnswMatching.match_list_path '$work/nogps.txt' 2>&1 | grep -q 'pairs from VLAD alone'"
 expect_error "ef_search below the neighbours asked" "hnsw_ef_search" "$db" \
   --database_path "$db" --VladHnswMatching.hnsw_ef_search 10
 expect_error "retrieval-only without a match list" "retrieval_only" "$db" \
