@@ -20,3 +20,7 @@ target_link_libraries(global_index_bench PRIVATE colmap_ext_retrieval)
 # Not a test: the per-image cost of nearest-word assignment and aggregation.
 add_executable(vlad_bench vlad_bench.cc)
 target_link_libraries(vlad_bench PRIVATE colmap_ext_retrieval)
+
+# Not a test: the per-image cost of the position-prior gate at survey scale.
+add_executable(prior_gate_bench prior_gate_bench.cc)
+target_link_libraries(prior_gate_bench PRIVATE colmap_ext_retrieval)
