@@ -43,6 +43,7 @@ void WriteRetrieval(const MatcherSummary& s, JsonWriter* json) {
         .Field("missing", p.num_missing)
         .Field("shared", p.num_shared)
         .Field("outliers", p.num_outliers)
+        .Field("rig", p.num_rig)
         .Field("median_spacing", p.median_spacing)
         .EndObject();
   }

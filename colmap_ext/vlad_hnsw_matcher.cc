@@ -120,10 +120,17 @@ void ReportPriors(const VladHnswMatchingOptions& options,
                    "Priors: %d of %d images gated by their position prior "
                    "(median spacing %.2f m, gate %.1f local spacings, at "
                    "least %d pairs each)",
-                   summary->num_usable, summary->num_images,
+                   summary->num_usable - summary->num_rig, summary->num_images,
                    summary->median_spacing, options.retrieval.priors.gate_spacings,
                    options.retrieval.priors.min_pairs)
             << std::endl;
+  if (summary->num_rig > 0) {
+    std::cout << "Priors: " << summary->num_rig
+              << " images share their position with others (rig cameras): "
+                 "paired by VLAD alone, their ground lies away from the "
+                 "position"
+              << std::endl;
+  }
   if (without > 0) {
     std::cerr << "WARNING: " << without
               << " image(s) without a usable position prior are paired by "

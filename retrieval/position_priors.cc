@@ -42,6 +42,7 @@ PriorGate::PriorGate(const PriorOptions& options,
     : options_(options),
       xy_(priors.size(), Eigen::Vector2d::Zero()),
       usable_(priors.size(), 0),
+      rig_(priors.size(), 0),
       radius_(priors.size(), 0.0) {
   CHECK(options.Check());
   summary_.num_images = static_cast<int>(priors.size());
@@ -77,7 +78,10 @@ void PriorGate::MarkUnusable(const PriorOptions& options) {
     by_position[key].push_back(static_cast<int>(i));
   }
   for (const auto& [key, images] : by_position) {
+    if (images.size() == 1) continue;
     if (static_cast<int>(images.size()) <= options.max_images_per_position) {
+      for (const int i : images) rig_[i] = 1;
+      summary_.num_rig += static_cast<int>(images.size());
       continue;
     }
     for (const int i : images) usable_[i] = 0;
@@ -148,9 +152,13 @@ void PriorGate::ComputeRadii(const PriorOptions& options) {
   }
 }
 
+bool PriorGate::Gated(const int image) const {
+  return Active() && usable_[image] && !rig_[image];
+}
+
 std::vector<Neighbor> PriorGate::Filter(
     const int query, const std::vector<Neighbor>& neighbors) const {
-  if (!Active() || !usable_[query]) return neighbors;
+  if (!Gated(query)) return neighbors;
   std::vector<Neighbor> kept;
   const double radius = radius_[query];
   for (const Neighbor& n : neighbors) {
@@ -168,7 +176,7 @@ std::vector<int> PriorGate::Choose(const int query,
   const std::vector<Neighbor> head(ranked.begin(), ranked.begin() + first);
   std::vector<int> chosen;
   for (const Neighbor& n : Filter(query, head)) chosen.push_back(n.id);
-  if (!Active() || !usable_[query]) return chosen;
+  if (!Gated(query)) return chosen;
   const std::vector<Neighbor> passing = Filter(query, ranked);
   const int m = static_cast<int>(passing.size());
   std::vector<int> by_distance(m);

@@ -56,6 +56,12 @@ struct PriorGateSummary {
   int num_missing = 0;   // no prior, or not finite (COLMAP's NULL)
   int num_shared = 0;    // at a position shared by too many images
   int num_outliers = 0;  // far from every other prior
+  // Usable, but at a position shared with other images (2 up to
+  // max_images_per_position): the cameras of a rig, typically oblique ones,
+  // whose ground lies far from the position. Not gated: the VLAD alone
+  // chooses their pairs (on a 5-camera oblique survey the gate cost recall
+  // and the distance-ranked floor precision; docs/design.md).
+  int num_rig = 0;
   double median_spacing = 0;  // m, of the usable priors' spacings
   bool active = false;  // the gate is used (PriorUse and num_usable decide)
 };
@@ -70,12 +76,14 @@ class PriorGate {
   const PriorGateSummary& Summary() const { return summary_; }
   bool Active() const { return summary_.active; }
   bool Usable(int image) const { return usable_[image] != 0; }
+  // Whether the gate chooses this image's pairs: active, usable, no rig.
+  bool Gated(int image) const;
   // The gate radius around image `image` (m); 0 when it has no usable prior.
   double Radius(int image) const { return radius_[image]; }
 
-  // The neighbours of `query` that pass: all of them when the gate is
-  // inactive or the query has no usable prior; otherwise those with a
-  // usable prior within Radius(query), in their order.
+  // The neighbours of `query` that pass: all of them when the query is not
+  // Gated(); otherwise those with a usable prior within Radius(query), in
+  // their order.
   std::vector<Neighbor> Filter(int query,
                                const std::vector<Neighbor>& neighbors) const;
 
@@ -84,7 +92,7 @@ class PriorGate {
   // and the min_pairs best that pass when ranked by the sum of their VLAD
   // rank and their distance rank (either alone misjudges: the descriptor on
   // repetitive ground, the distance on rig cameras that look elsewhere).
-  // Without a usable prior: the first `cut`. Neighbour ids, no duplicates.
+  // Not Gated(): the first `cut`. Neighbour ids, no duplicates.
   std::vector<int> Choose(int query, const std::vector<Neighbor>& ranked,
                           int cut) const;
 
@@ -95,6 +103,7 @@ class PriorGate {
   PriorOptions options_;
   std::vector<Eigen::Vector2d> xy_;
   std::vector<char> usable_;
+  std::vector<char> rig_;
   std::vector<double> radius_;
   PriorGateSummary summary_;
 };

@@ -72,21 +72,45 @@ TEST(PriorGate, EachFlightGetsTheRadiusOfItsOwnSpacing) {
   EXPECT_EQ(gate.Filter(20, AllBut(20, 40)).size(), 12u);
 }
 
-TEST(PriorGate, RigCamerasAtOnePositionStayUsableAndPassTheGate) {
+// A rig: stations 15 m apart, 5 cameras each (ids 5 * station + camera).
+std::vector<PositionPrior> Rig(int stations) {
   std::vector<PositionPrior> priors;
-  for (int station = 0; station < 10; ++station) {
+  for (int station = 0; station < stations; ++station) {
     for (int camera = 0; camera < 5; ++camera) {
       priors.emplace_back(Eigen::Vector3d(station * 15.0, 0, 100));
     }
   }
-  PriorOptions options;
-  options.gate_spacings = 6;
-  const PriorGate gate(options, priors);
+  return priors;
+}
+
+TEST(PriorGate, RigCamerasAreUsableButChosenByTheirDescriptorsAlone) {
+  const PriorGate gate(PriorOptions(), Rig(10));
   EXPECT_EQ(gate.Summary().num_shared, 0);
+  EXPECT_EQ(gate.Summary().num_rig, 50);
   EXPECT_EQ(gate.Summary().num_usable, 50);
+  EXPECT_TRUE(gate.Active());
   EXPECT_DOUBLE_EQ(gate.Summary().median_spacing, 15);
-  // Stations within 90 m: its own 4 rig cameras and 6 stations of 5.
-  EXPECT_EQ(gate.Filter(0, AllBut(0, 50)).size(), 4u + 6 * 5);
+  // An oblique camera's ground lies far from its position: no veto, no
+  // distance-ranked floor, the paper's cut as it is.
+  EXPECT_FALSE(gate.Gated(0));
+  EXPECT_EQ(gate.Filter(0, AllBut(0, 50)).size(), 49u);
+  EXPECT_EQ(gate.Choose(0, AllBut(0, 50), 3), (std::vector<int>{1, 2, 3}));
+}
+
+TEST(PriorGate, AnImageAloneAtItsPositionIsGatedBesideARig) {
+  auto priors = Rig(6);                                // ids 0..29
+  priors.emplace_back(Eigen::Vector3d(7.5, 40, 100));  // id 30, single camera
+  PriorOptions options;
+  const PriorGate gate(options, priors);
+  EXPECT_TRUE(gate.Gated(30));
+  EXPECT_FALSE(gate.Gated(0));
+  // It passes rig cameras by their position like any other image.
+  const auto kept = Ids(gate.Filter(30, AllBut(30, 31)));
+  EXPECT_FALSE(kept.empty());
+  for (const int id : kept) {
+    EXPECT_LE((priors[id]->head<2>() - priors[30]->head<2>()).norm(),
+              gate.Radius(30));
+  }
 }
 
 TEST(PriorGate, MissingSharedAndOutlyingPriorsAreNotUsedAndFallBack) {
@@ -150,27 +174,6 @@ TEST(PriorGate, ChooseKeepsTheCutThatPassesAndTheBestByRankSum) {
   without[0] = std::nullopt;
   EXPECT_EQ(PriorGate(options, without).Choose(0, ranked, 2),
             (std::vector<int>{19, 6}));
-}
-
-TEST(PriorGate, RigCamerasLookingElsewhereLoseToTheNextStationsTwin) {
-  // Stations 15 m apart, 5 cameras each (0 = nadir); query: station 0's nadir.
-  std::vector<PositionPrior> priors;
-  for (int station = 0; station < 6; ++station) {
-    for (int camera = 0; camera < 5; ++camera) {
-      priors.emplace_back(Eigen::Vector3d(station * 15.0, 0, 100));
-    }
-  }
-  PriorOptions options;
-  options.gate_spacings = 6;
-  options.min_pairs = 2;
-  const PriorGate gate(options, priors);
-  // VLAD: the nadir cameras of stations 1 and 2 first, the rig-mates (ids
-  // 1..4, distance 0) last.
-  std::vector<Neighbor> ranked;
-  for (const int id : {5, 10, 15, 20, 25, 6, 11, 1, 2, 3, 4}) {
-    ranked.push_back({id, static_cast<float>(ranked.size())});
-  }
-  EXPECT_EQ(gate.Choose(0, ranked, 0), (std::vector<int>{5, 10}));
 }
 
 TEST(PriorOptions, CheckRejectsOutOfRangeValues) {
