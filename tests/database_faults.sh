@@ -16,7 +16,10 @@ cleanup() {
 trap cleanup EXIT
 make_survey "$work" 2 5 5
 db=$work/db.db
+# Every pair of the 10 images: 45, in 9 blocks (priors off: the GPS gate
+# would keep fewer).
 match_args=(--VladHnswMatching.selection fixed --VladHnswMatching.fixed_num_neighbors 9
+            --VladHnswMatching.use_priors off
             --VladHnswMatching.block_size 5 --SiftMatching.num_threads 1)
 
 # run_expecting NAME TEXT COMMAND ARGS...: exit status 1 and TEXT in the output.

@@ -122,7 +122,7 @@ interrupt_when() {
   "$COLMAP" vlad_hnsw_matcher --database_path "$target" "$@" >"$log" 2>&1 &
   pid=$!
   wait_for_line "$pattern" "$log" || true
-  kill -INT "$pid"
+  kill -INT "$pid" 2>/dev/null || echo "(the matcher ended before the Ctrl-C)"
   wait "$pid" || status=$?
   check "interrupted at '$pattern': exits 130" test "$status" -eq 130
   check "interrupted at '$pattern': says the matched pairs are kept" \
@@ -132,7 +132,10 @@ interrupt_when() {
 
 # Ctrl-C while matching: the blocks finished so far stay; a rerun continues.
 cp "$db" "$work/int.db"
+# (Every pair of the 10 images: 45, in 9 blocks; the GPS priors would gate
+# some away.)
 match_args=(--VladHnswMatching.selection fixed --VladHnswMatching.fixed_num_neighbors 9
+            --VladHnswMatching.use_priors off
             --VladHnswMatching.block_size 5 --SiftMatching.num_threads 1)
 interrupt_when "Matching block \[2/" "$work/int.db" "$work/int.log" "${match_args[@]}"
 kept=$(sqlite3 "$work/int.db" 'SELECT COUNT(*) FROM matches;')
