@@ -146,8 +146,11 @@ check "the rerun skips what was kept" grep -q "^Matching: 45 pairs, $kept alread
 check "the rerun completes the pairs" test "$(sqlite3 "$work/int.db" 'SELECT COUNT(*) FROM matches;')" -eq 45
 
 # Ctrl-C in a match-graph expansion round: the retrieved pairs stay matched.
+# (The paper's selection: with the priors' floor every pair of the 10 images
+# is retrieved and no expansion is left to interrupt.)
 cp "$db" "$work/int2.db"
 interrupt_when "Match-graph expansion \[1/3\]" "$work/int2.db" "$work/int2.log" \
+  --VladHnswMatching.use_priors off \
   --SiftMatching.num_threads 1 --VladHnswMatching.transitive_iterations 3 \
   --VladHnswMatching.transitive_max_pairs_per_image 20 --VladHnswMatching.block_size 5
 retrieved=$(grep -oP '^Matching: \K[0-9]+' "$work/int2.log" || echo 0)
