@@ -6,6 +6,7 @@
 
 #include "base/gps.h"
 #include "feature/utils.h"
+#include "util/math.h"
 
 namespace colmap_ext {
 namespace {
@@ -31,12 +32,6 @@ void CheckFinite(const colmap::FeatureKeypoints& keypoints,
 bool IsGpsPosition(const Eigen::Vector3d& p) {
   return std::abs(p.x()) <= 90 && std::abs(p.y()) <= 180 &&
          !(p.x() == 0 && p.y() == 0);
-}
-
-double MedianOf(std::vector<double> values) {
-  std::nth_element(values.begin(), values.begin() + values.size() / 2,
-                   values.end());
-  return values[values.size() / 2];
 }
 
 }  // namespace
@@ -100,7 +95,7 @@ std::vector<retrieval::PositionPrior> DatabaseFeatureSource::PositionPriors(
   }
   // The median, not the mean: a far outlier must not move the frame.
   // GPSTransform's ENU is relative to its first point: the origin goes first.
-  const double lat0 = MedianOf(lats), lon0 = MedianOf(lons);
+  const double lat0 = colmap::Median(lats), lon0 = colmap::Median(lons);
   std::vector<Eigen::Vector3d> ells = {Eigen::Vector3d(lat0, lon0, 0)};
   for (const size_t i : with_prior) ells.push_back(images_[i].TvecPrior());
   const colmap::GPSTransform gps(colmap::GPSTransform::WGS84);

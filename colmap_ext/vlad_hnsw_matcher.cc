@@ -83,21 +83,18 @@ void SetPriors(const VladHnswMatchingOptions& options,
                const DatabaseFeatureSource& source,
                retrieval::PairRetriever* retriever) {
   if (options.retrieval.priors.use == retrieval::PriorUse::kOff) return;
-  std::vector<retrieval::PositionPrior> priors =
-      source.PositionPriors(options.prior_is_gps);
-  if (options.retrieval.priors.use == retrieval::PriorUse::kOn) {
-    const retrieval::PriorGate gate(options.retrieval.priors, priors);
-    if (!gate.Active()) {
-      throw std::runtime_error(
-          "--VladHnswMatching.use_priors on, but " +
-          std::to_string(gate.Summary().num_usable) + " of " +
-          std::to_string(gate.Summary().num_images) +
-          " images have a usable position prior (at least 2 needed); give "
-          "the images GPS (EXIF, or the database's prior_tx/ty/tz) or use "
-          "--VladHnswMatching.use_priors auto or off");
-    }
+  retriever->SetPositionPriors(source.PositionPriors(options.prior_is_gps));
+  const retrieval::PriorGateSummary* summary = retriever->PriorSummary();
+  if (options.retrieval.priors.use == retrieval::PriorUse::kOn &&
+      !summary->active) {
+    throw std::runtime_error(
+        "--VladHnswMatching.use_priors on, but " +
+        std::to_string(summary->num_usable) + " of " +
+        std::to_string(summary->num_images) +
+        " images have a usable position prior (at least 2 needed); give "
+        "the images GPS (EXIF, or the database's prior_tx/ty/tz) or use "
+        "--VladHnswMatching.use_priors auto or off");
   }
-  retriever->SetPositionPriors(std::move(priors));
 }
 
 // Says how the priors were used.

@@ -65,7 +65,10 @@ void PairRetriever::SetPositionPriors(std::vector<PositionPrior> priors) {
         std::to_string(priors.size()) + " position priors for " +
         std::to_string(source_->NumImages()) + " images");
   }
-  priors_ = std::move(priors);
+  gate_.reset();
+  if (!priors.empty() && options_.priors.use != PriorUse::kOff) {
+    gate_ = std::make_unique<PriorGate>(options_.priors, priors);
+  }
 }
 
 ImageIndexPairs PairRetriever::Run() {
@@ -79,9 +82,6 @@ ImageIndexPairs PairRetriever::Run() {
   }
   ComputeGlobalDescriptors();
   BuildIndex();
-  if (!priors_.empty() && options_.priors.use != PriorUse::kOff) {
-    gate_ = std::make_unique<PriorGate>(options_.priors, priors_);
-  }
   return SelectPairs();
 }
 

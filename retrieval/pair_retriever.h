@@ -79,9 +79,10 @@ class PairRetriever {
   const Codebook& GetCodebook() const { return codebook_; }
 
   // One prior per image of the source (an empty vector: none), used as
-  // options.priors says.
+  // options.priors says; the gate is built here, before Run().
   void SetPositionPriors(std::vector<PositionPrior> priors);
-  // How the priors were used, after Run(); nullptr without priors.
+  // How the priors are used (after SetPositionPriors); nullptr without
+  // priors or with priors.use kOff.
   const PriorGateSummary* PriorSummary() const {
     return gate_ ? &gate_->Summary() : nullptr;
   }
@@ -126,7 +127,6 @@ class PairRetriever {
   Codebook codebook_;
   FloatMatrix descriptors_;
   std::unique_ptr<GlobalIndex> index_;
-  std::vector<PositionPrior> priors_;
   std::unique_ptr<PriorGate> gate_;
   std::vector<int> num_kept_;
   RetrievalTimings timings_;

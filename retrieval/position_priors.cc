@@ -156,15 +156,17 @@ bool PriorGate::Gated(const int image) const {
   return Active() && usable_[image] && !rig_[image];
 }
 
+bool PriorGate::Passes(const int query, const Neighbor& neighbor) const {
+  return usable_[neighbor.id] &&
+         (xy_[neighbor.id] - xy_[query]).norm() <= radius_[query];
+}
+
 std::vector<Neighbor> PriorGate::Filter(
     const int query, const std::vector<Neighbor>& neighbors) const {
   if (!Gated(query)) return neighbors;
   std::vector<Neighbor> kept;
-  const double radius = radius_[query];
   for (const Neighbor& n : neighbors) {
-    if (usable_[n.id] && (xy_[n.id] - xy_[query]).norm() <= radius) {
-      kept.push_back(n);
-    }
+    if (Passes(query, n)) kept.push_back(n);
   }
   return kept;
 }
@@ -173,11 +175,18 @@ std::vector<int> PriorGate::Choose(const int query,
                                    const std::vector<Neighbor>& ranked,
                                    const int cut) const {
   const int first = std::min(cut, static_cast<int>(ranked.size()));
-  const std::vector<Neighbor> head(ranked.begin(), ranked.begin() + first);
   std::vector<int> chosen;
-  for (const Neighbor& n : Filter(query, head)) chosen.push_back(n.id);
-  if (!Gated(query)) return chosen;
+  if (!Gated(query)) {
+    for (int k = 0; k < first; ++k) chosen.push_back(ranked[k].id);
+    return chosen;
+  }
   const std::vector<Neighbor> passing = Filter(query, ranked);
+  // The cut's neighbours that pass are a prefix of `passing` (Filter keeps
+  // the ranking's order).
+  const auto from_cut = std::count_if(
+      ranked.begin(), ranked.begin() + first,
+      [&](const Neighbor& n) { return Passes(query, n); });
+  for (int k = 0; k < from_cut; ++k) chosen.push_back(passing[k].id);
   const int m = static_cast<int>(passing.size());
   std::vector<int> by_distance(m);
   std::iota(by_distance.begin(), by_distance.end(), 0);

@@ -97,6 +97,8 @@ class PriorGate {
                           int cut) const;
 
  private:
+  // Whether `neighbor` lies within the gate of `query` (which is Gated()).
+  bool Passes(int query, const Neighbor& neighbor) const;
   void MarkUnusable(const PriorOptions& options);
   void ComputeRadii(const PriorOptions& options);
 
