@@ -137,13 +137,6 @@ void PrintReport(const parallel_sfm::ParallelMapperReport& report,
             << std::endl;
 }
 
-void WriteSummary(const std::string& path, const MapperSummary& summary) {
-  WriteFileAtomically(path, [&](std::ostream& file) {
-    file << MapperSummaryJson(summary);
-  });
-  std::cout << "Summary: written to " << path << std::endl;
-}
-
 // COLMAP's options (OptionManager::Write), then ours, which it does not know.
 void WriteProjectIni(const colmap::OptionManager& manager,
                      const OptionRegistry& ours, const std::string& path) {
@@ -396,7 +389,7 @@ int Run(const MpiSession& session, const colmap::OptionManager& manager,
   summary.report = &mapper.Report();
   summary.models = &models;
   summary.seconds = timer.ElapsedSeconds();
-  WriteSummary(summary_path, summary);
+  WriteSummaryFile(summary_path, MapperSummaryJson(summary));
   timer.PrintMinutes();
   return EXIT_SUCCESS;
 }

@@ -1,8 +1,10 @@
 #include "colmap_ext/run_summary.h"
 
 #include <algorithm>
+#include <iostream>
 #include <numeric>
 
+#include "colmap_ext/atomic_file.h"
 #include "colmap_ext/json_writer.h"
 
 namespace colmap_ext {
@@ -191,6 +193,11 @@ std::string MapperSummaryJson(const MapperSummary& s) {
       .EndObject();
   json.EndObject();
   return json.Text();
+}
+
+void WriteSummaryFile(const std::string& path, const std::string& json) {
+  WriteFileAtomically(path, [&](std::ostream& file) { file << json; });
+  std::cout << "Summary: written to " << path << std::endl;
 }
 
 }  // namespace colmap_ext

@@ -59,4 +59,7 @@ struct MapperSummary {
 
 std::string MapperSummaryJson(const MapperSummary& summary);
 
+// Writes `json` to `path` atomically (complete or not at all) and says so.
+void WriteSummaryFile(const std::string& path, const std::string& json);
+
 }  // namespace colmap_ext

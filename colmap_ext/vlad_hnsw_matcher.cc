@@ -349,14 +349,6 @@ MatcherSummary RetrievalFigures(const DatabaseFeatureSource& source,
   return summary;
 }
 
-void WriteSummary(const std::string& path, const MatcherSummary& summary) {
-  if (path.empty()) return;
-  WriteFileAtomically(path, [&](std::ostream& file) {
-    file << MatcherSummaryJson(summary);
-  });
-  std::cout << "Summary: written to " << path << std::endl;
-}
-
 DatabaseCheckOptions CheckOptions(const VladHnswMatchingOptions& options) {
   DatabaseCheckOptions check;
   check.access = options.retrieval_only ? DatabaseAccess::kRead
@@ -426,7 +418,9 @@ int Run(const MpiSession& session, const colmap::OptionManager& manager,
                  *manager.database_path, &database, scheduler.get(),
                  &summary.stages);
   summary.seconds = timer.ElapsedSeconds();
-  WriteSummary(options.summary_path, summary);
+  if (!options.summary_path.empty()) {
+    WriteSummaryFile(options.summary_path, MatcherSummaryJson(summary));
+  }
   timer.PrintMinutes();
   if (!summary.complete) return ReportInterrupted(NumMatchedNow(summary.stages));
   return EXIT_SUCCESS;
