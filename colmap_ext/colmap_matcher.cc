@@ -3,17 +3,11 @@
 #include <stdexcept>
 
 namespace colmap_ext {
-namespace {
-
-// Images whose features the matcher cache holds.
-constexpr size_t kCacheSize = 400;
-
-}  // namespace
 
 ColmapMatcher::ColmapMatcher(const colmap::SiftMatchingOptions& options,
-                             colmap::Database* database)
+                             const int cache_size, colmap::Database* database)
     : database_(database),
-      cache_(std::make_unique<colmap::FeatureMatcherCache>(kCacheSize, database)),
+      cache_(std::make_unique<colmap::FeatureMatcherCache>(cache_size, database)),
       matcher_(std::make_unique<colmap::SiftFeatureMatcher>(options, database,
                                                             cache_.get())) {
   if (!matcher_->Setup()) {

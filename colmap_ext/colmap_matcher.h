@@ -1,29 +1,26 @@
 // COLMAP's SiftFeatureMatcher with its FeatureMatcherCache on one database,
-// set up as COLMAP's own matchers do (feature/matching.cc). Both matching
-// paths use it: PairMatcher on the survey database, ScratchMatcher on a
-// rank's scratch database.
+// set up as COLMAP's own matchers do (feature/matching.cc): the
+// BlockMatcher of DescriptorMatcherType::kColmap.
 #pragma once
 
 #include <memory>
 
 #include "base/database.h"
+#include "colmap_ext/block_matcher.h"
 #include "feature/matching.h"
 #include "feature/sift.h"
 #include "retrieval/transitive_pairs.h"
 
 namespace colmap_ext {
 
-class ColmapMatcher {
+class ColmapMatcher : public BlockMatcher {
  public:
-  // The cache reads the database's cameras and images here, once: images
-  // added later are unknown to it. Throws when COLMAP's matcher cannot be
-  // set up.
-  ColmapMatcher(const colmap::SiftMatchingOptions& options,
+  // The cache of `cache_size` images reads the database's cameras and images
+  // here, once. Throws when COLMAP's matcher cannot be set up.
+  ColmapMatcher(const colmap::SiftMatchingOptions& options, int cache_size,
                 colmap::Database* database);
 
-  // Matches and verifies `pairs` (all SiftMatching.* options) and writes
-  // their matches and two-view geometries in one transaction.
-  void MatchInOneTransaction(const retrieval::ImageIdPairs& pairs);
+  void MatchInOneTransaction(const retrieval::ImageIdPairs& pairs) override;
 
  private:
   colmap::Database* database_;

@@ -79,6 +79,7 @@ std::vector<retrieval::VerifiedPair> ReadVerifiedPairs(
 }
 
 PairMatcher::PairMatcher(const colmap::SiftMatchingOptions& options,
+                         const BlockMatcherOptions& matcher,
                          const int block_size, colmap::Database* database,
                          StopCallback stop,
                          MpiJobScheduler* scheduler,
@@ -91,7 +92,7 @@ PairMatcher::PairMatcher(const colmap::SiftMatchingOptions& options,
       job_maker_(job_maker) {
   CHECK_GT(block_size, 0);
   CHECK_EQ(scheduler_ == nullptr, job_maker_ == nullptr);
-  if (!scheduler_) matcher_ = std::make_unique<ColmapMatcher>(options_, database_);
+  if (!scheduler_) matcher_ = MakeBlockMatcher(options_, matcher, database_);
 }
 
 PairMatchingSummary PairMatcher::Match(const ImageIdPairs& pairs) {

@@ -15,7 +15,7 @@
 #include <vector>
 
 #include "base/database.h"
-#include "colmap_ext/colmap_matcher.h"
+#include "colmap_ext/block_matcher.h"
 #include "colmap_ext/mpi_jobs.h"
 #include "colmap_ext/scratch_matcher.h"
 #include "common/stop.h"
@@ -47,8 +47,9 @@ class PairMatcher {
   // `block_size` pairs are matched and committed at a time; `stop` is polled
   // between blocks. With a `scheduler` (a distributed run, rank 0) the
   // blocks are matched on the MPI ranks (scratch_matcher.h) and committed
-  // here as they come back; else by COLMAP's matcher on `database`.
-  PairMatcher(const colmap::SiftMatchingOptions& options, int block_size,
+  // here as they come back; else by the `matcher` kind on `database`.
+  PairMatcher(const colmap::SiftMatchingOptions& options,
+              const BlockMatcherOptions& matcher, int block_size,
               colmap::Database* database, StopCallback stop,
               MpiJobScheduler* scheduler = nullptr,
               MatchingJobMaker* job_maker = nullptr);
@@ -76,8 +77,8 @@ class PairMatcher {
   MatchingJobMaker* job_maker_;
   // Per rank, the images its scratch database holds (scratch_matcher.h).
   std::map<int, std::set<colmap::image_t>> held_;
-  // COLMAP's matcher on `database`; none when the ranks match.
-  std::unique_ptr<ColmapMatcher> matcher_;
+  // The matcher on `database`; none when the ranks match.
+  std::unique_ptr<BlockMatcher> matcher_;
 };
 
 }  // namespace colmap_ext

@@ -7,10 +7,24 @@
 namespace colmap_ext {
 namespace {
 
-TEST(PairMatcher, MatchesEachDistinctPairOnceInBlocks) {
-  const std::string path = test::MakeDatabase("pair_matcher_blocks");
+// Each test with our exact matcher and with COLMAP's.
+class PairMatcherTest : public ::testing::TestWithParam<DescriptorMatcherType> {
+ protected:
+  BlockMatcherOptions Kind() const {
+    BlockMatcherOptions options;
+    options.type = GetParam();
+    return options;
+  }
+  std::string Name(const std::string& name) const {
+    return name + (GetParam() == DescriptorMatcherType::kExact ? "_exact" : "_colmap");
+  }
+};
+
+TEST_P(PairMatcherTest, MatchesEachDistinctPairOnceInBlocks) {
+  const std::string path = test::MakeDatabase(Name("pair_matcher_blocks"));
   colmap::Database db(path);
-  PairMatcher matcher(test::CpuMatchingOptions(), /*block_size=*/1, &db, nullptr);
+  PairMatcher matcher(test::CpuMatchingOptions(), Kind(), /*block_size=*/1, &db,
+                      nullptr);
   // (2, 1) and the repeated (1, 2) are one pair.
   const PairMatchingSummary first = matcher.Match({{1, 2}, {2, 3}, {2, 1}, {1, 2}});
   EXPECT_EQ(first.num_pairs, 2u);
@@ -32,11 +46,11 @@ TEST(PairMatcher, MatchesEachDistinctPairOnceInBlocks) {
   EXPECT_EQ(second.num_verified, 2u);
 }
 
-TEST(PairMatcher, StopsBetweenBlocksAndKeepsWhatItCommitted) {
-  const std::string path = test::MakeDatabase("pair_matcher_stop");
+TEST_P(PairMatcherTest, StopsBetweenBlocksAndKeepsWhatItCommitted) {
+  const std::string path = test::MakeDatabase(Name("pair_matcher_stop"));
   colmap::Database db(path);
   int polls = 0;
-  PairMatcher matcher(test::CpuMatchingOptions(), /*block_size=*/1, &db,
+  PairMatcher matcher(test::CpuMatchingOptions(), Kind(), /*block_size=*/1, &db,
                       [&polls] { return ++polls > 1; });
   const PairMatchingSummary summary = matcher.Match({{1, 2}, {2, 3}, {1, 3}});
   EXPECT_TRUE(summary.interrupted);
@@ -44,22 +58,26 @@ TEST(PairMatcher, StopsBetweenBlocksAndKeepsWhatItCommitted) {
   EXPECT_TRUE(db.ExistsMatches(1, 2));
   EXPECT_FALSE(db.ExistsMatches(2, 3));
   // A rerun (no stop) matches only the missing pairs.
-  PairMatcher rerun(test::CpuMatchingOptions(), 100, &db, nullptr);
+  PairMatcher rerun(test::CpuMatchingOptions(), Kind(), 100, &db, nullptr);
   const PairMatchingSummary rest = rerun.Match({{1, 2}, {2, 3}, {1, 3}});
   EXPECT_EQ(rest.num_already_matched, 1u);
   EXPECT_EQ(rest.num_matched, 2u);
 }
 
-TEST(PairMatcher, HonoursMinNumInliers) {
-  const std::string path = test::MakeDatabase("pair_matcher_min_inliers");
+TEST_P(PairMatcherTest, HonoursMinNumInliers) {
+  const std::string path = test::MakeDatabase(Name("pair_matcher_min_inliers"));
   colmap::Database db(path);
   colmap::SiftMatchingOptions options = test::CpuMatchingOptions();
   options.min_num_inliers = 1000;  // more than the 200 features
-  PairMatcher matcher(options, 10, &db, nullptr);
+  PairMatcher matcher(options, Kind(), 10, &db, nullptr);
   const PairMatchingSummary summary = matcher.Match({{1, 2}});
   EXPECT_EQ(summary.num_matched, 1u);
   EXPECT_EQ(summary.num_verified, 0u);
 }
+
+INSTANTIATE_TEST_SUITE_P(Matchers, PairMatcherTest,
+                         ::testing::Values(DescriptorMatcherType::kExact,
+                                           DescriptorMatcherType::kColmap));
 
 }  // namespace
 }  // namespace colmap_ext

@@ -14,7 +14,7 @@
 #include <stdexcept>
 #include <type_traits>
 
-#include "colmap_ext/colmap_matcher.h"
+#include "colmap_ext/block_matcher.h"
 #include "util/timer.h"
 
 namespace colmap_ext {
@@ -363,8 +363,9 @@ std::string MatchingJobMaker::Make(const retrieval::ImageIdPairs& pairs,
   return bytes;
 }
 
-ScratchMatcher::ScratchMatcher(const colmap::SiftMatchingOptions& options)
-    : options_(options) {}
+ScratchMatcher::ScratchMatcher(const colmap::SiftMatchingOptions& options,
+                               const BlockMatcherOptions& matcher)
+    : options_(options), matcher_(matcher) {}
 
 ScratchMatcher::~ScratchMatcher() {
   sql_.reset();
@@ -400,7 +401,7 @@ MatchedBlock ScratchMatcher::Match(const std::string& job) {
   }
   LoadImages(pairs, &reader, scratch_path_, sql_.get());
   // A new matcher per block: its cache knows the images present at setup.
-  ColmapMatcher(options_, scratch_.get()).MatchInOneTransaction(pairs);
+  MakeBlockMatcher(options_, matcher_, scratch_.get())->MatchInOneTransaction(pairs);
   // Pair by pair, as COLMAP wrote them (ReadAllMatches skips empty rows).
   MatchedBlock block;
   for (const auto& [a, b] : pairs) {

@@ -3,7 +3,7 @@
 // reads the rows of a block's cameras, images, keypoints and descriptors
 // (those the rank does not hold yet) and sends them with the block; the
 // rank copies them byte for byte into a node-local scratch database in
-// COLMAP's schema, where COLMAP's own SiftFeatureMatcher matches and
+// COLMAP's schema, where the block matcher (block_matcher.h) matches and
 // verifies the block with every SiftMatching.* option; the results travel
 // back to rank 0, which alone writes them into the survey database. (SQLite,
 // in COLMAP's WAL mode, must not be shared across nodes: "WAL does not work
@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "base/database.h"
+#include "colmap_ext/block_matcher.h"
 #include "colmap_ext/mpi_jobs.h"
 #include "colmap_ext/sqlite_connection.h"
 #include "feature/sift.h"
@@ -67,7 +68,8 @@ class MatchingJobMaker {
 class ScratchMatcher {
  public:
   // Nothing is created before the first Match.
-  explicit ScratchMatcher(const colmap::SiftMatchingOptions& options);
+  ScratchMatcher(const colmap::SiftMatchingOptions& options,
+                 const BlockMatcherOptions& matcher);
   // Removes the scratch database.
   ~ScratchMatcher();
   ScratchMatcher(const ScratchMatcher&) = delete;
@@ -79,6 +81,7 @@ class ScratchMatcher {
   void Open();
 
   const colmap::SiftMatchingOptions options_;
+  const BlockMatcherOptions matcher_;
   std::string scratch_path_;
   std::unique_ptr<colmap::Database> scratch_;  // COLMAP's view of the scratch
   std::unique_ptr<SqliteConnection> sql_;      // ours, for the row copies

@@ -77,13 +77,14 @@ TEST(ScratchMatcher, StoresWhatColmapsMatcherStores) {
   const ImageIdPairs block2 = {{3, 1}};
   {
     colmap::Database db(here);
-    PairMatcher matcher(test::CpuMatchingOptions(), 2, &db, nullptr);
+    PairMatcher matcher(test::CpuMatchingOptions(), BlockMatcherOptions(), 2, &db,
+                        nullptr);
     ASSERT_EQ(matcher.Match({{1, 2}, {2, 3}, {3, 1}}).num_matched, 3u);
   }
   {
     colmap::Database db(there);
     MatchingJobMaker maker(there, 10);
-    ScratchMatcher scratch(test::CpuMatchingOptions());
+    ScratchMatcher scratch(test::CpuMatchingOptions(), BlockMatcherOptions());
     std::set<colmap::image_t> held;
     for (const ImageIdPairs& block : {block1, block2}) {
       const MatchedBlock result = DecodeMatchedBlock(
@@ -120,7 +121,7 @@ TEST(MatchingJobMaker, SendsOnlyTheImagesARankLacks) {
   EXPECT_EQ(same, 4u + 8u + 4u * 4u);
   EXPECT_GT(one_new, same + 200u * 128u);  // one image's descriptors
   EXPECT_LT(one_new, first - 200u * 128u);  // not two
-  ScratchMatcher scratch(test::CpuMatchingOptions());
+  ScratchMatcher scratch(test::CpuMatchingOptions(), BlockMatcherOptions());
   held.clear();
   EXPECT_EQ(scratch.Match(maker.Make({{1, 2}}, &held)).pairs.size(), 1u);
   EXPECT_EQ(scratch.Match(maker.Make({{2, 3}}, &held)).pairs.size(), 1u);

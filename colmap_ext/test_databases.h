@@ -54,6 +54,64 @@ inline std::string MakeDatabase(const std::string& name) {
   return path;
 }
 
+// Three views of a scene where every SiftMatching option can matter:
+// `n` features, their descriptors perturbed per view (so the ratio and
+// distance tests refuse some), keypoints with 1 px of noise (so max_error
+// decides inliers), every fifth keypoint moved at random (an outlier of the
+// geometry), and 10 % of the features doubled with slightly different
+// descriptors in the first view (so the cross check drops their one-way
+// matches). The views are translated by (40 px, 15 px) with depth parallax,
+// not one plane: a fundamental matrix, not a homography.
+inline std::string MakeNoisyDatabase(const std::string& name, const int n = 400) {
+  const std::string path = ::testing::TempDir() + "/" + name + ".db";
+  for (const char* suffix : {"", "-wal", "-shm"}) std::filesystem::remove(path + suffix);
+  colmap::Database db(path);
+  colmap::Camera camera;
+  camera.InitializeWithName("SIMPLE_RADIAL", 500, 640, 480);
+  const colmap::camera_t camera_id = db.WriteCamera(camera);
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<float> x(40, 600), y(30, 450), depth(0.5f, 2.f);
+  std::normal_distribution<float> gauss(0, 1);
+  std::vector<Eigen::Vector3f> points(n);
+  for (auto& p : points) p = {x(rng), y(rng), depth(rng)};
+  std::vector<Eigen::VectorXf> base(n, Eigen::VectorXf(128));
+  for (auto& d : base) {
+    for (int k = 0; k < 128; ++k) d(k) = std::abs(gauss(rng));
+  }
+  const auto to_sift = [](Eigen::VectorXf d, uint8_t* row) {
+    d = d.cwiseMax(0.f);
+    d *= 512 / d.norm();
+    for (int k = 0; k < 128; ++k) row[k] = static_cast<uint8_t>(std::min(255.f, std::round(d(k))));
+  };
+  const int num_doubled = n / 10;
+  for (int v = 0; v < 3; ++v) {
+    colmap::Image image;
+    image.SetName("view" + std::to_string(v) + ".jpg");
+    image.SetCameraId(camera_id);
+    const colmap::image_t id = db.WriteImage(image);
+    const int rows = n + (v == 0 ? num_doubled : 0);
+    colmap::FeatureKeypoints keypoints;
+    colmap::FeatureDescriptors descriptors(rows, 128);
+    for (int i = 0; i < rows; ++i) {
+      const int f = i < n ? i : i - n;
+      const Eigen::Vector3f& p = points[f];
+      float u = p.x() - 40.f * v / p.z() + gauss(rng);
+      float w = p.y() - 15.f * v / p.z() + gauss(rng);
+      if (i % 5 == 4) {
+        u = x(rng);
+        w = y(rng);
+      }
+      keypoints.emplace_back(u, w);
+      Eigen::VectorXf d = base[f];
+      for (int k = 0; k < 128; ++k) d(k) += (i < n ? 0.45f : 0.15f) * gauss(rng);
+      to_sift(d, descriptors.row(i).data());
+    }
+    db.WriteKeypoints(id, keypoints);
+    db.WriteDescriptors(id, descriptors);
+  }
+  return path;
+}
+
 // COLMAP's matching options on the CPU, one thread.
 inline colmap::SiftMatchingOptions CpuMatchingOptions() {
   colmap::SiftMatchingOptions options;

@@ -311,7 +311,7 @@ bool MatchPairs(const colmap::SiftMatchingOptions& sift_options,
     job_maker = std::make_unique<MatchingJobMaker>(database_path,
                                                    options.lock_timeout);
   }
-  PairMatcher matcher(sift_options, options.block_size, database,
+  PairMatcher matcher(sift_options, options.matching, options.block_size, database,
                       &ScopedInterruptHandler::Interrupted,
                       scheduler, job_maker.get());
   ChosenPairs chosen;
@@ -368,7 +368,8 @@ int ServeMatching(const MpiSession& session,
   ScopedInterruptHandler interrupt_handler;
   ServeMpiJobs(session, ScratchMatchingJob(std::make_shared<ScratchMatcher>(
                             MatchingOptionsForThisBuild(
-                                *manager.sift_matching, session))));
+                                *manager.sift_matching, session),
+                            options.matching)));
   return EXIT_SUCCESS;
 }
 
@@ -384,7 +385,8 @@ int Run(const MpiSession& session, const colmap::OptionManager& manager,
   if (session.IsDistributed()) {
     scheduler = std::make_unique<MpiJobScheduler>(
         &session,
-        ScratchMatchingJob(std::make_shared<ScratchMatcher>(sift_options)));
+        ScratchMatchingJob(
+            std::make_shared<ScratchMatcher>(sift_options, options.matching)));
     std::cout << "MPI: " << session.Size() << " ranks match, "
               << sift_options.num_threads
               << " thread(s) each; rank 0 retrieves and writes the database"

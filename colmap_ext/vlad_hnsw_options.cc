@@ -15,7 +15,7 @@ bool VladHnswMatchingOptions::Check() const {
   CHECK_OPTION_GT(transitive_max_pairs_per_image, 0);
   CHECK_OPTION_GT(block_size, 0);
   CHECK_OPTION_GE(lock_timeout, 0);
-  return retrieval.Check();
+  return matching.Check() && retrieval.Check();
 }
 
 namespace {
@@ -138,6 +138,12 @@ void AddVladHnswMatchingOptions(colmap::OptionManager* manager,
   manager->AddDefaultOption("VladHnswMatching.transitive_max_pairs_per_image",
                             &options->transitive_max_pairs_per_image,
                             "expansion pairs kept per image and round");
+  manager->AddDefaultOption("VladHnswMatching.descriptor_matcher",
+                            &options->descriptor_matcher,
+                            "exact (BLAS, ours) or colmap (COLMAP's FLANN)");
+  manager->AddDefaultOption("VladHnswMatching.feature_cache_size",
+                            &options->matching.feature_cache_size,
+                            "images whose features matching keeps in memory");
   manager->AddDefaultOption("VladHnswMatching.block_size",
                             &options->block_size,
                             "pairs matched and committed at a time");
@@ -164,7 +170,12 @@ bool ParseModes(VladHnswMatchingOptions* options) {
                              {{"auto", PriorUse::kAuto},
                               {"on", PriorUse::kOn},
                               {"off", PriorUse::kOff}},
-                             &options->retrieval.priors.use);
+                             &options->retrieval.priors.use) &&
+         ParseMode<DescriptorMatcherType>(
+             "VladHnswMatching.descriptor_matcher", options->descriptor_matcher,
+             {{"exact", DescriptorMatcherType::kExact},
+              {"colmap", DescriptorMatcherType::kColmap}},
+             &options->matching.type);
 }
 
 }  // namespace colmap_ext

@@ -4,6 +4,7 @@
 
 #include <string>
 
+#include "colmap_ext/block_matcher.h"
 #include "retrieval/pair_retriever.h"
 #include "util/option_manager.h"
 
@@ -43,6 +44,12 @@ struct VladHnswMatchingOptions {
   int transitive_iterations = 0;
   // Expansion candidates kept per image and round, best supported first, > 0.
   int transitive_max_pairs_per_image = 8;
+  // Descriptor matching of the pairs: exact (ours: exact nearest neighbours
+  // by BLAS, 2-6x faster than COLMAP's; docs/benchmarks.md) or colmap
+  // (COLMAP 3.8's FLANN matcher). Verification is COLMAP's in both.
+  std::string descriptor_matcher = "exact";
+  // The matcher's kind (from the text above) and its feature cache.
+  BlockMatcherOptions matching;
   // Pairs matched and committed to the database at a time, > 0: what an
   // interruption can lose at most, and how long Ctrl-C may take to stop.
   int block_size = 100;

@@ -1,10 +1,11 @@
 colmap_ext_add_library(colmap_ext_retrieval
-  SOURCES codebook.cc global_index.cc pair_retriever.cc pair_selection.cc
+  SOURCES codebook.cc descriptor_matching.cc global_index.cc pair_retriever.cc pair_selection.cc
           pca_projection.cc position_priors.cc transitive_pairs.cc vlad.cc
   LINK faiss BLAS::BLAS LAPACK::LAPACK OpenMP::OpenMP_CXX ${COLMAP_LIBRARIES})
 target_compile_definitions(colmap_ext_retrieval PUBLIC OPENMP_ENABLED)
 
 colmap_ext_add_test(codebook_test SOURCES codebook_test.cc LINK colmap_ext_retrieval)
+colmap_ext_add_test(descriptor_matching_test SOURCES descriptor_matching_test.cc LINK colmap_ext_retrieval)
 colmap_ext_add_test(vlad_test SOURCES vlad_test.cc LINK colmap_ext_retrieval)
 colmap_ext_add_test(global_index_test SOURCES global_index_test.cc LINK colmap_ext_retrieval)
 colmap_ext_add_test(pair_selection_test SOURCES pair_selection_test.cc LINK colmap_ext_retrieval)
