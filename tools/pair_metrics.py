@@ -15,6 +15,12 @@
                                            share of the union of each image's K
                                            partners with the most inliers
                                            (default K = 5 10)
+  pair_metrics.py agree REF_DB DB          how DB's verifications agree with
+                                           REF_DB's on the same pairs: "verified
+                                           in REF_DB, in DB, share of REF_DB's
+                                           also verified in DB, mean inlier
+                                           ratio DB/REF_DB over the pairs both
+                                           verify, median of that ratio"
 """
 import re
 import sqlite3
@@ -128,6 +134,17 @@ def main(argv):
         ks = [int(k) for k in argv[3:]] or [5, 10]
         precision, recalls = strong_scores(found, inlier_counts(argv[2]), ks)
         print(len(found), f"{precision:.3f}", " ".join(f"{r:.3f}" for r in recalls))
+        return 0
+    elif len(argv) == 3 and argv[0] == "agree":
+        ref, ours = inlier_counts(argv[1]), inlier_counts(argv[2])
+        ref_ok = {p for p, n in ref.items() if n >= 15}
+        ours_ok = {p for p, n in ours.items() if n >= 15}
+        both = sorted(ref_ok & ours_ok)
+        ratios = sorted(ours[p] / ref[p] for p in both)
+        share = len(both) / len(ref_ok) if ref_ok else 0.0
+        mean = sum(ratios) / len(ratios) if ratios else 0.0
+        median = ratios[len(ratios) // 2] if ratios else 0.0
+        print(len(ref_ok), len(ours_ok), f"{share:.4f}", f"{mean:.4f}", f"{median:.4f}")
         return 0
     else:
         print(__doc__, file=sys.stderr)
