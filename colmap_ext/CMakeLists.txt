@@ -55,4 +55,4 @@ colmap_ext_add_test(view_graph_reader_test SOURCES view_graph_reader_test.cc
 
 # Not a test: where a pair's matching time goes, COLMAP's FLANN vs ours.
 add_executable(pair_matching_bench pair_matching_bench.cc)
-target_link_libraries(pair_matching_bench PRIVATE colmap_ext_retrieval ${COLMAP_LIBRARIES})
+target_link_libraries(pair_matching_bench PRIVATE colmap_ext_commands)

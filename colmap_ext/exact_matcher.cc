@@ -61,7 +61,7 @@ ExactMatcher::ExactMatcher(const colmap::SiftMatchingOptions& options,
                features->points =
                    colmap::FeatureKeypointsToPointsVector(features->keypoints);
                features->raw_descriptors = database_->ReadDescriptors(image_id);
-               features->descriptors = features->raw_descriptors.cast<float>();
+               features->descriptors.emplace(features->raw_descriptors);
                if (!options_.guided_matching) {
                  features->keypoints = {};
                  features->raw_descriptors.resize(0, 0);
@@ -87,7 +87,7 @@ void ExactMatcher::MatchAndVerify(PairResult* pair) {
   const auto features2 = Get(pair->image_id2);
   if (!pair->verify_only) {
     for (const auto& [i1, i2] : retrieval::MatchDescriptorsExact(
-             matching_options_, features1->descriptors, features2->descriptors)) {
+             matching_options_, *features1->descriptors, *features2->descriptors)) {
       pair->matches.emplace_back(i1, i2);
     }
   }

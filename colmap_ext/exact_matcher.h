@@ -1,5 +1,6 @@
 // The BlockMatcher of DescriptorMatcherType::kExact: each pair's
-// descriptors matched exactly by BLAS (retrieval/descriptor_matching.h;
+// descriptors matched exactly (retrieval/descriptor_matching.h: AVX-512 VNNI
+// integer products where the CPU has them, else BLAS sgemm;
 // COLMAP's FLANN kd-trees were 95 % of a pair's time, docs/benchmarks.md),
 // then COLMAP's own two-view geometry verification and, when asked, COLMAP's
 // guided matching, with the settings COLMAP's TwoViewGeometryVerifier uses.
@@ -9,6 +10,7 @@
 
 #include <memory>
 #include <mutex>
+#include <optional>
 
 #include "base/database.h"
 #include "colmap_ext/block_matcher.h"
@@ -31,7 +33,7 @@ class ExactMatcher : public BlockMatcher {
   struct Features {
     colmap::Camera camera;
     std::vector<Eigen::Vector2d> points;
-    retrieval::FloatMatrix descriptors;
+    std::optional<retrieval::MatchableDescriptors> descriptors;
     // Kept for guided matching only (COLMAP's, on uint8 descriptors).
     colmap::FeatureKeypoints keypoints;
     colmap::FeatureDescriptors raw_descriptors;

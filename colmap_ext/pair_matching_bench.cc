@@ -8,7 +8,8 @@
 //
 // usage: pair_matching_bench DATABASE PAIRS_FILE [MAX_PAIRS] [--brute_force]
 //        (PAIRS_FILE: "name1 name2" per line, as matches_importer reads)
-// env:   TILE_ROWS1, TILE_ROWS2 the exact matcher's tile (its defaults)
+// env:   TILE_ROWS1, TILE_ROWS2 the exact matcher's tile (its defaults),
+//        KERNEL int8 or float (default: int8 where the CPU has AVX-512 VNNI)
 #include <omp.h>
 
 #include <chrono>
@@ -20,6 +21,7 @@
 #include <string>
 
 #include "base/database.h"
+#include "colmap_ext/exact_matcher.h"
 #include "estimators/two_view_geometry.h"
 #include "feature/sift.h"
 #include "feature/utils.h"
@@ -27,21 +29,11 @@
 
 namespace {
 
+using colmap_ext::retrieval::MatchableDescriptors;
+using colmap_ext::retrieval::SimilarityKernel;
 using Clock = std::chrono::steady_clock;
 double Seconds(const Clock::time_point start) {
   return std::chrono::duration<double>(Clock::now() - start).count();
-}
-
-colmap::TwoViewGeometry::Options VerifierOptions(
-    const colmap::SiftMatchingOptions& options) {
-  colmap::TwoViewGeometry::Options two_view;
-  two_view.min_num_inliers = static_cast<size_t>(options.min_num_inliers);
-  two_view.ransac_options.max_error = options.max_error;
-  two_view.ransac_options.confidence = options.confidence;
-  two_view.ransac_options.min_num_trials = options.min_num_trials;
-  two_view.ransac_options.max_num_trials = options.max_num_trials;
-  two_view.ransac_options.min_inlier_ratio = options.min_inlier_ratio;
-  return two_view;
 }
 
 }  // namespace
@@ -65,6 +57,12 @@ int main(int argc, char** argv) {
   exact.max_ratio = static_cast<float>(options.max_ratio);
   exact.max_distance = static_cast<float>(options.max_distance);
   exact.cross_check = options.cross_check;
+  SimilarityKernel kernel = SimilarityKernel::kAuto;
+  if (const char* name = std::getenv("KERNEL")) {
+    kernel = std::string(name) == "float" ? SimilarityKernel::kFloat
+                                          : SimilarityKernel::kInt8;
+  }
+  std::string kernel_name = "float";
   if (const char* rows1 = std::getenv("TILE_ROWS1")) exact.tile_rows1 = std::atoi(rows1);
   if (const char* rows2 = std::getenv("TILE_ROWS2")) exact.tile_rows2 = std::atoi(rows2);
 
@@ -91,12 +89,13 @@ int main(int argc, char** argv) {
     t_flann += Seconds(start);
 
     start = Clock::now();
-    const colmap_ext::retrieval::FloatMatrix float1 = descriptors1.cast<float>();
-    const colmap_ext::retrieval::FloatMatrix float2 = descriptors2.cast<float>();
+    const MatchableDescriptors prepared1(descriptors1, kernel);
+    const MatchableDescriptors prepared2(descriptors2, kernel);
     t_cast += Seconds(start);
     start = Clock::now();
-    const auto ours = colmap_ext::retrieval::MatchDescriptorsExact(exact, float1, float2);
+    const auto ours = colmap_ext::retrieval::MatchDescriptorsExact(exact, prepared1, prepared2);
     t_exact += Seconds(start);
+    if (prepared1.Kernel() == SimilarityKernel::kInt8) kernel_name = "int8";
 
     std::set<std::pair<int, int>> flann_set;
     for (const auto& m : flann) flann_set.emplace(m.point2D_idx1, m.point2D_idx2);
@@ -128,7 +127,7 @@ int main(int argc, char** argv) {
     const colmap::Camera camera2 = database.ReadCamera(image2.CameraId());
     geometry.Estimate(camera1, colmap::FeatureKeypointsToPointsVector(keypoints1),
                       camera2, colmap::FeatureKeypointsToPointsVector(keypoints2),
-                      matches, VerifierOptions(options));
+                      matches, colmap_ext::TwoViewGeometryOptions(options));
     t_verify += Seconds(start);
     ++num_pairs;
   }
@@ -139,9 +138,10 @@ int main(int argc, char** argv) {
   const double n = static_cast<double>(num_pairs);
   std::printf("pairs %zu, features per image %.0f (one thread)\n", num_pairs,
               num_features / (2 * n));
-  std::printf("per pair: read %.4f s, COLMAP FLANN match %.4f s, exact BLAS match "
-              "%.4f s (+ cast %.4f s), verify %.4f s",
-              t_read / n, t_flann / n, t_exact / n, t_cast / n, t_verify / n);
+  std::printf("per pair: read %.4f s, COLMAP FLANN match %.4f s, exact match "
+              "%.4f s (%s kernel; + prepare %.4f s), verify %.4f s",
+              t_read / n, t_flann / n, t_exact / n, kernel_name.c_str(), t_cast / n,
+              t_verify / n);
   if (brute_force) std::printf(", COLMAP brute force %.4f s", t_brute / n);
   std::printf("\nFLANN/exact matching time: %.2fx\n", t_flann / (t_exact + t_cast));
   std::printf("matches per pair: FLANN %.1f, exact %.1f, exact also found by FLANN "

@@ -15,16 +15,27 @@
 namespace colmap_ext {
 namespace test {
 
+// A temporary database path, with no file left from an earlier run.
+inline std::string NewDatabasePath(const std::string& name) {
+  const std::string path = ::testing::TempDir() + "/" + name + ".db";
+  for (const char* suffix : {"", "-wal", "-shm"}) std::filesystem::remove(path + suffix);
+  return path;
+}
+
+// The one 640 x 480 camera of the test databases.
+inline colmap::camera_t WriteTestCamera(colmap::Database* db) {
+  colmap::Camera camera;
+  camera.InitializeWithName("SIMPLE_RADIAL", 500, 640, 480);
+  return db->WriteCamera(camera);
+}
+
 // Three views of one plane, shifted by (30 px, 10 px) each: 200 features
 // with distinct random descriptors, so matching is unambiguous and every
 // match is an inlier of the translation.
 inline std::string MakeDatabase(const std::string& name) {
-  const std::string path = ::testing::TempDir() + "/" + name + ".db";
-  for (const char* suffix : {"", "-wal", "-shm"}) std::filesystem::remove(path + suffix);
+  const std::string path = NewDatabasePath(name);
   colmap::Database db(path);
-  colmap::Camera camera;
-  camera.InitializeWithName("SIMPLE_RADIAL", 500, 640, 480);
-  const colmap::camera_t camera_id = db.WriteCamera(camera);
+  const colmap::camera_t camera_id = WriteTestCamera(&db);
   std::mt19937 rng(7);
   std::uniform_real_distribution<float> x(20, 560), y(20, 400);
   std::normal_distribution<float> gauss(0, 1);
@@ -63,12 +74,9 @@ inline std::string MakeDatabase(const std::string& name) {
 // matches). The views are translated by (40 px, 15 px) with depth parallax,
 // not one plane: a fundamental matrix, not a homography.
 inline std::string MakeNoisyDatabase(const std::string& name, const int n = 400) {
-  const std::string path = ::testing::TempDir() + "/" + name + ".db";
-  for (const char* suffix : {"", "-wal", "-shm"}) std::filesystem::remove(path + suffix);
+  const std::string path = NewDatabasePath(name);
   colmap::Database db(path);
-  colmap::Camera camera;
-  camera.InitializeWithName("SIMPLE_RADIAL", 500, 640, 480);
-  const colmap::camera_t camera_id = db.WriteCamera(camera);
+  const colmap::camera_t camera_id = WriteTestCamera(&db);
   std::mt19937 rng(11);
   std::uniform_real_distribution<float> x(40, 600), y(30, 450), depth(0.5f, 2.f);
   std::normal_distribution<float> gauss(0, 1);

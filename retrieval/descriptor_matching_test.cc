@@ -5,6 +5,7 @@
 #include <random>
 
 #include <gtest/gtest.h>
+#include <iostream>
 
 #include "feature/sift.h"
 
@@ -59,10 +60,14 @@ colmap::FeatureMatches Reference(const DescriptorMatchingOptions& options,
   return matches;
 }
 
+// Ours with the kernel of the test (see DescriptorMatchingTest).
+SimilarityKernel kernel = SimilarityKernel::kFloat;
+
 std::vector<std::pair<int, int>> Ours(const DescriptorMatchingOptions& options,
                                       const Uint8Matrix& d1,
                                       const Uint8Matrix& d2) {
-  return MatchDescriptorsExact(options, d1.cast<float>(), d2.cast<float>());
+  return MatchDescriptorsExact(options, MatchableDescriptors(d1, kernel),
+                               MatchableDescriptors(d2, kernel));
 }
 
 void ExpectSameMatches(const DescriptorMatchingOptions& options,
@@ -76,12 +81,21 @@ void ExpectSameMatches(const DescriptorMatchingOptions& options,
   }
 }
 
-class DescriptorMatchingTest : public ::testing::Test {
+// Every test with both kernels: int8 (where this CPU has AVX-512 VNNI; else
+// it falls back to float, and the int8 cases say so) and float.
+class DescriptorMatchingTest : public ::testing::TestWithParam<SimilarityKernel> {
  protected:
+  void SetUp() override {
+    kernel = GetParam();
+    if (kernel == SimilarityKernel::kInt8 && !Int8KernelAvailable()) {
+      std::cout << "note: no AVX-512 VNNI here; the int8 cases run the float kernel"
+                << std::endl;
+    }
+  }
   std::mt19937 rng_{7};
 };
 
-TEST_F(DescriptorMatchingTest, EqualsColmapBruteForceOverTileShapes) {
+TEST_P(DescriptorMatchingTest, EqualsColmapBruteForceOverTileShapes) {
   const Uint8Matrix d1 = RandomDescriptors(300, &rng_);
   const Uint8Matrix d2 = SecondView(d1, 200, 150, 12, &rng_);
   const auto reference = Reference(DescriptorMatchingOptions(), d1, d2);
@@ -98,7 +112,7 @@ TEST_F(DescriptorMatchingTest, EqualsColmapBruteForceOverTileShapes) {
 
 // Each SiftMatching option that decides a match changes the result here, and
 // ours follows COLMAP's in every setting.
-TEST_F(DescriptorMatchingTest, HonoursRatioDistanceAndCrossCheck) {
+TEST_P(DescriptorMatchingTest, HonoursRatioDistanceAndCrossCheck) {
   const Uint8Matrix d1 = RandomDescriptors(250, &rng_);
   const Uint8Matrix d2 = SecondView(d1, 180, 120, 30, &rng_);
   const DescriptorMatchingOptions defaults;
@@ -126,7 +140,7 @@ TEST_F(DescriptorMatchingTest, HonoursRatioDistanceAndCrossCheck) {
 // Two near-identical rows of the first image both find the same row of the
 // second one way; that row cannot tell them apart, so the mutual check drops
 // both.
-TEST_F(DescriptorMatchingTest, CrossCheckDropsOneWayMatches) {
+TEST_P(DescriptorMatchingTest, CrossCheckDropsOneWayMatches) {
   const Uint8Matrix base = RandomDescriptors(60, &rng_);
   Uint8Matrix d1(120, 128);
   d1 << base, SecondView(base, 60, 0, 2, &rng_);
@@ -142,7 +156,7 @@ TEST_F(DescriptorMatchingTest, CrossCheckDropsOneWayMatches) {
 // Equal similarities: a duplicated row of the second image is the best and
 // the second best at once, which the ratio test refuses (as COLMAP's >=);
 // with a ratio above 1 the first of the two is taken, as in COLMAP's.
-TEST_F(DescriptorMatchingTest, TiesResolveAsColmap) {
+TEST_P(DescriptorMatchingTest, TiesResolveAsColmap) {
   const Uint8Matrix d1 = RandomDescriptors(40, &rng_);
   Uint8Matrix d2 = SecondView(d1, 40, 0, 0, &rng_);
   Uint8Matrix doubled(80, 128);
@@ -163,7 +177,7 @@ TEST_F(DescriptorMatchingTest, TiesResolveAsColmap) {
   }
 }
 
-TEST_F(DescriptorMatchingTest, EmptyAndMismatchedInputs) {
+TEST_P(DescriptorMatchingTest, EmptyAndMismatchedInputs) {
   const Uint8Matrix d1 = RandomDescriptors(10, &rng_);
   const Uint8Matrix none(0, 128);
   EXPECT_TRUE(Ours(DescriptorMatchingOptions(), d1, none).empty());
@@ -172,11 +186,46 @@ TEST_F(DescriptorMatchingTest, EmptyAndMismatchedInputs) {
   const Uint8Matrix zeros = Uint8Matrix::Zero(5, 128);
   ExpectSameMatches(DescriptorMatchingOptions(), zeros, d1);
   EXPECT_TRUE(Ours(DescriptorMatchingOptions(), zeros, d1).empty());
-  const FloatMatrix short_rows = FloatMatrix::Ones(3, 64);
+  const Uint8Matrix short_rows = Uint8Matrix::Ones(3, 64);
   EXPECT_THROW(MatchDescriptorsExact(DescriptorMatchingOptions(),
-                                     d1.cast<float>(), short_rows),
+                                     MatchableDescriptors(d1, kernel),
+                                     MatchableDescriptors(short_rows, kernel)),
                std::invalid_argument);
+  if (Int8KernelAvailable()) {
+    EXPECT_THROW(MatchDescriptorsExact(
+                     DescriptorMatchingOptions(),
+                     MatchableDescriptors(d1, SimilarityKernel::kInt8),
+                     MatchableDescriptors(d1, SimilarityKernel::kFloat)),
+                 std::invalid_argument);
+  }
 }
+
+// Entries of 128 and above (the int8 kernel's remainder path): rows with
+// large entries in either image, matched against rows without.
+TEST_P(DescriptorMatchingTest, LargeEntriesAreExact) {
+  Uint8Matrix d1 = RandomDescriptors(200, &rng_);
+  for (int i = 0; i < 200; i += 3) {
+    d1(i, i % 128) = 255;
+    d1(i, (i * 7) % 128) = 200;
+  }
+  Uint8Matrix d2 = SecondView(d1, 150, 90, 8, &rng_);
+  for (int j = 0; j < d2.rows(); j += 5) d2(j, (j * 11) % 128) = 250;
+  ExpectSameMatches(DescriptorMatchingOptions(), d1, d2);
+  ExpectSameMatches(DescriptorMatchingOptions(), d2, d1);
+  DescriptorMatchingOptions small_tiles;
+  small_tiles.tile_rows1 = 5;
+  small_tiles.tile_rows2 = 70;
+  ExpectSameMatches(small_tiles, d1, d2);
+  EXPECT_GT(Ours(DescriptorMatchingOptions(), d1, d2).size(), 100u);
+}
+
+INSTANTIATE_TEST_SUITE_P(Kernels, DescriptorMatchingTest,
+                         ::testing::Values(SimilarityKernel::kInt8,
+                                           SimilarityKernel::kFloat),
+                         [](const auto& info) {
+                           return info.param == SimilarityKernel::kInt8 ? "int8"
+                                                                        : "float";
+                         });
 
 }  // namespace
 }  // namespace retrieval

@@ -86,6 +86,22 @@ check "the summary has the matching stage and both expansion rounds" \
 check "... and the rounds matched new pairs" \
   test "$(json_value "$work/expanded.json" 'd["stages"][1]["matched_now"] > 0')" = true
 
+# Our exact matching against COLMAP's own matcher (matches_importer, FLANN)
+# on the same pairs: the pairs COLMAP verifies we verify, with as many
+# inliers (exact search finds slightly more matches than FLANN's approximate
+# one; docs/benchmarks.md, Matching).
+cp "$work/features.db" "$work/stock.db"
+"$COLMAP" matches_importer --database_path "$work/stock.db" \
+  --match_list_path "$work/pairs.txt" --match_type pairs \
+  --SiftMatching.use_gpu 0 >"$work/stock.log" 2>&1
+read -r stock_ok ours_ok share mean_ratio _ <<<"$(python3 "$(dirname "$0")/../tools/pair_metrics.py" \
+  agree "$work/stock.db" "$work/db.db")"
+echo "COLMAP's matcher verifies $stock_ok of the pairs, ours $ours_ok; share $share, inliers ours/COLMAP $mean_ratio"
+check "exact matching verifies >= 99 % of the pairs COLMAP's matcher verifies" \
+  python3 -c "import sys; sys.exit(not $share >= 0.99)"
+check "... with 0.98-1.05x COLMAP's inlier counts on average" \
+  python3 -c "import sys; sys.exit(not 0.98 <= $mean_ratio <= 1.05)"
+
 # A second run matches nothing again and leaves the database as it was.
 before=$(sha "$work/db.db")
 "$COLMAP" vlad_hnsw_matcher --database_path "$work/db.db" \
