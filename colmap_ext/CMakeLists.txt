@@ -2,12 +2,14 @@ colmap_ext_add_library(colmap_ext_commands
   SOURCES atomic_file.cc block_matcher.cc colmap_matcher.cc exact_matcher.cc command_util.cc commands.cc database_check.cc
           database_content_check.cc database_feature_source.cc sqlite_connection.cc
           interrupt.cc json_writer.cc mapping_workspace.cc model_output.cc mpi_jobs.cc
-          mpi_session.cc pair_matching.cc parallel_mapper_command.cc
+          mpi_session.cc pair_matching.cc parallel_mapper_command.cc quality_report.cc
           run_summary.cc scratch_matcher.cc
           parallel_mapper_options.cc view_graph_reader.cc vlad_hnsw_matcher.cc
           vlad_hnsw_options.cc
   LINK colmap_ext_retrieval colmap_ext_parallel_sfm SQLite::SQLite3
        ${COLMAP_LIBRARIES})
+target_compile_definitions(colmap_ext_commands PRIVATE
+  COLMAP_EXT_REPORT_TOOL="${PROJECT_SOURCE_DIR}/tools/quality_report.py")
 if(MPI_CXX_FOUND)
   target_compile_definitions(colmap_ext_commands PRIVATE COLMAP_EXT_WITH_MPI)
   target_link_libraries(colmap_ext_commands PUBLIC MPI::MPI_CXX)

@@ -19,6 +19,7 @@
 #include "colmap_ext/mpi_jobs.h"
 #include "colmap_ext/mpi_session.h"
 #include "colmap_ext/parallel_mapper_options.h"
+#include "colmap_ext/quality_report.h"
 #include "colmap_ext/run_summary.h"
 #include "colmap_ext/view_graph_reader.h"
 #include "util/misc.h"
@@ -138,6 +139,23 @@ void PrintReport(const parallel_sfm::ParallelMapperReport& report,
 }
 
 // COLMAP's options (OptionManager::Write), then ours, which it does not know.
+// report_path (default output_path)/report.html, with a copy of the summary
+// when that is another folder.
+void WriteReport(const ParallelMapperCommandOptions& options,
+                 const std::string& database_path, const std::string& summary_path,
+                 const MapperSummary& summary) {
+  const fs::path folder =
+      options.report_path.empty() ? options.output_path : options.report_path;
+  fs::create_directories(folder);
+  std::string shown = summary_path;
+  if (fs::weakly_canonical(folder) != fs::weakly_canonical(options.output_path)) {
+    shown = (folder / "summary.json").string();
+    WriteSummaryFile(shown, MapperSummaryJson(summary));
+  }
+  WriteQualityReport({"mapper", database_path, options.output_path, shown,
+                      (folder / "report.html").string()});
+}
+
 void WriteProjectIni(const colmap::OptionManager& manager,
                      const OptionRegistry& ours, const std::string& path) {
   manager.Write(path);
@@ -390,6 +408,9 @@ int Run(const MpiSession& session, const colmap::OptionManager& manager,
   summary.models = &models;
   summary.seconds = timer.ElapsedSeconds();
   WriteSummaryFile(summary_path, MapperSummaryJson(summary));
+  if (options.write_report) {
+    WriteReport(options, *manager.database_path, summary_path, summary);
+  }
   timer.PrintMinutes();
   return EXIT_SUCCESS;
 }

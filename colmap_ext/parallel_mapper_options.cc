@@ -106,6 +106,10 @@ void AddParallelMapperOptions(OptionRegistry* manager,
   manager->AddDefaultOption("ParallelMapping.lock_timeout",
                             &options->lock_timeout,
                             "seconds to wait for another process's lock");
+  manager->AddDefaultOption("ParallelMapping.write_report", &options->write_report,
+                            "write the HTML quality report");
+  manager->AddDefaultOption("ParallelMapping.report_path", &options->report_path,
+                            "folder of report.html; empty: output_path");
   AddGraphAndPartitionOptions(manager, options);
   AddMappingAndMergeOptions(manager, &options->mapper);
   AddRefinementOptions(manager, &options->mapper);

@@ -31,6 +31,11 @@ struct ParallelMapperCommandOptions {
   std::string workspace_path;
   // Seconds to wait for a database lock that another process holds, >= 0.
   double lock_timeout = 60;
+  // Folder of the quality report (report.html, with a copy of summary.json
+  // when not output_path); empty: output_path.
+  std::string report_path;
+  // Write the quality report (colmap_ext/quality_report.h).
+  bool write_report = true;
 
   [[nodiscard]] bool Check() const;
 };

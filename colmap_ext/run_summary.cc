@@ -37,6 +37,18 @@ void WriteRetrieval(const MatcherSummary& s, JsonWriter* json) {
   // The neighbours each image kept as a query (the adaptive cut), in the
   // database's image order; a pair counts once, in `pairs`.
   WriteArray(json, "retrieved_per_image", kept);
+  json->Key("similarity_curves").BeginArray();
+  for (const auto& curve : s.similarity_curves) {
+    json->BeginObject()
+        .Field("image", curve.image)
+        .Field("fit_a", curve.fit_a)
+        .Field("fit_b", curve.fit_b)
+        .Field("cut", curve.cut)
+        .Field("kept", curve.kept);
+    WriteArray(json, "scores", curve.scores);
+    json->EndObject();
+  }
+  json->EndArray();
   if (s.priors) {
     const auto& p = *s.priors;
     json->Key("priors").BeginObject()
@@ -92,6 +104,8 @@ void WriteClusters(const MapperSummary& s, JsonWriter* json) {
         .Field("seconds", stats.seconds)
         .Field("reused", reused);
     if (mpi) json->Field("rank", s.cluster_origins[c].rank);
+    WriteArray(json, "core_images", stats.core_images);
+    WriteArray(json, "overlap_images", stats.overlap_images);
     json->EndObject();
   }
   json->EndArray();

@@ -21,6 +21,15 @@ struct MatchingStageFigures {
   double seconds = 0;
 };
 
+// One image's ranked similarities, fitted power law and cut (paper Fig. 5).
+struct SimilarityCurveFigures {
+  std::string image;
+  std::vector<double> scores;  // Eq. 4, best first
+  double fit_a = 0, fit_b = 0;  // Eq. 3: y = a * x^b
+  int cut = 0;   // the adaptive cut (or fixed count)
+  int kept = 0;  // pairs kept, after the prior gate
+};
+
 struct MatcherSummary {
   int num_images = 0;                       // with descriptors
   std::vector<std::string> images_skipped;  // without descriptors
@@ -28,6 +37,7 @@ struct MatcherSummary {
   bool codebook_read = false;  // from codebook_path, not trained
   size_t num_retrieved_pairs = 0;
   std::vector<int> pairs_per_image;  // neighbours kept by each image's query
+  std::vector<SimilarityCurveFigures> similarity_curves;  // a few images
   std::optional<retrieval::PriorGateSummary> priors;  // none: not read (off)
   retrieval::RetrievalTimings retrieval_seconds;
   int num_ranks = 1;

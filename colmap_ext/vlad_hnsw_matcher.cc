@@ -15,6 +15,7 @@
 #include "colmap_ext/mpi_jobs.h"
 #include "colmap_ext/mpi_session.h"
 #include "colmap_ext/pair_matching.h"
+#include "colmap_ext/quality_report.h"
 #include "colmap_ext/run_summary.h"
 #include "colmap_ext/scratch_matcher.h"
 #include "colmap_ext/vlad_hnsw_options.h"
@@ -282,6 +283,17 @@ ImageIdPairs ExpansionPairs(const VladHnswMatchingOptions& options,
   return pairs;
 }
 
+// report_path/summary.json and report.html (colmap_ext/quality_report.h).
+void WriteReport(const std::string& report_path, const std::string& database_path,
+                 const MatcherSummary& summary) {
+  namespace fs = std::filesystem;
+  fs::create_directories(report_path);
+  const std::string summary_path = (fs::path(report_path) / "summary.json").string();
+  WriteSummaryFile(summary_path, MatcherSummaryJson(summary));
+  WriteQualityReport({"matcher", database_path, summary_path,
+                      (fs::path(report_path) / "report.html").string()});
+}
+
 int ReportInterrupted(const size_t num_matched) {
   std::cerr << "ERROR: interrupted; the " << num_matched
             << " pairs matched in this run are committed to the database. Run "
@@ -343,6 +355,11 @@ MatcherSummary RetrievalFigures(const DatabaseFeatureSource& source,
   summary.codebook_read = codebook_read;
   summary.num_retrieved_pairs = pairs.size();
   summary.pairs_per_image = retriever.NumPairsPerImage();
+  for (const auto& curve : retriever.SampleCurves()) {
+    summary.similarity_curves.push_back(
+        {source.Image(curve.image).Name(), curve.scores, curve.fit.a,
+         curve.fit.b, curve.cut, curve.kept});
+  }
   summary.retrieval_seconds = retriever.Timings();
   summary.num_ranks = session.Size();
   if (retriever.PriorSummary()) summary.priors = *retriever.PriorSummary();
@@ -422,6 +439,9 @@ int Run(const MpiSession& session, const colmap::OptionManager& manager,
   summary.seconds = timer.ElapsedSeconds();
   if (!options.summary_path.empty()) {
     WriteSummaryFile(options.summary_path, MatcherSummaryJson(summary));
+  }
+  if (!options.report_path.empty()) {
+    WriteReport(options.report_path, *manager.database_path, summary);
   }
   timer.PrintMinutes();
   if (!summary.complete) return ReportInterrupted(NumMatchedNow(summary.stages));

@@ -12,6 +12,8 @@ bool VladHnswMatchingOptions::Check() const {
   CHECK_OPTION_GE(transitive_iterations, 0);
   // Expansion matches; a retrieval-only run cannot expand.
   CHECK_OPTION(!retrieval_only || transitive_iterations == 0);
+  // The report shows the matching; a retrieval-only run has none.
+  CHECK_OPTION(!retrieval_only || report_path.empty());
   CHECK_OPTION_GT(transitive_max_pairs_per_image, 0);
   CHECK_OPTION_GT(block_size, 0);
   CHECK_OPTION_GE(lock_timeout, 0);
@@ -128,6 +130,9 @@ void AddVladHnswMatchingOptions(colmap::OptionManager* manager,
   manager->AddDefaultOption("VladHnswMatching.summary_path",
                             &options->summary_path,
                             "write the run's figures here as JSON");
+  manager->AddDefaultOption("VladHnswMatching.report_path",
+                            &options->report_path,
+                            "write report.html and summary.json into this folder");
   manager->AddDefaultOption("VladHnswMatching.retrieval_only",
                             &options->retrieval_only,
                             "only write match_list_path; do not match");

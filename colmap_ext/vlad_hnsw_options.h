@@ -35,6 +35,9 @@ struct VladHnswMatchingOptions {
   // matching stage's pairs and times; colmap_ext/run_summary.h), also when
   // interrupted. Empty: no file.
   std::string summary_path;
+  // Folder for the quality report: report.html and the summary.json it
+  // shows (colmap_ext/quality_report.h); created if missing. Empty: none.
+  std::string report_path;
   // Retrieve and write match_list_path only; leave the database untouched.
   bool retrieval_only = false;
   // Rounds of match-graph expansion after matching the retrieved pairs: each
@@ -44,8 +47,8 @@ struct VladHnswMatchingOptions {
   int transitive_iterations = 0;
   // Expansion candidates kept per image and round, best supported first, > 0.
   int transitive_max_pairs_per_image = 8;
-  // Descriptor matching of the pairs: exact (ours: exact nearest neighbours
-  // by BLAS, 2-6x faster than COLMAP's; docs/benchmarks.md) or colmap
+  // Descriptor matching of the pairs: exact (ours: exact nearest neighbours,
+  // ~8x faster than COLMAP's on copr; docs/benchmarks.md) or colmap
   // (COLMAP 3.8's FLANN matcher). Verification is COLMAP's in both.
   std::string descriptor_matcher = "exact";
   // The matcher's kind (from the text above) and its feature cache.

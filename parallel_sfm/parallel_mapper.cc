@@ -1,6 +1,7 @@
 #include "parallel_sfm/parallel_mapper.h"
 
 #include <iostream>
+#include <set>
 #include <stdexcept>
 #include <unordered_set>
 
@@ -141,9 +142,16 @@ std::vector<colmap::Reconstruction> ParallelMapper::MapClusters(
   std::vector<ClusterModels> results = MapOrReuseClusters(clusters);
   CheckStop();
   std::vector<colmap::Reconstruction> models;
-  for (ClusterModels& result : results) {
+  for (size_t c = 0; c < results.size(); ++c) {
+    ClusterModels& result = results[c];
     ParallelMapperReport::ClusterStats stats;
     stats.num_images = result.num_images;
+    const std::set<int> core(clusters[c].core_images.begin(),
+                             clusters[c].core_images.end());
+    for (const int v : clusters[c].images) {
+      (core.count(v) ? stats.core_images : stats.overlap_images)
+          .push_back(image_names_[v]);
+    }
     stats.num_models = result.models.size();
     stats.seconds = result.seconds;
     for (colmap::Reconstruction& model : result.models) {

@@ -34,6 +34,9 @@ struct ParallelMapperReport {
   struct ClusterStats {
     size_t num_images = 0, num_registered = 0, num_points = 0, num_models = 0;
     double seconds = 0;
+    // The cluster's images from the partition and those added as overlap
+    // (empty when not known, as for a single cluster-stage job).
+    std::vector<std::string> core_images, overlap_images;
   };
   std::vector<ClusterStats> clusters;
   bool partition_reused = false;            // read from the stage store

@@ -314,6 +314,19 @@ ImageIndexPairs PairRetriever::SelectPairs() {
     num_kept_[query] = static_cast<int>(chosen.size());
     for (const int b : chosen) pairs.emplace(std::min(a, b), std::max(a, b));
   }
+  curves_.clear();
+  const size_t n = neighbors.size();
+  const size_t num_curves = std::min<size_t>(kNumSampleCurves, n);
+  for (size_t k = 0; k < num_curves; ++k) {
+    const size_t query = num_curves == 1 ? 0 : k * (n - 1) / (num_curves - 1);
+    SimilarityCurve curve;
+    curve.image = static_cast<int>(query);
+    curve.scores = DistancesToSimilarities(neighbors[query]);
+    curve.fit = FitPowerLaw(curve.scores);
+    curve.cut = NumPairsToKeep(options_.selection, neighbors[query]);
+    curve.kept = num_kept_[query];
+    curves_.push_back(std::move(curve));
+  }
   timings_.search_seconds = timer.ElapsedSeconds();
   return ImageIndexPairs(pairs.begin(), pairs.end());
 }

@@ -100,6 +100,20 @@ class PairRetriever {
   // Neighbours kept per image, after SelectPairs().
   const std::vector<int>& NumPairsPerImage() const { return num_kept_; }
 
+  // The paper's Fig. 5 for a few images (for the quality report): ranked
+  // similarities (Eq. 4), the fitted power law (Eq. 3), the adaptive cut and
+  // the pairs finally kept (after the prior gate, if any).
+  struct SimilarityCurve {
+    int image = 0;
+    std::vector<double> scores;
+    PowerLaw fit;
+    int cut = 0;
+    int kept = 0;
+  };
+  // For up to kNumSampleCurves images spread over the survey, after Run().
+  static constexpr int kNumSampleCurves = 4;
+  const std::vector<SimilarityCurve>& SampleCurves() const { return curves_; }
+
  private:
   // The stages of Run(), in this order (each needs the one before).
   void TrainCodebook();
@@ -129,6 +143,7 @@ class PairRetriever {
   std::unique_ptr<GlobalIndex> index_;
   std::unique_ptr<PriorGate> gate_;
   std::vector<int> num_kept_;
+  std::vector<SimilarityCurve> curves_;
   RetrievalTimings timings_;
 };
 

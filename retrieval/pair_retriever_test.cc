@@ -149,6 +149,28 @@ TEST(PairRetriever, FixedModeKeepsTopN) {
   for (int kept : retriever.NumPairsPerImage()) EXPECT_EQ(kept, 3);
 }
 
+// The report's Fig. 5 curves: four images spread over the survey, each with
+// its ranked similarities (1 first, never rising), the fit and the cut that
+// decided its pairs.
+TEST(PairRetriever, SamplesSimilarityCurves) {
+  StripSource source(30, 40, 200, 4);
+  PairRetriever retriever(SmallOptions(), &source);
+  retriever.Run();
+  const auto& curves = retriever.SampleCurves();
+  ASSERT_EQ(curves.size(), 4u);
+  EXPECT_EQ(curves.front().image, 0);
+  EXPECT_EQ(curves.back().image, 29);
+  for (const auto& curve : curves) {
+    ASSERT_FALSE(curve.scores.empty());
+    EXPECT_DOUBLE_EQ(curve.scores.front(), 1.0);
+    EXPECT_TRUE(std::is_sorted(curve.scores.rbegin(), curve.scores.rend()));
+    EXPECT_GT(curve.fit.a, 0);
+    EXPECT_LT(curve.fit.b, 0);
+    EXPECT_EQ(curve.kept, retriever.NumPairsPerImage()[curve.image]);
+    EXPECT_EQ(curve.cut, curve.kept);  // no prior gate here
+  }
+}
+
 TEST(PairRetriever, GivenCodebookSkipsTraining) {
   StripSource source(20, 40, 200, 4);
   PairRetrieverOptions options = SmallOptions();

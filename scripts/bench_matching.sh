@@ -103,8 +103,22 @@ for run in stock ours; do
   "$stock" model_converter --input_path "$m" --output_path "$work/map_$run" \
     --output_type TXT >/dev/null 2>&1
 done
-# The two models' camera centres against each other (similarity-aligned).
+# The two models' camera centres against each other (similarity-aligned): in
+# metres when the stock model can first be aligned to the truth, else in
+# the stock model's units.
 if [[ -f "$work/map_stock/images.txt" && -f "$work/map_ours/images.txt" ]]; then
-  read -r rms n <<<"$(center_rms "$stock" "$(largest_model "$stock" "$work/map_ours")" "$work/map_stock")"
-  echo "camera centres, ours vs stock model (similarity-aligned): RMS $rms over $n images"
+  reference=$work/map_stock units="stock model units"
+  if [[ -n "$truth" ]]; then
+    mkdir -p "$work/stock_in_truth"
+    $stats centers "$truth/images.txt" >"$work/truth_centres.txt"
+    if "$stock" model_aligner --input_path "$(largest_model "$stock" "$work/map_stock")" \
+         --output_path "$work/stock_in_truth" --ref_images_path "$work/truth_centres.txt" \
+         --ref_is_gps 0 --robust_alignment_max_error 5 >/dev/null 2>&1 &&
+       "$stock" model_converter --input_path "$work/stock_in_truth" \
+         --output_path "$work/stock_in_truth" --output_type TXT >/dev/null 2>&1; then
+      reference=$work/stock_in_truth units=m
+    fi
+  fi
+  read -r rms n <<<"$(center_rms "$stock" "$(largest_model "$stock" "$work/map_ours")" "$reference")"
+  echo "camera centres, ours vs stock model (similarity-aligned): RMS $rms $units over $n images"
 fi

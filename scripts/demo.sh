@@ -3,7 +3,8 @@
 #   feature_extractor -> vlad_hnsw_matcher -> parallel_mapper
 # With no argument it first renders a ~200-image five-camera oblique survey
 # (tools/survey_simulator) and reports the result against its ground truth;
-# with an image folder it runs the same pipeline on those images.
+# with an image folder it runs the same pipeline on those images. Both
+# commands write a quality report (HTML; the paths are printed at the end).
 #
 # usage: scripts/demo.sh [IMAGE_DIR]
 # env:   WORK (output folder, default ./demo_output; must not exist or be
@@ -54,7 +55,8 @@ db=$work/database.db
 stage feature_extractor "$colmap" feature_extractor --database_path "$db" \
   --image_path "$images" --SiftExtraction.use_gpu 0 "${extractor_options[@]}"
 stage vlad_hnsw_matcher "$colmap" vlad_hnsw_matcher --database_path "$db" \
-  --VladHnswMatching.match_list_path "$work/pairs.txt"
+  --VladHnswMatching.match_list_path "$work/pairs.txt" \
+  --VladHnswMatching.report_path "$work/matcher_report"
 mkdir -p "$work/sparse"
 stage parallel_mapper "$colmap" parallel_mapper --database_path "$db" --image_path "$images" \
   --output_path "$work/sparse" --ParallelMapping.max_cluster_size "${CLUSTER_SIZE:-80}" \
@@ -88,6 +90,8 @@ if [[ -n "$truth" ]]; then
   read -r rms aligned <<<"$(center_rms "$colmap" "$model" "$truth/truth")"
   echo "camera-centre error:    $rms m RMS over $aligned images, after similarity alignment to the true poses"
 fi
+echo "quality reports:        $work/matcher_report/report.html"
+echo "                        $work/sparse/report.html"
 for name in simulate feature_extractor vlad_hnsw_matcher parallel_mapper; do
   [[ -n "${seconds[$name]:-}" ]] && printf 'time %-18s %5d s\n' "$name:" "${seconds[$name]}"
 done

@@ -1,0 +1,575 @@
+#!/usr/bin/env python3
+"""Quality report of a vlad_hnsw_matcher or parallel_mapper run, or of any
+COLMAP model: one self-contained HTML page (inline SVG, no script, nothing
+fetched), from the database, the command's summary.json and the model.
+Standard library only; deterministic (the same inputs give the same bytes).
+
+  quality_report.py matcher DATABASE SUMMARY_JSON OUT_HTML
+  quality_report.py mapper  DATABASE MODEL_DIR SUMMARY_JSON OUT_HTML
+  quality_report.py model   DATABASE MODEL_DIR OUT_HTML
+      (any COLMAP model, e.g. stock mapper's sparse/0: the model figures
+       without the partition and merge sections)
+
+MODEL_DIR is a binary COLMAP model (cameras.bin, images.bin, points3D.bin);
+for `mapper` the largest model under it (0/, 1/, ...) is shown in full.
+"""
+import html
+import json
+import math
+import os
+import sqlite3
+import struct
+import sys
+
+PAIR_ID_FACTOR = 2147483647
+PALETTE = ["#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b",
+           "#e377c2", "#7f7f7f", "#bcbd22", "#17becf"]
+
+# ---------------------------------------------------------------- reading
+
+
+def read_database(path):
+    """Images, features, pairs and priors of a COLMAP database (read-only)."""
+    con = sqlite3.connect(f"file:{path}?mode=ro", uri=True)
+    images = {}
+    cols = [r[1] for r in con.execute("PRAGMA table_info(images)")]
+    has_prior = "prior_tx" in cols
+    query = "SELECT image_id, name" + (", prior_tx, prior_ty, prior_tz" if has_prior else "") + " FROM images"
+    for row in con.execute(query):
+        prior = row[2:5] if has_prior else (None, None, None)
+        ok = all(v is not None and not (isinstance(v, float) and math.isnan(v)) for v in prior)
+        images[row[0]] = {"name": row[1], "prior": tuple(prior) if ok and any(prior) else None}
+    features = dict(con.execute("SELECT image_id, rows FROM keypoints"))
+    geometries = {}
+    for pair_id, rows in con.execute("SELECT pair_id, rows FROM two_view_geometries"):
+        id2 = pair_id % PAIR_ID_FACTOR
+        id1 = (pair_id - id2) // PAIR_ID_FACTOR
+        geometries[(id1, id2)] = rows
+    con.close()
+    return images, features, geometries
+
+
+def read_model(model_dir):
+    """Camera centres {name: (x, y, z)}, points [(x, y, z, error, track)] and
+    per-image observed point ids of a binary COLMAP model."""
+    def unpack(f, fmt):
+        size = struct.calcsize(fmt)
+        return struct.unpack(fmt, f.read(size))
+
+    centres, observed = {}, {}
+    with open(os.path.join(model_dir, "images.bin"), "rb") as f:
+        (num,) = unpack(f, "<Q")
+        for _ in range(num):
+            _, qw, qx, qy, qz, tx, ty, tz, _ = unpack(f, "<idddddddi")
+            name = b""
+            while (c := f.read(1)) != b"\0":
+                name += c
+            (n2d,) = unpack(f, "<Q")
+            data = f.read(24 * n2d)
+            ids = [struct.unpack_from("<q", data, 24 * k + 16)[0] for k in range(n2d)]
+            r = quat_to_rot(qw, qx, qy, qz)
+            t = (tx, ty, tz)
+            key = name.decode()
+            centres[key] = tuple(-sum(r[i][j] * t[i] for i in range(3)) for j in range(3))
+            observed[key] = [i for i in ids if i >= 0]
+    points = {}
+    with open(os.path.join(model_dir, "points3D.bin"), "rb") as f:
+        (num,) = unpack(f, "<Q")
+        for _ in range(num):
+            pid, x, y, z, _, _, _, error, track = unpack(f, "<QdddBBBdQ")
+            f.read(8 * track)
+            points[pid] = (x, y, z, error, track)
+    return centres, points, observed
+
+
+def largest_model(model_root):
+    best, best_n = None, -1
+    for entry in sorted(os.listdir(model_root)):
+        d = os.path.join(model_root, entry)
+        if os.path.isfile(os.path.join(d, "images.bin")):
+            with open(os.path.join(d, "images.bin"), "rb") as f:
+                (n,) = struct.unpack("<Q", f.read(8))
+            if n > best_n:
+                best, best_n = d, n
+    return best
+
+
+# ---------------------------------------------------------------- geometry
+
+
+def quat_to_rot(w, x, y, z):
+    return [[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]]
+
+
+def gps_to_enu(priors):
+    """{key: (lat, lon, h)} -> {key: (e, n, u)} metres around their mean."""
+    a, e2 = 6378137.0, 6.69437999014e-3
+    def ecef(lat, lon, h):
+        la, lo = math.radians(lat), math.radians(lon)
+        n = a / math.sqrt(1 - e2 * math.sin(la) ** 2)
+        return ((n + h) * math.cos(la) * math.cos(lo), (n + h) * math.cos(la) * math.sin(lo),
+                (n * (1 - e2) + h) * math.sin(la))
+    keys = sorted(priors)
+    lat0 = sum(priors[k][0] for k in keys) / len(keys)
+    lon0 = sum(priors[k][1] for k in keys) / len(keys)
+    h0 = sum(priors[k][2] for k in keys) / len(keys)
+    o = ecef(lat0, lon0, h0)
+    la, lo = math.radians(lat0), math.radians(lon0)
+    result = {}
+    for k in keys:
+        p = ecef(*priors[k])
+        d = [p[i] - o[i] for i in range(3)]
+        e = -math.sin(lo) * d[0] + math.cos(lo) * d[1]
+        n = -math.sin(la) * math.cos(lo) * d[0] - math.sin(la) * math.sin(lo) * d[1] + math.cos(la) * d[2]
+        u = math.cos(la) * math.cos(lo) * d[0] + math.cos(la) * math.sin(lo) * d[1] + math.sin(la) * d[2]
+        result[k] = (e, n, u)
+    return result
+
+
+def similarity_align(src, dst):
+    """Horn's closed form: s, R, t minimising |s R src + t - dst|^2; the
+    largest eigenvector of his 4x4 matrix by power iteration (shifted so
+    that it is also the largest in magnitude)."""
+    n = len(src)
+    cs = [sum(p[i] for p in src) / n for i in range(3)]
+    cd = [sum(p[i] for p in dst) / n for i in range(3)]
+    a = [[p[i] - cs[i] for i in range(3)] for p in src]
+    b = [[p[i] - cd[i] for i in range(3)] for p in dst]
+    m = [[sum(a[k][i] * b[k][j] for k in range(n)) for j in range(3)] for i in range(3)]
+    (sxx, sxy, sxz), (syx, syy, syz), (szx, szy, szz) = m
+    big = [[sxx + syy + szz, syz - szy, szx - sxz, sxy - syx],
+           [syz - szy, sxx - syy - szz, sxy + syx, szx + sxz],
+           [szx - sxz, sxy + syx, -sxx + syy - szz, syz + szy],
+           [sxy - syx, szx + sxz, syz + szy, -sxx - syy + szz]]
+    shift = sum(abs(v) for row in big for v in row) + 1.0
+    for i in range(4):
+        big[i][i] += shift
+    q = [1.0, 0.0, 0.0, 0.0]
+    for _ in range(500):
+        nq = [sum(big[i][j] * q[j] for j in range(4)) for i in range(4)]
+        norm = math.sqrt(sum(v * v for v in nq))
+        q = [v / norm for v in nq]
+    r = quat_to_rot(*q)
+    ra = [[sum(r[i][j] * p[j] for j in range(3)) for i in range(3)] for p in a]
+    var = sum(v * v for p in a for v in p)
+    s = sum(ra[k][i] * b[k][i] for k in range(n) for i in range(3)) / var if var else 1.0
+    t = [cd[i] - s * sum(r[i][j] * cs[j] for j in range(3)) for i in range(3)]
+    return lambda p: tuple(s * sum(r[i][j] * p[j] for j in range(3)) + t[i] for i in range(3))
+
+
+def spring_layout(nodes, edges, iterations=60):
+    """Deterministic positions for a graph without priors: a circle, relaxed
+    by a few rounds of attraction along edges (O(edges) per round)."""
+    n = len(nodes)
+    pos = {v: [math.cos(2 * math.pi * k / n), math.sin(2 * math.pi * k / n)]
+           for k, v in enumerate(nodes)}
+    for _ in range(iterations):
+        force = {v: [0.0, 0.0] for v in nodes}
+        for u, v in edges:
+            dx = pos[v][0] - pos[u][0]
+            dy = pos[v][1] - pos[u][1]
+            for i, d in enumerate((dx, dy)):
+                force[u][i] += 0.05 * d
+                force[v][i] -= 0.05 * d
+        for v in nodes:
+            pos[v][0] += force[v][0]
+            pos[v][1] += force[v][1]
+        # keep the spread: rescale to the unit box
+        xs = [p[0] for p in pos.values()]
+        ys = [p[1] for p in pos.values()]
+        sx = (max(xs) - min(xs)) or 1.0
+        sy = (max(ys) - min(ys)) or 1.0
+        for v in nodes:
+            pos[v] = [(pos[v][0] - min(xs)) / sx * 2 - 1, (pos[v][1] - min(ys)) / sy * 2 - 1]
+    return {v: (p[0], p[1], 0.0) for v, p in pos.items()}
+
+
+# ---------------------------------------------------------------- SVG
+
+
+def fmt(v):
+    return f"{v:.1f}"
+
+
+class Plot:
+    """An SVG plot with a data-to-pixel mapping (y up) and an axis frame."""
+
+    def __init__(self, title, xs, ys, width=460, height=300, equal=False, xlabel="", ylabel=""):
+        self.w, self.h, self.m = width, height, 42
+        x0, x1 = (min(xs), max(xs)) if xs else (0, 1)
+        y0, y1 = (min(ys), max(ys)) if ys else (0, 1)
+        if x1 == x0:
+            x0, x1 = x0 - 1, x1 + 1
+        if y1 == y0:
+            y0, y1 = y0 - 1, y1 + 1
+        if equal:
+            span = max(x1 - x0, y1 - y0)
+            cx, cy = (x0 + x1) / 2, (y0 + y1) / 2
+            x0, x1, y0, y1 = cx - span / 2, cx + span / 2, cy - span / 2, cy + span / 2
+        self.x0, self.x1, self.y0, self.y1 = x0, x1, y0, y1
+        self.parts = [f'<svg xmlns="http://www.w3.org/2000/svg" width="{width}" height="{height}" '
+                      f'viewBox="0 0 {width} {height}" role="img">',
+                      f'<title>{html.escape(title)}</title>',
+                      f'<rect width="{width}" height="{height}" fill="#fff"/>',
+                      f'<text x="{width / 2}" y="16" text-anchor="middle" font-size="13" '
+                      f'font-weight="bold">{html.escape(title)}</text>']
+        m = self.m
+        self.parts.append(f'<rect x="{m}" y="{m - 16}" width="{width - m - 10}" '
+                          f'height="{height - 2 * m + 6}" fill="none" stroke="#999"/>')
+        for v, anchor in ((x0, "start"), (x1, "end")):
+            self.parts.append(f'<text x="{fmt(self.px(v))}" y="{height - m + 24}" font-size="10" '
+                              f'text-anchor="{anchor}">{v:.3g}</text>')
+        for v in (y0, y1):
+            self.parts.append(f'<text x="{m - 4}" y="{fmt(self.py(v) + 4)}" font-size="10" '
+                              f'text-anchor="end">{v:.3g}</text>')
+        if xlabel:
+            self.parts.append(f'<text x="{width / 2}" y="{height - 6}" font-size="11" '
+                              f'text-anchor="middle">{html.escape(xlabel)}</text>')
+        if ylabel:
+            self.parts.append(f'<text x="12" y="{height / 2}" font-size="11" text-anchor="middle" '
+                              f'transform="rotate(-90 12 {height / 2})">{html.escape(ylabel)}</text>')
+
+    def px(self, x):
+        return self.m + (x - self.x0) / (self.x1 - self.x0) * (self.w - self.m - 10)
+
+    def py(self, y):
+        return self.h - self.m - (y - self.y0) / (self.y1 - self.y0) * (self.h - 2 * self.m - 10) + 0
+
+    def line(self, points, color="#1f77b4", width=1.5, dash=None):
+        if len(points) < 2:
+            return
+        d = " ".join(f"{fmt(self.px(x))},{fmt(self.py(y))}" for x, y in points)
+        extra = f' stroke-dasharray="{dash}"' if dash else ""
+        self.parts.append(f'<polyline points="{d}" fill="none" stroke="{color}" '
+                          f'stroke-width="{width}"{extra}/>')
+
+    def segments(self, segs, color, width=0.6, opacity=0.5):
+        d = "".join(f"M{fmt(self.px(a[0]))} {fmt(self.py(a[1]))}L{fmt(self.px(b[0]))} {fmt(self.py(b[1]))}"
+                    for a, b in segs)
+        if d:
+            self.parts.append(f'<path d="{d}" stroke="{color}" stroke-width="{width}" '
+                              f'stroke-opacity="{opacity}" fill="none"/>')
+
+    def dots(self, points, color="#1f77b4", r=2.5, stroke=None):
+        extra = f' stroke="{stroke}" stroke-width="1.5"' if stroke else ""
+        for x, y in points:
+            self.parts.append(f'<circle cx="{fmt(self.px(x))}" cy="{fmt(self.py(y))}" r="{r}" '
+                              f'fill="{color}"{extra}/>')
+
+    def bars(self, edges, counts, color="#1f77b4"):
+        for k, c in enumerate(counts):
+            x, x2 = self.px(edges[k]), self.px(edges[k + 1])
+            y = self.py(c)
+            self.parts.append(f'<rect x="{fmt(x)}" y="{fmt(y)}" width="{fmt(max(x2 - x - 1, 1))}" '
+                              f'height="{fmt(self.py(0) - y)}" fill="{color}"/>')
+
+    def legend(self, entries):
+        for k, (label, color) in enumerate(entries):
+            y = self.m - 4 + 14 * k
+            self.parts.append(f'<rect x="{self.w - 150}" y="{y - 8}" width="10" height="10" fill="{color}"/>'
+                              f'<text x="{self.w - 136}" y="{y + 1}" font-size="10">{html.escape(label)}</text>')
+
+    def svg(self):
+        return "\n".join(self.parts + ["</svg>"])
+
+
+def histogram(title, values, xlabel, bins=20, color="#1f77b4"):
+    if not values:
+        return f"<p>{html.escape(title)}: no values.</p>"
+    lo, hi = min(values), max(values)
+    if hi == lo:
+        hi = lo + 1
+    edges = [lo + (hi - lo) * k / bins for k in range(bins + 1)]
+    counts = [0] * bins
+    for v in values:
+        counts[min(int((v - lo) / (hi - lo) * bins), bins - 1)] += 1
+    plot = Plot(title, [lo, hi], [0, max(counts)], xlabel=xlabel, ylabel="count")
+    plot.bars(edges, counts, color)
+    return plot.svg()
+
+
+def table(header, rows):
+    head = "".join(f"<th>{html.escape(str(h))}</th>" for h in header)
+    body = "".join("<tr>" + "".join(f"<td>{html.escape(str(c))}</td>" for c in row) + "</tr>" for row in rows)
+    return f"<table><tr>{head}</tr>{body}</table>"
+
+
+def page(title, sections):
+    style = ("body{font-family:sans-serif;margin:24px;max-width:1000px}"
+             "table{border-collapse:collapse;margin:8px 0}td,th{border:1px solid #ccc;"
+             "padding:3px 8px;font-size:13px;text-align:right}th{background:#eee}"
+             ".plots{display:flex;flex-wrap:wrap;gap:12px}")
+    body = "\n".join(f"<h2>{html.escape(h)}</h2>\n{c}" for h, c in sections)
+    return (f"<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>{html.escape(title)}</title>"
+            f"<style>{style}</style></head><body><h1>{html.escape(title)}</h1>\n{body}\n</body></html>\n")
+
+
+def r3(v):
+    return f"{v:.3f}" if isinstance(v, float) else v
+
+
+# ---------------------------------------------------------------- sections
+
+
+def positions_of(images, keys_by_id=None):
+    """Prior positions as metres {image_id: (x, y, z)}, or None: GPS when the
+    values look like degrees, else taken as metres."""
+    priors = {i: im["prior"] for i, im in images.items() if im["prior"]}
+    if len(priors) < max(2, len(images) // 2):
+        return None
+    if all(abs(p[0]) <= 90 and abs(p[1]) <= 180 for p in priors.values()):
+        return gps_to_enu(priors)
+    return priors
+
+
+def graph_plot(title, images, geometries, positions, colors=None, rings=()):
+    ids = sorted(images)
+    if positions is None:
+        edges = [p for p, n in sorted(geometries.items()) if n >= 15]
+        positions = spring_layout(ids, edges)
+        title += " (graph layout: no priors)"
+    xs = [positions[i][0] for i in ids if i in positions]
+    ys = [positions[i][1] for i in ids if i in positions]
+    plot = Plot(title, xs, ys, width=560, height=460, equal=True)
+    ok = [(positions[a], positions[b]) for (a, b), n in sorted(geometries.items())
+          if n >= 15 and a in positions and b in positions]
+    bad = [(positions[a], positions[b]) for (a, b), n in sorted(geometries.items())
+           if n < 15 and a in positions and b in positions]
+    plot.segments(bad, "#d62728", 0.6, 0.35)
+    plot.segments(ok, "#2ca02c", 0.6, 0.45)
+    for i in ids:
+        if i in positions:
+            color = colors.get(i, "#555") if colors else "#1f77b4"
+            plot.dots([positions[i][:2]], color, 3, "#000" if i in rings else None)
+    legend = [(f"verified pairs ({len(ok)})", "#2ca02c"), (f"failed pairs ({len(bad)})", "#d62728")]
+    if rings:
+        legend.append(("ringed: overlap image", "#000"))
+    plot.legend(legend)
+    return plot.svg()
+
+
+def similarity_curves(summary):
+    svgs = []
+    for c in summary.get("retrieval", {}).get("similarity_curves", []):
+        scores = c["scores"]
+        ranks = list(range(1, len(scores) + 1))
+        plot = Plot(f"{c['image']}: kept {c['kept']} (cut {c['cut']})", ranks, scores + [0, 1],
+                    width=300, height=220, xlabel="rank", ylabel="similarity")
+        plot.dots(list(zip(ranks, scores)), "#1f77b4", 1.5)
+        plot.line([(x, min(1.0, c["fit_a"] * x ** c["fit_b"])) for x in ranks], "#ff7f0e", 1.5)
+        plot.line([(c["cut"] + 0.5, 0), (c["cut"] + 0.5, 1)], "#d62728", 1, "4 3")
+        svgs.append(plot.svg())
+    if not svgs:
+        return "<p>No similarity curves in the summary.</p>"
+    return ("<p>Ranked similarities (Eq. 4), the fitted power law y = a x<sup>b</sup> (orange, "
+            "Eq. 3) and the adaptive cut (red).</p><div class=\"plots\">" + "".join(svgs) + "</div>")
+
+
+def matcher_page(database, summary):
+    images, features, geometries = read_database(database)
+    stages = summary.get("stages", [])
+    verified = sum(1 for n in geometries.values() if n >= 15)
+    feats = [features.get(i, 0) for i in sorted(images)]
+    per_image = {i: 0 for i in images}
+    for a, b in geometries:
+        per_image[a] = per_image.get(a, 0) + 1
+        per_image[b] = per_image.get(b, 0) + 1
+    overview = table(["images", "features per image (mean / min / max)", "pairs", "verified (>= 15 inliers)",
+                      "pairs per image", "seconds"],
+                     [[len(images), f"{sum(feats) / max(1, len(feats)):.0f} / {min(feats, default=0)} / {max(feats, default=0)}",
+                       len(geometries), verified, f"{2 * len(geometries) / max(1, len(images)):.1f}",
+                       r3(summary.get("seconds", 0.0))]])
+    t = summary.get("retrieval", {}).get("seconds", {})
+    stage_rows = [[k, r3(v)] for k, v in t.items()]
+    stage_rows += [[s["name"], r3(s["seconds"])] for s in stages]
+    times = table(["stage", "seconds"], stage_rows)
+    match_rows = [[s["name"], s["pairs"], s["already_matched"], s["matched_now"], s["verified"]]
+                  for s in stages]
+    positions = positions_of(images)
+    inliers = [n for n in geometries.values() if n >= 15]
+    return page("vlad_hnsw_matcher quality report", [
+        ("Overview", overview + table(["matching stage", "pairs", "already matched", "matched now",
+                                        "verified"], match_rows)),
+        ("Features and pairs", '<div class="plots">' +
+         histogram("features per image", feats, "features") +
+         histogram("matched pairs per image", [per_image[i] for i in sorted(images)], "pairs") + "</div>"),
+        ("Adaptive number of pairs (paper Fig. 5)", similarity_curves(summary)),
+        ("Match graph", graph_plot("match graph on the image positions" if positions else "match graph",
+                                   images, geometries, positions)),
+        ("Verification", histogram("verified inliers per pair", inliers, "inliers", color="#2ca02c")),
+        ("Time of every stage", times),
+    ])
+
+
+def model_sections(database, model_dir, images, geometries):
+    centres, points, observed = read_model(model_dir)
+    by_name = {im["name"]: i for i, im in images.items()}
+    errors = []
+    for name in sorted(observed):
+        ids = [p for p in observed[name] if p in points]
+        if ids:
+            errors.append(sum(points[p][3] for p in ids) / len(ids))
+    tracks = [p[4] for p in points.values()]
+    mean_error = sum(p[3] for p in points.values()) / max(1, len(points))
+    overview = table(["registered", "of images", "points", "mean track length", "mean reprojection error (px)"],
+                     [[len(centres), len(images), len(points), f"{sum(tracks) / max(1, len(tracks)):.3f}",
+                       f"{mean_error:.4f}"]])
+    # Top view of cameras and (a deterministic subsample of) points, in
+    # metres east / north when the priors allow an alignment, else in the
+    # model's own frame; the view spans the cameras and 98 % of the points.
+    align = prior_alignment(images, centres)
+    to_view = align if align else (lambda p: p)
+    pts = sorted(points.items())
+    step = max(1, len(pts) // 20000)
+    pts = [to_view(p[:3]) for _, p in pts[::step]]
+    cams = [to_view(centres[n]) for n in sorted(centres)]
+    def spread(values):
+        v = sorted(values)
+        return [v[len(v) // 100], v[-1 - len(v) // 100]] if v else []
+    xs = spread([p[0] for p in pts]) + [c[0] for c in cams]
+    ys = spread([p[1] for p in pts]) + [c[1] for c in cams]
+    frame = "east / north (m), aligned to the priors" if align else "model frame x / y"
+    plot = Plot(f"top view: cameras (red) and points; {frame}", xs, ys, width=560, height=460, equal=True)
+    inside = [(p[0], p[1]) for p in pts if plot.x0 <= p[0] <= plot.x1 and plot.y0 <= p[1] <= plot.y1]
+    plot.dots(inside, "#888", 0.6)
+    plot.dots([(c[0], c[1]) for c in cams], "#d62728", 2.2)
+    sections = [("Model", overview),
+                ("Top view", plot.svg()),
+                ("Reprojection error", histogram("mean error of the points each image observes (px)",
+                                                 errors, "px", color="#9467bd"))]
+    missing = sorted(n for n in by_name if n not in centres)
+    sections.append(("Priors", prior_differences(images, centres)))
+    return sections, centres, missing
+
+
+def prior_frame(images, centres):
+    """(names, metres of their priors) for the registered images with priors."""
+    priors = {im["name"]: im["prior"] for im in images.values() if im["prior"]}
+    common = sorted(n for n in centres if n in priors)
+    if len(common) < 3:
+        return common, {}
+    as_names = {n: priors[n] for n in common}
+    gps = all(abs(p[0]) <= 90 and abs(p[1]) <= 180 for p in as_names.values())
+    return common, gps_to_enu(as_names) if gps else as_names
+
+
+def prior_alignment(images, centres):
+    common, enu = prior_frame(images, centres)
+    if len(common) < 3:
+        return None
+    return similarity_align([centres[n] for n in common], [enu[n] for n in common])
+
+
+def prior_differences(images, centres):
+    common, enu = prior_frame(images, centres)
+    if len(common) < 3:
+        return "<p>No position priors to compare with.</p>"
+    align = prior_alignment(images, centres)
+    diffs = {n: [a - b for a, b in zip(align(centres[n]), enu[n])] for n in common}
+    norms = [math.sqrt(sum(v * v for v in diffs[n])) for n in common]
+    rms = math.sqrt(sum(v * v for v in norms) / len(norms))
+    plot = Plot("camera centre minus prior after a similarity alignment (colour: vertical)",
+                [enu[n][0] for n in common], [enu[n][1] for n in common], width=560, height=460, equal=True)
+    vmax = max(abs(diffs[n][2]) for n in common) or 1.0
+    for n in common:
+        v = diffs[n][2] / vmax
+        color = f"rgb({int(128 + 127 * max(v, 0))},{int(128 - 127 * abs(v))},{int(128 + 127 * max(-v, 0))})"
+        plot.dots([enu[n][:2]], color, 3.5)
+    plot.legend([(f"up +{vmax:.3g} m", "rgb(255,1,128)"), (f"down -{vmax:.3g} m", "rgb(128,1,255)")])
+    return (f"<p>{len(common)} images with priors; RMS difference {rms:.3f} m, largest {max(norms):.3f} m "
+            f"(a dome shows as a vertical pattern from the centre out).</p><div class=\"plots\">" + plot.svg() +
+            histogram("|centre - prior| (m)", norms, "m", color="#8c564b") + "</div>")
+
+
+def mapper_page(database, model_root, summary):
+    images, _, geometries = read_database(database)
+    model_dir = largest_model(model_root)
+    sections = []
+    clusters = summary.get("clusters", [])
+    by_name = {im["name"]: i for i, im in images.items()}
+    colors, rings = {}, set()
+    for c in clusters:
+        for name in c.get("core_images", []):
+            if name in by_name:
+                colors[by_name[name]] = PALETTE[c["index"] % len(PALETTE)]
+        for name in c.get("overlap_images", []):
+            if name in by_name:
+                rings.add(by_name[name])
+    rows = [[c["index"] + 1, c["images"], len(c.get("overlap_images", [])), c["registered"], c["points"],
+             c["models"], r3(c["seconds"]), "yes" if c.get("reused") else ""] for c in clusters]
+    sections.append(("Clusters", table(["cluster", "images", "overlap", "registered", "points", "models",
+                                        "seconds", "reused"], rows)))
+    centres = {}
+    if model_dir:
+        model, centres, missing = model_sections(database, model_dir, images, geometries)
+    positions = positions_of(images)
+    if positions is None and centres:
+        positions = {by_name[n]: c for n, c in centres.items() if n in by_name}
+    sections.append(("View graph and partition",
+                     graph_plot("view graph coloured by cluster", images, geometries, positions, colors, rings)))
+    merges = [[m["model_a"], m["model_b"], m["common_points"], m["inliers"],
+               f"{m['inliers'] / m['common_points']:.3f}" if m["common_points"] else "-",
+               "yes" if m["success"] else "no", m.get("reason", "")] for m in summary.get("merges", [])]
+    sections.append(("Merges", table(["model a", "model b", "common points", "Sim3 inliers", "inlier ratio",
+                                      "merged", "note"], merges) if merges else "<p>No merges (one cluster).</p>"))
+    refine = []
+    for k, m in enumerate(summary.get("models", [])):
+        r = m.get("final_refinement")
+        if r:
+            refine.append([k, r["tie_adjustment"], r["points_before"], r["tie_points"], r["points_after"],
+                           f"{r['reprojection_error_before']:.4f}", f"{r['reprojection_error_after']:.4f}",
+                           r3(r["seconds"])])
+    sections.append(("Final refinement", table(["model", "tie-point BA", "points before", "tie points",
+                                                "points after", "error before (px)", "error after (px)",
+                                                "seconds"], refine) if refine else "<p>Not run.</p>"))
+    if model_dir:
+        sections += model
+        in_cluster = set()
+        for c in clusters:
+            in_cluster.update(c.get("core_images", []))
+        reasons = [[n, "in no cluster: no verified pair in the view graph" if n not in in_cluster
+                    else "in a cluster, not in the final model (cluster failed or merge refused)"]
+                   for n in missing]
+        sections.append(("Images not registered", table(["image", "why"], reasons) if reasons
+                         else "<p>Every image is registered.</p>"))
+    s = summary.get("seconds", {})
+    sections.append(("Time of every stage", table(["stage", "seconds"], [[k, r3(v)] for k, v in s.items()])))
+    return page("parallel_mapper quality report", sections)
+
+
+def model_page(database, model_dir):
+    images, _, geometries = read_database(database)
+    sections, centres, missing = model_sections(database, model_dir, images, geometries)
+    sections.append(("Images not registered", table(["image"], [[n] for n in missing]) if missing
+                     else "<p>Every image is registered.</p>"))
+    return page(f"model quality report: {model_dir}", sections)
+
+
+def write_atomically(path, text):
+    tmp = path + ".tmp"
+    with open(tmp, "w") as f:
+        f.write(text)
+        f.flush()
+        os.fsync(f.fileno())
+    os.replace(tmp, path)
+
+
+def main(argv):
+    if len(argv) == 4 and argv[0] == "matcher":
+        text = matcher_page(argv[1], json.load(open(argv[2])))
+    elif len(argv) == 5 and argv[0] == "mapper":
+        text = mapper_page(argv[1], argv[2], json.load(open(argv[3])))
+    elif len(argv) == 4 and argv[0] == "model":
+        text = model_page(argv[1], argv[2])
+    else:
+        print(__doc__, file=sys.stderr)
+        return 2
+    write_atomically(argv[-1], text)
+    print(f"Report: written to {argv[-1]}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))
