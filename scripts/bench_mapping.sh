@@ -54,7 +54,7 @@ printf '|%s|\n' "$(printf -- '-%.0s' {1..112})"
 for run in mapper hierarchical parallel parallel_noba; do
   [[ -f "$work/$run.time" ]] || continue
   m=$(largest_model "$stock" "$work/$run")
-  nmodels=$(find "$work/$run" -name cameras.bin | wc -l)
+  nmodels=$(find "$work/$run" -maxdepth 2 -name cameras.bin | wc -l)
   if [[ -z "$m" ]]; then
     printf '| %-34s | %8s | %6s | %10s |\n' "$run" "$(cut -d' ' -f1 "$work/$run.time")" 0 "failed"
     continue

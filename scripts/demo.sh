@@ -82,7 +82,7 @@ if [[ -z "$model" ]]; then
 fi
 "$colmap" model_analyzer --path "$model" >"$work/model_analyzer.log" 2>&1
 read -r registered points track error <<<"$(python3 "$root/tools/model_stats.py" analyzer "$work/model_analyzer.log")"
-echo "models:                 $(find "$work/sparse" -name cameras.bin | wc -l) (largest: $model)"
+echo "models:                 $(find "$work/sparse" -maxdepth 2 -name cameras.bin | wc -l) (largest: $model)"
 echo "registered images:      $registered of $num_images"
 echo "3D points:              $points (mean track length $track)"
 echo "mean reprojection error: $error px"

@@ -268,8 +268,8 @@ class Plot:
     def legend(self, entries):
         for k, (label, color) in enumerate(entries):
             y = self.m - 4 + 14 * k
-            self.parts.append(f'<rect x="{self.w - 150}" y="{y - 8}" width="10" height="10" fill="{color}"/>'
-                              f'<text x="{self.w - 136}" y="{y + 1}" font-size="10">{html.escape(label)}</text>')
+            self.parts.append(f'<rect x="{self.w - 185}" y="{y - 8}" width="10" height="10" fill="{color}"/>'
+                              f'<text x="{self.w - 171}" y="{y + 1}" font-size="10">{html.escape(label)}</text>')
 
     def svg(self):
         return "\n".join(self.parts + ["</svg>"])
@@ -313,15 +313,32 @@ def r3(v):
 # ---------------------------------------------------------------- sections
 
 
-def positions_of(images, keys_by_id=None):
+def positions_of(images):
     """Prior positions as metres {image_id: (x, y, z)}, or None: GPS when the
-    values look like degrees, else taken as metres."""
+    values look like degrees, else taken as metres. Images sharing one
+    position (the cameras of a rig) are spread on a small circle around it,
+    so that each stays visible."""
     priors = {i: im["prior"] for i, im in images.items() if im["prior"]}
     if len(priors) < max(2, len(images) // 2):
         return None
     if all(abs(p[0]) <= 90 and abs(p[1]) <= 180 for p in priors.values()):
-        return gps_to_enu(priors)
-    return priors
+        priors = gps_to_enu(priors)
+    xs = [p[0] for p in priors.values()]
+    ys = [p[1] for p in priors.values()]
+    groups = {}
+    for i in sorted(priors):
+        groups.setdefault((round(priors[i][0], 1), round(priors[i][1], 1)), []).append(i)
+    spacing = math.sqrt(max((max(xs) - min(xs)) * (max(ys) - min(ys)), 1e-6) / len(groups))
+    spread = {}
+    for members in groups.values():
+        for k, i in enumerate(members):
+            x, y, z = priors[i]
+            if len(members) > 1:
+                angle = 2 * math.pi * k / len(members)
+                x += 0.25 * spacing * math.cos(angle)
+                y += 0.25 * spacing * math.sin(angle)
+            spread[i] = (x, y, z)
+    return spread
 
 
 def graph_plot(title, images, geometries, positions, colors=None, rings=()):
@@ -333,17 +350,20 @@ def graph_plot(title, images, geometries, positions, colors=None, rings=()):
     xs = [positions[i][0] for i in ids if i in positions]
     ys = [positions[i][1] for i in ids if i in positions]
     plot = Plot(title, xs, ys, width=560, height=460, equal=True)
-    ok = [(positions[a], positions[b]) for (a, b), n in sorted(geometries.items())
-          if n >= 15 and a in positions and b in positions]
-    bad = [(positions[a], positions[b]) for (a, b), n in sorted(geometries.items())
-           if n < 15 and a in positions and b in positions]
-    plot.segments(bad, "#d62728", 0.6, 0.35)
-    plot.segments(ok, "#2ca02c", 0.6, 0.45)
+    drawn = [(p, n) for p, n in sorted(geometries.items()) if p[0] in positions and p[1] in positions]
+    ok = [(positions[a], positions[b]) for (a, b), n in drawn if n >= 15]
+    bad = [(positions[a], positions[b]) for (a, b), n in drawn if n < 15]
+    num_ok, num_bad = len(ok), len(bad)
+    # At most ~30,000 edges of each kind drawn (a fixed stride): the page
+    # stays a few MB for 100,000 images.
+    ok, bad = ok[::max(1, len(ok) // 30000)], bad[::max(1, len(bad) // 30000)]
+    plot.segments(bad, "#d62728", 0.5, 0.35)
+    plot.segments(ok, "#2ca02c", 0.4, 0.3)
     for i in ids:
         if i in positions:
             color = colors.get(i, "#555") if colors else "#1f77b4"
-            plot.dots([positions[i][:2]], color, 3, "#000" if i in rings else None)
-    legend = [(f"verified pairs ({len(ok)})", "#2ca02c"), (f"failed pairs ({len(bad)})", "#d62728")]
+            plot.dots([positions[i][:2]], color, 3.5, "#000" if i in rings else None)
+    legend = [(f"verified pairs ({num_ok})", "#2ca02c"), (f"failed pairs ({num_bad})", "#d62728")]
     if rings:
         legend.append(("ringed: overlap image", "#000"))
     plot.legend(legend)
