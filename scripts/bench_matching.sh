@@ -29,18 +29,8 @@ stats="python3 $root/tools/model_stats.py"
 source "$root/tools/common.sh"
 mkdir -p "$work"
 
-if [[ "$(sqlite3 "$db" 'SELECT COUNT(*) FROM matches;')" != 0 ]]; then
-  echo "error: $db already has matches; give a features-only database" >&2
-  exit 1
-fi
-timed() {
-  local name=$1; shift
-  /usr/bin/time -f "%e %M" -o "$work/$name.time" "$@" >"$work/$name.log" 2>&1
-}
-seconds() { cut -d' ' -f1 "$work/$1.time"; }
-peak_mib() { echo $(( $(cut -d' ' -f2 "$work/$1.time") / 1024 )); }
+require_features_only
 div() { awk -v a="$1" -v b="$2" 'BEGIN { print a / b }'; }
-fresh_copy() { rm -f "$work/$1.db"*; cp "$db" "$work/$1.db"; }
 
 echo "[bench] our retrieval (pairs only)" >&2
 fresh_copy pairs

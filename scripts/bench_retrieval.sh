@@ -25,21 +25,8 @@ transitive=${TRANSITIVE-1 2}
 metrics="python3 $root/tools/pair_metrics.py"
 mkdir -p "$work"
 
-if [[ "$(sqlite3 "$db" 'SELECT COUNT(*) FROM matches;')" != 0 ]]; then
-  echo "error: $db already has matches; give a features-only database" >&2
-  exit 1
-fi
-
-# timed NAME COMMAND...: runs it, logs to WORK/NAME.log, records wall seconds
-# and peak resident memory (MiB) in WORK/NAME.time.
-timed() {
-  local name=$1; shift
-  /usr/bin/time -f "%e %M" -o "$work/$name.time" "$@" >"$work/$name.log" 2>&1
-}
-seconds() { cut -d' ' -f1 "$work/$1.time"; }
-peak_mib() { echo $(( $(cut -d' ' -f2 "$work/$1.time") / 1024 )); }
-
-fresh_copy() { rm -f "$work/$1.db"*; cp "$db" "$work/$1.db"; }
+source "$root/tools/common.sh"  # timed, seconds, peak_mib, fresh_copy
+require_features_only
 
 if [[ -n "${TRUTH_DB:-}" ]]; then
   $metrics truth "$TRUTH_DB" >"$work/truth.pairs"

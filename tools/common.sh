@@ -31,3 +31,23 @@ largest_model() {
   done
   echo "$best"
 }
+
+# Helpers of the benchmark scripts: they use the caller's $work (output
+# folder) and $db (the features-only database the runs copy).
+# require_features_only: exits unless $db has no matches yet.
+require_features_only() {
+  if [[ "$(sqlite3 "$db" 'SELECT COUNT(*) FROM matches;')" != 0 ]]; then
+    echo "error: $db already has matches; give a features-only database" >&2
+    exit 1
+  fi
+}
+# timed NAME COMMAND...: runs it, logs to WORK/NAME.log, records wall seconds
+# and peak resident memory (KiB) in WORK/NAME.time.
+timed() {
+  local name=$1; shift
+  /usr/bin/time -f "%e %M" -o "$work/$name.time" "$@" >"$work/$name.log" 2>&1
+}
+seconds() { cut -d' ' -f1 "$work/$1.time"; }
+peak_mib() { echo $(( $(cut -d' ' -f2 "$work/$1.time") / 1024 )); }
+# fresh_copy NAME: WORK/NAME.db, a new copy of $db.
+fresh_copy() { rm -f "$work/$1.db"*; cp "$db" "$work/$1.db"; }
