@@ -146,14 +146,19 @@ void WriteReport(const ParallelMapperCommandOptions& options,
                  const MapperSummary& summary) {
   const fs::path folder =
       options.report_path.empty() ? options.output_path : options.report_path;
-  fs::create_directories(folder);
-  std::string shown = summary_path;
-  if (fs::weakly_canonical(folder) != fs::weakly_canonical(options.output_path)) {
-    shown = (folder / "summary.json").string();
-    WriteSummaryFile(shown, MapperSummaryJson(summary));
+  try {
+    fs::create_directories(folder);
+    std::string shown = summary_path;
+    if (fs::weakly_canonical(folder) != fs::weakly_canonical(options.output_path)) {
+      shown = (folder / "summary.json").string();
+      WriteSummaryFile(shown, MapperSummaryJson(summary));
+    }
+    WriteQualityReport({"mapper", database_path, options.output_path, shown,
+                        (folder / "report.html").string()});
+  } catch (const std::exception& error) {
+    std::cerr << "WARNING: no quality report in " << folder << ": "
+              << error.what() << "; the models are complete." << std::endl;
   }
-  WriteQualityReport({"mapper", database_path, options.output_path, shown,
-                      (folder / "report.html").string()});
 }
 
 void WriteProjectIni(const colmap::OptionManager& manager,

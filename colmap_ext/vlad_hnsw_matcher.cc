@@ -287,11 +287,16 @@ ImageIdPairs ExpansionPairs(const VladHnswMatchingOptions& options,
 void WriteReport(const std::string& report_path, const std::string& database_path,
                  const MatcherSummary& summary) {
   namespace fs = std::filesystem;
-  fs::create_directories(report_path);
-  const std::string summary_path = (fs::path(report_path) / "summary.json").string();
-  WriteSummaryFile(summary_path, MatcherSummaryJson(summary));
-  WriteQualityReport({"matcher", database_path, summary_path,
-                      (fs::path(report_path) / "report.html").string()});
+  try {
+    fs::create_directories(report_path);
+    const std::string summary_path = (fs::path(report_path) / "summary.json").string();
+    WriteSummaryFile(summary_path, MatcherSummaryJson(summary));
+    WriteQualityReport({"matcher", database_path, summary_path,
+                        (fs::path(report_path) / "report.html").string()});
+  } catch (const std::exception& error) {
+    std::cerr << "WARNING: no quality report in " << report_path << ": "
+              << error.what() << "; the matches are complete." << std::endl;
+  }
 }
 
 int ReportInterrupted(const size_t num_matched) {

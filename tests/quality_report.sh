@@ -58,6 +58,18 @@ svgs = re.findall(r'<svg.*?</svg>', t, re.S)
 sys.exit(not (len(svgs) >= 4 and 'http' not in t.replace('http://www.w3.org/2000/svg', '') and '<script' not in t))"
 done
 
+# A report that cannot be written is a warning; the run still succeeds.
+cp "$work/db.db" "$work/other.db"
+touch "$work/not_a_folder"
+if "$COLMAP" vlad_hnsw_matcher --database_path "$work/other.db" \
+     --VladHnswMatching.report_path "$work/not_a_folder/report" >"$work/bad_report.log" 2>&1; then
+  status=0
+else
+  status=$?
+fi
+check "an unwritable report_path warns and the matcher still succeeds (exit $status)" \
+  test "$status" = 0 -a "$(grep -c 'WARNING: no quality report' "$work/bad_report.log")" = 1
+
 # Deterministic: the same inputs twice give the same page.
 $tool mapper "$work/db.db" "$work/sparse" "$summary" "$work/again.html" >/dev/null
 check "the mapper page is the same when made again" cmp -s "$page" "$work/again.html"
