@@ -101,6 +101,7 @@ void WriteClusters(const MapperSummary& s, JsonWriter* json) {
         .Field("registered", stats.num_registered)
         .Field("points", stats.num_points)
         .Field("models", stats.num_models)
+        .Field("mean_reprojection_error", stats.mean_reprojection_error)
         .Field("seconds", stats.seconds)
         .Field("reused", reused);
     if (mpi) json->Field("rank", s.cluster_origins[c].rank);
@@ -152,6 +153,8 @@ void WriteModels(const MapperSummary& s, JsonWriter* json) {
           .Field("reprojection_error_after", r.reproj_error_after)
           .Field("point_passes", r.point_passes)
           .Field("point_passes_not_converged", r.point_passes_not_converged)
+          .Field("camera_shift_rms", r.camera_shift_rms)
+          .Field("camera_shift_max", r.camera_shift_max)
           .Field("seconds", r.seconds)
           .EndObject();
     }

@@ -1,6 +1,9 @@
 #include "parallel_sfm/global_refinement.h"
 
+#include <algorithm>
+#include <cmath>
 #include <limits>
+#include <unordered_map>
 
 #include "optim/bundle_adjustment.h"
 #include "sfm/incremental_mapper.h"
@@ -126,6 +129,20 @@ TieAdjustmentResult AdjustOnTiePoints(
   return result;
 }
 
+namespace {
+
+// Camera centres of the registered images.
+std::unordered_map<colmap::image_t, Eigen::Vector3d> CameraCentres(
+    const colmap::Reconstruction& reconstruction) {
+  std::unordered_map<colmap::image_t, Eigen::Vector3d> centres;
+  for (const colmap::image_t image_id : reconstruction.RegImageIds()) {
+    centres[image_id] = reconstruction.Image(image_id).ProjectionCenter();
+  }
+  return centres;
+}
+
+}  // namespace
+
 RefinementSummary RefineGlobally(
     const GlobalRefinementOptions& options,
     const colmap::IncrementalMapperOptions& mapper_options,
@@ -137,6 +154,8 @@ RefinementSummary RefineGlobally(
   UpdatePointErrors(reconstruction);
   summary.num_points_before = reconstruction->NumPoints3D();
   summary.reproj_error_before = reconstruction->ComputeMeanReprojectionError();
+  const std::unordered_map<colmap::image_t, Eigen::Vector3d> centres_before =
+      CameraCentres(*reconstruction);
 
   colmap::IncrementalMapper mapper(&database_cache);
   mapper.BeginReconstruction(reconstruction);
@@ -159,6 +178,17 @@ RefinementSummary RefineGlobally(
   UpdatePointErrors(reconstruction);
   summary.num_points_after = reconstruction->NumPoints3D();
   summary.reproj_error_after = reconstruction->ComputeMeanReprojectionError();
+  double sum_squares = 0;
+  size_t count = 0;
+  for (const auto& [image_id, centre] : CameraCentres(*reconstruction)) {
+    const auto before = centres_before.find(image_id);
+    if (before == centres_before.end()) continue;
+    const double shift = (centre - before->second).norm();
+    sum_squares += shift * shift;
+    summary.camera_shift_max = std::max(summary.camera_shift_max, shift);
+    ++count;
+  }
+  summary.camera_shift_rms = count > 0 ? std::sqrt(sum_squares / count) : 0;
   summary.seconds = timer.ElapsedSeconds();
   return summary;
 }

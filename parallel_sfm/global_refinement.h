@@ -51,6 +51,10 @@ struct RefinementSummary {
   // Re-estimations of all points with the cameras fixed, and those of them
   // that did not converge.
   int point_passes = 0, point_passes_not_converged = 0;
+  // How far the refinement moved the camera centres (model units; the BA
+  // keeps COLMAP's gauge, so no alignment): RMS and largest, over the images
+  // registered before and after.
+  double camera_shift_rms = 0, camera_shift_max = 0;
   double seconds = 0;
 };
 

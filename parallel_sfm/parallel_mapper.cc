@@ -18,6 +18,31 @@ bool ParallelMapperOptions::Check() const {
          merge.Check() && refinement.Check();
 }
 
+namespace {
+
+// Images, registered, points, reprojection error (over all observations of
+// its models) and time of one mapped cluster.
+ParallelMapperReport::ClusterStats StatsOf(const ClusterModels& result) {
+  ParallelMapperReport::ClusterStats stats;
+  stats.num_images = result.num_images;
+  stats.num_models = result.models.size();
+  stats.seconds = result.seconds;
+  double error_sum = 0;
+  size_t num_observations = 0;
+  for (const auto& model : result.models) {
+    stats.num_registered += model.NumRegImages();
+    stats.num_points += model.NumPoints3D();
+    const size_t n = model.ComputeNumObservations();
+    error_sum += model.ComputeMeanReprojectionError() * n;
+    num_observations += n;
+  }
+  stats.mean_reprojection_error =
+      num_observations > 0 ? error_sum / num_observations : 0;
+  return stats;
+}
+
+}  // namespace
+
 ParallelMapper::ParallelMapper(
     const ParallelMapperOptions& options,
     const colmap::IncrementalMapperOptions& mapper_options,
@@ -83,13 +108,7 @@ ParallelMapper::ClusterStageResult ParallelMapper::RunClusterStage(
     CheckStop();
     result = std::move(mapped[0]);
   }
-  stage.stats.num_images = result->num_images;
-  stage.stats.num_models = result->models.size();
-  stage.stats.seconds = result->seconds;
-  for (const auto& model : result->models) {
-    stage.stats.num_registered += model.NumRegImages();
-    stage.stats.num_points += model.NumPoints3D();
-  }
+  stage.stats = StatsOf(*result);
   if (!stage.reused) {
     std::cout << "  Cluster " << index + 1 << ": " << stage.stats.num_images
               << " images, " << stage.stats.num_registered << " registered in "
@@ -144,19 +163,14 @@ std::vector<colmap::Reconstruction> ParallelMapper::MapClusters(
   std::vector<colmap::Reconstruction> models;
   for (size_t c = 0; c < results.size(); ++c) {
     ClusterModels& result = results[c];
-    ParallelMapperReport::ClusterStats stats;
-    stats.num_images = result.num_images;
+    ParallelMapperReport::ClusterStats stats = StatsOf(result);
     const std::set<int> core(clusters[c].core_images.begin(),
                              clusters[c].core_images.end());
     for (const int v : clusters[c].images) {
       (core.count(v) ? stats.core_images : stats.overlap_images)
           .push_back(image_names_[v]);
     }
-    stats.num_models = result.models.size();
-    stats.seconds = result.seconds;
     for (colmap::Reconstruction& model : result.models) {
-      stats.num_registered += model.NumRegImages();
-      stats.num_points += model.NumPoints3D();
       models.push_back(std::move(model));
     }
     report_.clusters.push_back(stats);

@@ -33,6 +33,7 @@ struct ParallelMapperOptions {
 struct ParallelMapperReport {
   struct ClusterStats {
     size_t num_images = 0, num_registered = 0, num_points = 0, num_models = 0;
+    double mean_reprojection_error = 0;  // px, over its models' observations
     double seconds = 0;
     // The cluster's images from the partition and those added as overlap
     // (empty when not known, as for a single cluster-stage job).

@@ -518,9 +518,10 @@ def mapper_page(database, model_root, summary):
             if name in by_name:
                 rings.add(by_name[name])
     rows = [[c["index"] + 1, c["images"], len(c.get("overlap_images", [])), c["registered"], c["points"],
-             c["models"], r3(c["seconds"]), "yes" if c.get("reused") else ""] for c in clusters]
+             c["models"], f"{c.get('mean_reprojection_error', 0):.4f}", r3(c["seconds"]),
+             "yes" if c.get("reused") else ""] for c in clusters]
     sections.append(("Clusters", table(["cluster", "images", "overlap", "registered", "points", "models",
-                                        "seconds", "reused"], rows)))
+                                        "error (px)", "seconds", "reused"], rows)))
     centres = {}
     if model_dir:
         model, centres, missing = model_sections(database, model_dir, images, geometries)
@@ -540,10 +541,12 @@ def mapper_page(database, model_root, summary):
         if r:
             refine.append([k, r["tie_adjustment"], r["points_before"], r["tie_points"], r["points_after"],
                            f"{r['reprojection_error_before']:.4f}", f"{r['reprojection_error_after']:.4f}",
+                           f"{r.get('camera_shift_rms', 0):.4g} / {r.get('camera_shift_max', 0):.4g}",
                            r3(r["seconds"])])
     sections.append(("Final refinement", table(["model", "tie-point BA", "points before", "tie points",
                                                 "points after", "error before (px)", "error after (px)",
-                                                "seconds"], refine) if refine else "<p>Not run.</p>"))
+                                                "camera centres moved, RMS / max (model units)", "seconds"],
+                                               refine) if refine else "<p>Not run.</p>"))
     if model_dir:
         sections += model
         in_cluster = set()
