@@ -6,8 +6,10 @@
 #pragma once
 
 #include <memory>
+#include <vector>
 
 #include "base/database.h"
+#include "estimators/two_view_geometry.h"
 #include "feature/sift.h"
 #include "retrieval/transitive_pairs.h"
 
@@ -26,6 +28,19 @@ struct BlockMatcherOptions {
   int feature_cache_size = 100;
   bool Check() const;
 };
+
+// What a block matcher writes for one pair.
+struct MatchedPair {
+  colmap::image_t image_id1 = 0, image_id2 = 0;
+  colmap::FeatureMatches matches;
+  colmap::TwoViewGeometry geometry;
+};
+
+// Writes pairs' matches and two-view geometries into `database`, replacing a
+// pair's partial rows as COLMAP's matcher does (the caller holds the
+// transaction).
+void WriteMatchedPairs(const std::vector<MatchedPair>& pairs,
+                       colmap::Database* database);
 
 class BlockMatcher {
  public:

@@ -11,10 +11,8 @@
 namespace colmap_ext {
 
 struct ExactMatcher::PairResult {
-  colmap::image_t image_id1, image_id2;
+  MatchedPair pair;
   bool verify_only = false;  // matches existed without a geometry
-  colmap::FeatureMatches matches;
-  colmap::TwoViewGeometry geometry;
 };
 
 namespace {
@@ -80,12 +78,12 @@ std::shared_ptr<const ExactMatcher::Features> ExactMatcher::Get(
 }
 
 // As COLMAP's matcher, verifier and guided matcher threads do in turn.
-void ExactMatcher::MatchAndVerify(PairResult* pair) {
+void ExactMatcher::MatchAndVerify(const bool verify_only, MatchedPair* pair) {
   // One pair per thread: BLAS must not start threads of its own.
   omp_set_num_threads(1);
   const auto features1 = Get(pair->image_id1);
   const auto features2 = Get(pair->image_id2);
-  if (!pair->verify_only) {
+  if (!verify_only) {
     for (const auto& [i1, i2] : retrieval::MatchDescriptorsExact(
              matching_options_, *features1->descriptors, *features2->descriptors)) {
       pair->matches.emplace_back(i1, i2);
@@ -123,41 +121,43 @@ void ExactMatcher::MatchInOneTransaction(const retrieval::ImageIdPairs& pairs) {
     const bool has_matches = database_->ExistsMatches(image_id1, image_id2);
     const bool has_geometry = database_->ExistsInlierMatches(image_id1, image_id2);
     if (has_matches && has_geometry) continue;
-    PairResult result{image_id1, image_id2};
+    PairResult result;
+    result.pair.image_id1 = image_id1;
+    result.pair.image_id2 = image_id2;
     if (has_matches) {
       result.verify_only = true;
-      result.matches = database_->ReadMatches(image_id1, image_id2);
+      result.pair.matches = database_->ReadMatches(image_id1, image_id2);
     }
     results.push_back(std::move(result));
   }
   // An image's pairs one after another, so its features stay cached.
   std::sort(results.begin(), results.end(), [](const auto& a, const auto& b) {
-    return std::minmax(a.image_id1, a.image_id2) < std::minmax(b.image_id1, b.image_id2);
+    return std::minmax(a.pair.image_id1, a.pair.image_id2) <
+           std::minmax(b.pair.image_id1, b.pair.image_id2);
   });
   std::vector<std::future<void>> tasks;
   for (PairResult& result : results) {
-    tasks.push_back(pool_.AddTask([this, &result] { MatchAndVerify(&result); }));
+    tasks.push_back(pool_.AddTask(
+        [this, &result] { MatchAndVerify(result.verify_only, &result.pair); }));
   }
   // Every task ends before `results` can go; then the first failure is
   // rethrown.
   for (auto& task : tasks) task.wait();
   for (auto& task : tasks) task.get();
 
+  // What COLMAP stores of a pair below min_num_inliers: empty rows.
   const size_t min_num_inliers = static_cast<size_t>(options_.min_num_inliers);
-  colmap::DatabaseTransaction transaction(database_);
+  std::vector<MatchedPair> matched;
   for (PairResult& result : results) {
-    const colmap::image_t id1 = result.image_id1, id2 = result.image_id2;
-    if (result.verify_only) database_->DeleteMatches(id1, id2);
-    if (database_->ExistsInlierMatches(id1, id2)) {
-      database_->DeleteInlierMatches(id1, id2);
+    MatchedPair& pair = result.pair;
+    if (pair.matches.size() < min_num_inliers) pair.matches = {};
+    if (pair.geometry.inlier_matches.size() < min_num_inliers) {
+      pair.geometry = colmap::TwoViewGeometry();
     }
-    if (result.matches.size() < min_num_inliers) result.matches = {};
-    if (result.geometry.inlier_matches.size() < min_num_inliers) {
-      result.geometry = colmap::TwoViewGeometry();
-    }
-    database_->WriteMatches(id1, id2, result.matches);
-    database_->WriteTwoViewGeometry(id1, id2, result.geometry);
+    matched.push_back(std::move(pair));
   }
+  colmap::DatabaseTransaction transaction(database_);
+  WriteMatchedPairs(matched, database_);
 }
 
 }  // namespace colmap_ext

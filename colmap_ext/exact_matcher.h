@@ -42,7 +42,8 @@ class ExactMatcher : public BlockMatcher {
  private:
   struct PairResult;
   std::shared_ptr<const Features> Get(colmap::image_t image_id);
-  void MatchAndVerify(PairResult* pair);
+  // Matches (unless `verify_only`: the stored matches) and verifies `pair`.
+  void MatchAndVerify(bool verify_only, MatchedPair* pair);
 
   const colmap::SiftMatchingOptions options_;
   const retrieval::DescriptorMatchingOptions matching_options_;

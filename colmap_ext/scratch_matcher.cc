@@ -292,24 +292,6 @@ MatchedBlock DecodeMatchedBlock(const std::string& bytes) {
   return block;
 }
 
-void WriteMatchedPairs(const std::vector<MatchedPair>& pairs,
-                       colmap::Database* database) {
-  for (const MatchedPair& pair : pairs) {
-    // As COLMAP's matcher: a pair with only matches or only a geometry (of
-    // an older run) is recomputed, its old rows replaced. Only then: any
-    // Delete* makes COLMAP's Database VACUUM the whole file when closed.
-    if (database->ExistsMatches(pair.image_id1, pair.image_id2)) {
-      database->DeleteMatches(pair.image_id1, pair.image_id2);
-    }
-    if (database->ExistsInlierMatches(pair.image_id1, pair.image_id2)) {
-      database->DeleteInlierMatches(pair.image_id1, pair.image_id2);
-    }
-    database->WriteMatches(pair.image_id1, pair.image_id2, pair.matches);
-    database->WriteTwoViewGeometry(pair.image_id1, pair.image_id2,
-                                   pair.geometry);
-  }
-}
-
 MatchingJobMaker::MatchingJobMaker(const std::string& database_path,
                                    const double lock_timeout)
     : database_path_(database_path),

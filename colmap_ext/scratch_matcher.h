@@ -25,13 +25,6 @@
 
 namespace colmap_ext {
 
-// What COLMAP's matcher writes for one pair.
-struct MatchedPair {
-  colmap::image_t image_id1 = 0, image_id2 = 0;
-  colmap::FeatureMatches matches;
-  colmap::TwoViewGeometry geometry;
-};
-
 struct MatchedBlock {
   double seconds = 0;  // matching and verification on the rank
   std::vector<MatchedPair> pairs;
@@ -40,12 +33,6 @@ struct MatchedBlock {
 std::string EncodeMatchedBlock(const MatchedBlock& block);
 // Throws std::runtime_error on a truncated or malformed message.
 MatchedBlock DecodeMatchedBlock(const std::string& bytes);
-
-// Writes the block's matches and two-view geometries into `database`,
-// replacing a pair's partial rows as COLMAP's matcher does (the caller holds
-// the transaction).
-void WriteMatchedPairs(const std::vector<MatchedPair>& pairs,
-                       colmap::Database* database);
 
 // Rank 0: a block's job, made from the survey database (read-only).
 class MatchingJobMaker {

@@ -75,6 +75,16 @@ void CompleteTracks(const colmap::IncrementalMapperOptions& mapper_options,
   mapper->Retriangulate(tri_options);
 }
 
+// Camera centres of the registered images.
+std::unordered_map<colmap::image_t, Eigen::Vector3d> CameraCentres(
+    const colmap::Reconstruction& reconstruction) {
+  std::unordered_map<colmap::image_t, Eigen::Vector3d> centres;
+  for (const colmap::image_t image_id : reconstruction.RegImageIds()) {
+    centres[image_id] = reconstruction.Image(image_id).ProjectionCenter();
+  }
+  return centres;
+}
+
 }  // namespace
 
 const char* TieAdjustmentText(const TieAdjustment outcome) {
@@ -128,20 +138,6 @@ TieAdjustmentResult AdjustOnTiePoints(
   }
   return result;
 }
-
-namespace {
-
-// Camera centres of the registered images.
-std::unordered_map<colmap::image_t, Eigen::Vector3d> CameraCentres(
-    const colmap::Reconstruction& reconstruction) {
-  std::unordered_map<colmap::image_t, Eigen::Vector3d> centres;
-  for (const colmap::image_t image_id : reconstruction.RegImageIds()) {
-    centres[image_id] = reconstruction.Image(image_id).ProjectionCenter();
-  }
-  return centres;
-}
-
-}  // namespace
 
 RefinementSummary RefineGlobally(
     const GlobalRefinementOptions& options,

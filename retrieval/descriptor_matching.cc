@@ -1,13 +1,12 @@
 #include "retrieval/descriptor_matching.h"
 
-#include <algorithm>
-#include <cmath>
-#include <stdexcept>
-#include <string>
-
 #include <immintrin.h>
 
+#include <algorithm>
+#include <cmath>
 #include <cstring>
+#include <stdexcept>
+#include <string>
 
 #include "retrieval/blas.h"
 #include "util/logging.h"

@@ -313,6 +313,14 @@ def r3(v):
 # ---------------------------------------------------------------- sections
 
 
+def priors_in_metres(priors):
+    """{key: prior} in metres: GPS (values that look like degrees) to a local
+    east-north-up frame, anything else taken as metres already."""
+    if all(abs(p[0]) <= 90 and abs(p[1]) <= 180 for p in priors.values()):
+        return gps_to_enu(priors)
+    return priors
+
+
 def positions_of(images):
     """Prior positions as metres {image_id: (x, y, z)}, or None: GPS when the
     values look like degrees, else taken as metres. Images sharing one
@@ -321,8 +329,7 @@ def positions_of(images):
     priors = {i: im["prior"] for i, im in images.items() if im["prior"]}
     if len(priors) < max(2, len(images) // 2):
         return None
-    if all(abs(p[0]) <= 90 and abs(p[1]) <= 180 for p in priors.values()):
-        priors = gps_to_enu(priors)
+    priors = priors_in_metres(priors)
     xs = [p[0] for p in priors.values()]
     ys = [p[1] for p in priors.values()]
     groups = {}
@@ -423,7 +430,7 @@ def matcher_page(database, summary):
     ])
 
 
-def model_sections(database, model_dir, images, geometries):
+def model_sections(model_dir, images):
     centres, points, observed = read_model(model_dir)
     by_name = {im["name"]: i for i, im in images.items()}
     errors = []
@@ -439,7 +446,9 @@ def model_sections(database, model_dir, images, geometries):
     # Top view of cameras and (a deterministic subsample of) points, in
     # metres east / north when the priors allow an alignment, else in the
     # model's own frame; the view spans the cameras and 98 % of the points.
-    align = prior_alignment(images, centres)
+    common, enu = prior_frame(images, centres)
+    align = (similarity_align([centres[n] for n in common], [enu[n] for n in common])
+             if len(common) >= 3 else None)
     to_view = align if align else (lambda p: p)
     pts = sorted(points.items())
     step = max(1, len(pts) // 20000)
@@ -460,7 +469,7 @@ def model_sections(database, model_dir, images, geometries):
                 ("Reprojection error", histogram("mean error of the points each image observes (px)",
                                                  errors, "px", color="#9467bd"))]
     missing = sorted(n for n in by_name if n not in centres)
-    sections.append(("Priors", prior_differences(images, centres)))
+    sections.append(("Priors", prior_differences(common, enu, align, centres)))
     return sections, centres, missing
 
 
@@ -470,23 +479,14 @@ def prior_frame(images, centres):
     common = sorted(n for n in centres if n in priors)
     if len(common) < 3:
         return common, {}
-    as_names = {n: priors[n] for n in common}
-    gps = all(abs(p[0]) <= 90 and abs(p[1]) <= 180 for p in as_names.values())
-    return common, gps_to_enu(as_names) if gps else as_names
+    return common, priors_in_metres({n: priors[n] for n in common})
 
 
-def prior_alignment(images, centres):
-    common, enu = prior_frame(images, centres)
-    if len(common) < 3:
-        return None
-    return similarity_align([centres[n] for n in common], [enu[n] for n in common])
-
-
-def prior_differences(images, centres):
-    common, enu = prior_frame(images, centres)
-    if len(common) < 3:
+def prior_differences(common, enu, align, centres):
+    """The camera centres `align`ed to the priors `enu` of the `common`
+    images, minus those priors; `align` is None without enough priors."""
+    if align is None:
         return "<p>No position priors to compare with.</p>"
-    align = prior_alignment(images, centres)
     diffs = {n: [a - b for a, b in zip(align(centres[n]), enu[n])] for n in common}
     norms = [math.sqrt(sum(v * v for v in diffs[n])) for n in common]
     rms = math.sqrt(sum(v * v for v in norms) / len(norms))
@@ -524,7 +524,7 @@ def mapper_page(database, model_root, summary):
                                         "error (px)", "seconds", "reused"], rows)))
     centres = {}
     if model_dir:
-        model, centres, missing = model_sections(database, model_dir, images, geometries)
+        model, centres, missing = model_sections(model_dir, images)
     positions = positions_of(images)
     if positions is None and centres:
         positions = {by_name[n]: c for n, c in centres.items() if n in by_name}
@@ -563,8 +563,8 @@ def mapper_page(database, model_root, summary):
 
 
 def model_page(database, model_dir):
-    images, _, geometries = read_database(database)
-    sections, centres, missing = model_sections(database, model_dir, images, geometries)
+    images, _, _ = read_database(database)
+    sections, _, missing = model_sections(model_dir, images)
     sections.append(("Images not registered", table(["image"], [[n] for n in missing]) if missing
                      else "<p>Every image is registered.</p>"))
     return page(f"model quality report: {model_dir}", sections)
