@@ -60,9 +60,6 @@ void AddMappingAndMergeOptions(OptionRegistry* m,
   m->AddDefaultOption("ParallelMapping.merge_max_relative_error",
                       &o->merge.max_relative_error,
                       "Sim3 RANSAC threshold relative to the model radius");
-  m->AddDefaultOption("ParallelMapping.merge_max_reproj_error",
-                      &o->merge.max_reproj_error,
-                      "reprojection threshold (px) of the track merge");
 }
 
 void AddRefinementOptions(OptionRegistry* m,

@@ -124,6 +124,12 @@ void WriteMerges(const parallel_sfm::ParallelMapperReport& report,
         .Field("relative_rms", merge.relative_rms)
         .Field("success", merge.success)
         .Field("reason", merge.reason)
+        .Field("points_a", merge.points_a)
+        .Field("points_b", merge.points_b)
+        .Field("points_kept", merge.counts.kept)
+        .Field("points_fused", merge.counts.fused)
+        .Field("points_dropped_conflicting", merge.counts.conflicting)
+        .Field("points_after", merge.points_after)
         .EndObject();
   }
   json->EndArray();
@@ -155,8 +161,19 @@ void WriteModels(const MapperSummary& s, JsonWriter* json) {
           .Field("point_passes_not_converged", r.point_passes_not_converged)
           .Field("camera_shift_rms", r.camera_shift_rms)
           .Field("camera_shift_max", r.camera_shift_max)
-          .Field("seconds", r.seconds)
-          .EndObject();
+          .Field("seconds", r.seconds);
+      json->Key("steps").BeginArray();
+      for (const auto& step : r.steps) {
+        json->BeginObject()
+            .Field("name", step.name)
+            .Field("points", step.num_points)
+            .Field("observations", step.num_observations)
+            .Field("mean_track_length", step.mean_track_length)
+            .Field("mean_reprojection_error", step.reproj_error)
+            .EndObject();
+      }
+      json->EndArray();
+      json->EndObject();
     }
     json->EndObject();
   }

@@ -75,6 +75,19 @@ void CompleteTracks(const colmap::IncrementalMapperOptions& mapper_options,
   mapper->Retriangulate(tri_options);
 }
 
+// COLMAP's triangulation of each registered image, as its mapper does when
+// it registers one: the correspondences between images of different
+// clusters that no cluster model triangulated become tracks.
+void TriangulateAcrossBorders(
+    const colmap::IncrementalMapperOptions& mapper_options,
+    colmap::IncrementalMapper* mapper,
+    const colmap::Reconstruction* reconstruction) {
+  const auto tri_options = mapper_options.Triangulation();
+  for (const colmap::image_t image_id : reconstruction->RegImageIds()) {
+    mapper->TriangulateImage(tri_options, image_id);
+  }
+}
+
 // Camera centres of the registered images.
 std::unordered_map<colmap::image_t, Eigen::Vector3d> CameraCentres(
     const colmap::Reconstruction& reconstruction) {
@@ -83,6 +96,34 @@ std::unordered_map<colmap::image_t, Eigen::Vector3d> CameraCentres(
     centres[image_id] = reconstruction.Image(image_id).ProjectionCenter();
   }
   return centres;
+}
+
+void AddStep(const std::string& name,
+             const colmap::Reconstruction& reconstruction,
+             RefinementSummary* summary) {
+  RefinementStep step;
+  step.name = name;
+  step.num_points = reconstruction.NumPoints3D();
+  step.num_observations = reconstruction.ComputeNumObservations();
+  step.mean_track_length = reconstruction.ComputeMeanTrackLength();
+  step.reproj_error = reconstruction.ComputeMeanReprojectionError();
+  summary->steps.push_back(step);
+}
+
+// One bundle adjustment of all cameras on freshly selected tie points.
+void AdjustAndStep(const GlobalRefinementOptions& options,
+                   const colmap::IncrementalMapperOptions& mapper_options,
+                   colmap::Reconstruction* reconstruction,
+                   RefinementSummary* summary) {
+  UpdatePointErrors(reconstruction);
+  const auto tie_points = SelectTiePoints(*reconstruction, options.tie_points);
+  summary->num_tie_points = tie_points.size();
+  summary->tie_adjustment =
+      AdjustOnTiePoints(mapper_options, tie_points, reconstruction);
+  UpdatePointErrors(reconstruction);
+  AddStep("cameras adjusted on " + std::to_string(tie_points.size()) +
+              " tie points (the other points not yet moved)",
+          *reconstruction, summary);
 }
 
 }  // namespace
@@ -153,25 +194,33 @@ RefinementSummary RefineGlobally(
   const std::unordered_map<colmap::image_t, Eigen::Vector3d> centres_before =
       CameraCentres(*reconstruction);
 
+  AddStep("merged", *reconstruction, &summary);
   colmap::IncrementalMapper mapper(&database_cache);
   mapper.BeginReconstruction(reconstruction);
-  // 1. Tracks across the cluster borders, with the merged cameras.
-  CompleteTracks(mapper_options, &mapper);
-  ReestimateAndFilter(mapper_options, &mapper, reconstruction, &summary);
-  // 2. BA of every camera on the tie points, which now tie the clusters.
+  // 1. Every point re-estimated with the merged cameras, nothing filtered:
+  // each cluster calibrated its own intrinsics (focal lengths ~1 % apart
+  // on nadir blocks) and its own poses of the overlap images, so the merged
+  // points disagree with the shared cameras until these are adjusted
+  // together, and a filter now would drop good points.
+  ++summary.point_passes;
+  if (!ReestimatePoints(mapper_options, reconstruction)) {
+    ++summary.point_passes_not_converged;
+  }
   UpdatePointErrors(reconstruction);
-  const auto tie_points = SelectTiePoints(*reconstruction, options.tie_points);
-  summary.num_tie_points = tie_points.size();
-  summary.tie_adjustment =
-      AdjustOnTiePoints(mapper_options, tie_points, reconstruction);
-  // 3. Every point consistent with the final cameras.
+  AddStep("points re-estimated", *reconstruction, &summary);
+  // 2. The cameras of all clusters adjusted together on tie points.
+  AdjustAndStep(options, mapper_options, reconstruction, &summary);
+  // 3. Points that fit the adjusted cameras, tracks across the borders.
   ReestimateAndFilter(mapper_options, &mapper, reconstruction, &summary);
+  AddStep("points re-estimated, filtered", *reconstruction, &summary);
+  TriangulateAcrossBorders(mapper_options, &mapper, reconstruction);
   CompleteTracks(mapper_options, &mapper);
   ReestimateAndFilter(mapper_options, &mapper, reconstruction, &summary);
   mapper.FilterImages(mapper_options.Mapper());
   mapper.EndReconstruction(/*discard=*/false);
 
   UpdatePointErrors(reconstruction);
+  AddStep("tracks completed, filtered (final)", *reconstruction, &summary);
   summary.num_points_after = reconstruction->NumPoints3D();
   summary.reproj_error_after = reconstruction->ComputeMeanReprojectionError();
   double sum_squares = 0;

@@ -1,15 +1,21 @@
 // The final global bundle adjustment of the merged model (paper Sec. III.E
 // step 4), which COLMAP's hierarchical_mapper lacks. In order:
-//  1. COLMAP's track completion, merging and re-triangulation create the
-//     tracks across cluster borders; points are re-estimated and filtered.
+//  1. Every point of the merged model (which the merge did not filter) is
+//     re-estimated with the merged cameras, nothing dropped: the clusters
+//     calibrated their own intrinsics and overlap poses, so until the
+//     cameras are adjusted together a filter would drop good points.
 //  2. Tie points are selected (tie_points.h) and all cameras and intrinsics
 //     are bundle-adjusted on them (COLMAP's BundleAdjuster).
-//  3. Every point is re-estimated with the final cameras, tracks completed
-//     again, points filtered as COLMAP's mapper does at its end, bad images
-//     filtered, so every point of the written model fits the final cameras.
+//  3. Every point is re-estimated with the adjusted cameras and filtered as
+//     COLMAP's mapper does; COLMAP's track completion, merging and
+//     re-triangulation create the tracks across the cluster borders; points
+//     are re-estimated and filtered again and bad images filtered, so every
+//     point of the written model fits the final cameras.
 #pragma once
 
+#include <string>
 #include <unordered_set>
+#include <vector>
 
 #include "base/database_cache.h"
 #include "base/reconstruction.h"
@@ -41,6 +47,13 @@ struct TieAdjustmentResult {
   int iterations = 0;
 };
 
+// The model after one step of the refinement.
+struct RefinementStep {
+  std::string name;
+  size_t num_points = 0, num_observations = 0;
+  double mean_track_length = 0, reproj_error = 0;
+};
+
 struct RefinementSummary {
   size_t num_points_before = 0;
   size_t num_tie_points = 0;
@@ -55,6 +68,8 @@ struct RefinementSummary {
   // keeps COLMAP's gauge, so no alignment): RMS and largest, over the images
   // registered before and after.
   double camera_shift_rms = 0, camera_shift_max = 0;
+  // The model after each step, in order (the first: as merged).
+  std::vector<RefinementStep> steps;
   double seconds = 0;
 };
 

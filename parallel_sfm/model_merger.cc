@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <set>
 
 #include "base/similarity_transform.h"
@@ -20,7 +21,6 @@ bool MergeOptions::Check() const {
   CHECK_OPTION_GT(min_inlier_ratio, 0.0);
   CHECK_OPTION_LE(min_inlier_ratio, 1.0);
   CHECK_OPTION_GT(max_relative_error, 0.0);
-  CHECK_OPTION_GT(max_reproj_error, 0.0);
   return true;
 }
 
@@ -41,6 +41,36 @@ std::vector<std::pair<colmap::point3D_t, colmap::point3D_t>> FindCommonPoints(
     }
   }
   return {common.begin(), common.end()};
+}
+
+MergedPointCounts CountMergedPoints(const colmap::Reconstruction& a,
+                                    const colmap::Reconstruction& b) {
+  MergedPointCounts counts;
+  for (const auto& [id, point] : b.Points3D()) {
+    size_t num_new = 0, num_old = 0;
+    std::set<colmap::point3D_t> old_ids;
+    for (const colmap::TrackElement& el : point.Track().Elements()) {
+      if (!a.ExistsImage(el.image_id)) {
+        ++num_new;
+        continue;
+      }
+      const colmap::Point2D& p = a.Image(el.image_id).Point2D(el.point2D_idx);
+      if (p.HasPoint3D()) {
+        ++num_old;
+        old_ids.insert(p.Point3DId());
+      } else {
+        ++num_new;
+      }
+    }
+    if (old_ids.size() == 1 && num_new + num_old >= 2) {
+      ++counts.fused;
+    } else if (num_new >= 2) {
+      ++counts.kept;
+    } else {
+      ++counts.conflicting;
+    }
+  }
+  return counts;
 }
 
 namespace {
@@ -186,9 +216,14 @@ MergeLogEntry TryMerge(const MergeOptions& options, const int a, const int b,
                        : "too few Sim3 inliers";
     return entry;
   }
-  (*models)[a].MergeWithTransform((*models)[b],
-                                  colmap::SimilarityTransform3(sim3.b_to_a),
-                                  options.max_reproj_error);
+  colmap::Reconstruction& into = (*models)[a];
+  entry.points_a = into.NumPoints3D();
+  entry.points_b = (*models)[b].NumPoints3D();
+  entry.counts = CountMergedPoints(into, (*models)[b]);
+  // No reprojection filter (see the top of model_merger.h).
+  into.MergeWithTransform((*models)[b], colmap::SimilarityTransform3(sim3.b_to_a),
+                          std::numeric_limits<double>::max());
+  entry.points_after = into.NumPoints3D();
   entry.success = true;
   return entry;
 }

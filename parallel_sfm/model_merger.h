@@ -4,7 +4,11 @@
 // LO-RANSAC from those 3D-3D correspondences, and the tracks are merged by
 // COLMAP's track merging with that transform (Reconstruction::
 // MergeWithTransform, patches/0003). A merge that fails its checks is not
-// forced: both models stay.
+// forced: both models stay. Nothing is filtered here: each cluster has its
+// own intrinsics and poses of the overlap images, so the merged points fit
+// the merged cameras only once the global refinement has adjusted them
+// together (global_refinement.h); a reprojection filter at this point
+// dropped a third of the points of a dense survey (docs/design.md).
 #pragma once
 
 #include <functional>
@@ -26,8 +30,6 @@ struct MergeOptions {
   // RANSAC inlier threshold as a fraction of the target model's point-cloud
   // radius (median distance to the median point), > 0.
   double max_relative_error = 0.02;
-  // Merged points reprojecting worse than this (px) are dropped, > 0.
-  double max_reproj_error = 4.0;
 
   [[nodiscard]] bool Check() const;
 };
@@ -50,12 +52,31 @@ Sim3Estimate EstimateSim3(const colmap::Reconstruction& a,
                           const colmap::Reconstruction& b,
                           const MergeOptions& options);
 
+// What COLMAP's track merging (Reconstruction::Merge) does with each point of
+// the model merged in, b, counted on a and b before the merge:
+//  - fused: it observes keypoints of exactly one point of a, which it joins
+//    (the same keypoint triangulated in both clusters is one track);
+//  - kept: it observes no keypoint of a point of a and is added as it is, or
+//    observes keypoints of several points of a and keeps, as a point of its
+//    own, its >= 2 observations that none of them has;
+//  - conflicting: dropped, it observes keypoints of several points of a and
+//    has fewer than 2 other observations (or has < 2 observations in all).
+struct MergedPointCounts {
+  size_t kept = 0, fused = 0, conflicting = 0;
+};
+MergedPointCounts CountMergedPoints(const colmap::Reconstruction& a,
+                                    const colmap::Reconstruction& b);
+
 struct MergeLogEntry {
   int model_a = -1, model_b = -1;  // indices into the input models
   size_t num_common = 0, num_inliers = 0;
   double relative_rms = 0;
   bool success = false;
   std::string reason;  // why it failed
+  // Points of the two models before and of the merged model after, and how
+  // the points of b went (above).
+  size_t points_a = 0, points_b = 0, points_after = 0;
+  MergedPointCounts counts;
 };
 
 class ModelMerger {

@@ -59,6 +59,58 @@ TEST(ModelMerger, MergesIntoOneModelWithAllTracks) {
   EXPECT_LT(merged[0].ComputeMeanReprojectionError(), 1e-6);
 }
 
+TEST(ModelMerger, CountsWhatBecameOfEveryPoint) {
+  const SyntheticScene scene(2, 6, 3000, 5);
+  const std::set<int> left = {0, 1, 2, 3, 6, 7, 8, 9};
+  const std::set<int> right = {2, 3, 4, 5, 8, 9, 10, 11};
+  std::vector<colmap::Reconstruction> models;
+  models.push_back(scene.Model(left));
+  models.push_back(scene.Model(right, SomeSim3()));
+  // A point of b that observes the keypoints of two points of a (a track
+  // that one cluster split and the other did not) and nothing else: b's
+  // track of two world points seen only in the common images 2 and 3.
+  const colmap::Reconstruction& a = models[0];
+  colmap::Reconstruction& b = models[1];
+  const auto common = FindCommonPoints(a, b);
+  ASSERT_GE(common.size(), 2u);
+  const MergedPointCounts before = CountMergedPoints(a, b);
+  EXPECT_EQ(before.kept + before.fused + before.conflicting, b.NumPoints3D());
+  EXPECT_GT(before.kept, 100u);
+  EXPECT_GT(before.fused, 100u);
+  EXPECT_EQ(before.conflicting, 0u);
+  // Join two fused points of b whose observations are all in common images
+  // into one: it then observes two points of a, and is dropped.
+  std::vector<colmap::point3D_t> only_common;
+  for (const auto& [id, point] : b.Points3D()) {
+    bool all_common = true;
+    for (const auto& el : point.Track().Elements()) {
+      all_common &= a.ExistsImage(el.image_id);
+    }
+    if (all_common && point.Track().Length() == 2) only_common.push_back(id);
+    if (only_common.size() == 2) break;
+  }
+  ASSERT_EQ(only_common.size(), 2u);
+  b.MergePoints3D(only_common[0], only_common[1]);
+  const MergedPointCounts counts = CountMergedPoints(a, b);
+  EXPECT_EQ(counts.conflicting, 1u);
+  EXPECT_EQ(counts.fused, before.fused - 2);
+  EXPECT_EQ(counts.kept, before.kept);
+
+  ModelMerger merger{MergeOptions()};
+  const size_t points_a = a.NumPoints3D(), points_b = b.NumPoints3D();
+  const auto merged = merger.Merge(std::move(models));
+  ASSERT_EQ(merged.size(), 1u);
+  const MergeLogEntry& entry = merger.Log()[0];
+  EXPECT_EQ(entry.points_a, points_a);
+  EXPECT_EQ(entry.points_b, points_b);
+  EXPECT_EQ(entry.counts.kept, counts.kept);
+  EXPECT_EQ(entry.counts.fused, counts.fused);
+  // Each kept point is one more point of the merged model, fused and
+  // dropped ones none (COLMAP's merge agrees with the counts).
+  EXPECT_EQ(entry.points_after, points_a + counts.kept);
+  EXPECT_EQ(merged[0].NumPoints3D(), entry.points_after);
+}
+
 TEST(ModelMerger, DisjointModelsStaySeparate) {
   const SyntheticScene scene(1, 8, 2000, 3);
   std::vector<colmap::Reconstruction> models;

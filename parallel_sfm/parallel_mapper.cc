@@ -239,6 +239,14 @@ std::vector<colmap::Reconstruction> ParallelMapper::MergeModels(
                      m.model_a + 1, m.model_b + 1, m.num_common, m.num_inliers,
                      m.relative_rms, m.success ? "merged" : m.reason.c_str())
               << std::endl;
+    if (!m.success) continue;
+    std::cout << colmap::StringPrintf(
+                     "    points %zu + %zu -> %zu: of the second model's, %zu kept, "
+                     "%zu fused with the point of the same keypoints, %zu "
+                     "dropped (they observe several points of the first)",
+                     m.points_a, m.points_b, m.points_after, m.counts.kept,
+                     m.counts.fused, m.counts.conflicting)
+              << std::endl;
   }
   std::cout << "  => " << merged.size() << " model(s)" << std::endl;
   report_.merge_seconds = timer.ElapsedSeconds();
@@ -246,7 +254,16 @@ std::vector<colmap::Reconstruction> ParallelMapper::MergeModels(
 }
 
 void ParallelMapper::RefineModels(std::vector<colmap::Reconstruction>* models) {
-  if (!options_.refinement.enabled || models->empty()) return;
+  if (!options_.refinement.enabled) {
+    // The merged points, with the cameras as merged, only filtered as
+    // COLMAP's mapper filters (the merge does not filter).
+    for (colmap::Reconstruction& model : *models) {
+      model.FilterAllPoints3D(mapper_options_.Mapper().filter_max_reproj_error,
+                              mapper_options_.Mapper().filter_min_tri_angle);
+    }
+    return;
+  }
+  if (models->empty()) return;
   colmap::Timer timer;
   timer.Start();
   colmap::PrintHeading1("Final global bundle adjustment on tie points");
@@ -275,6 +292,13 @@ void ParallelMapper::RefineModels(std::vector<colmap::Reconstruction>* models) {
                      s.point_passes - s.point_passes_not_converged,
                      s.point_passes)
               << std::endl;
+    for (const RefinementStep& step : s.steps) {
+      std::cout << colmap::StringPrintf(
+                       "    %-40s %8zu points, track %.2f, %.3f px",
+                       (step.name + ":").c_str(), step.num_points,
+                       step.mean_track_length, step.reproj_error)
+                << std::endl;
+    }
     if (s.tie_adjustment.outcome != TieAdjustment::kConverged) {
       std::cerr << "WARNING: the final bundle adjustment on tie points "
                 << TieAdjustmentText(s.tie_adjustment.outcome)

@@ -6,10 +6,16 @@
 # usage: scripts/bench_mapping.sh DATABASE IMAGES [TRUTH_MODEL_TXT] [WORKDIR]
 #   TRUTH_MODEL_TXT: a text model of the true poses (e.g. the truth/ folder
 #   that tools/survey_simulator writes) for the camera-centre RMS error after
-#   a similarity alignment (colmap model_aligner).
+#   a similarity alignment (colmap model_aligner). Without it the centres
+#   are compared with mapper's model instead (model units).
 # env: CLUSTER_SIZE (default 500), OVERLAP (default 50), COLMAP_STOCK,
 #      COLMAP_OURS, SKIP_MAPPER=1 to leave out the (slow) plain mapper,
-#      SKIP_NOBA=1 to leave out parallel_mapper without its final BA
+#      SKIP_NOBA=1 to leave out parallel_mapper without its final BA,
+#      MAPPER_AGAIN=1 to run mapper a second time (its run-to-run spread:
+#      the row "mapper_again", centres against the first run)
+# The last column sums the merges of parallel_mapper's summary.json: points
+# of the merged-in models kept / fused with the same keypoints' point /
+# dropped (conflicting tracks).
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 db=${1:?usage: bench_mapping.sh DATABASE IMAGES [TRUTH_MODEL_TXT] [WORKDIR]}
@@ -32,6 +38,8 @@ timed() {
 
 [[ -z "${SKIP_MAPPER:-}" ]] && { echo "[bench] mapper" >&2; timed mapper "$stock" mapper \
   --database_path "$db" --image_path "$images" --output_path "$work/mapper"; }
+[[ -n "${MAPPER_AGAIN:-}" ]] && { echo "[bench] mapper again" >&2; timed mapper_again "$stock" mapper \
+  --database_path "$db" --image_path "$images" --output_path "$work/mapper_again"; }
 echo "[bench] hierarchical_mapper" >&2
 timed hierarchical "$stock" hierarchical_mapper --database_path "$db" \
   --image_path "$images" --output_path "$work/hierarchical" \
@@ -47,11 +55,31 @@ timed parallel_noba "$ours" parallel_mapper --database_path "$db" --image_path "
   --output_path "$work/parallel_noba" --ParallelMapping.max_cluster_size "$cluster_size" \
   --ParallelMapping.image_overlap "$overlap" --ParallelMapping.global_ba 0; }
 
+# Without a truth: the centres against mapper's model.
+reference=$truth
+if [[ -z "$truth" && -f "$work/mapper.time" ]]; then
+  m=$(largest_model "$stock" "$work/mapper")
+  if [[ -n "$m" ]]; then
+    mkdir -p "$work/mapper_reference"
+    "$stock" model_converter --input_path "$m" --output_path "$work/mapper_reference" \
+      --output_type TXT >/dev/null 2>&1 && reference=$work/mapper_reference
+  fi
+fi
+merge_counts() {
+  python3 -c 'import json, sys
+d = json.load(open(sys.argv[1]))
+m = [x for x in d["merges"] if x["success"]]
+print("%d/%d/%d" % tuple(sum(x[k] for x in m) for k in
+      ("points_kept", "points_fused", "points_dropped_conflicting")))' "$1" 2>/dev/null || echo -
+}
+
 echo
 echo "Database: $db ($(sqlite3 "$db" 'SELECT COUNT(*) FROM images;') images), cluster size $cluster_size, overlap $overlap"
-printf '| %-34s | %8s | %6s | %10s | %8s | %6s | %8s | %10s |\n' method "time (s)" models registered points track "error px" "centre RMS"
-printf '|%s|\n' "$(printf -- '-%.0s' {1..112})"
-for run in mapper hierarchical parallel parallel_noba; do
+centre_label="centre RMS"
+[[ -z "$truth" && -n "$reference" ]] && centre_label="vs mapper"
+printf '| %-34s | %8s | %6s | %10s | %8s | %6s | %8s | %10s | %s |\n' method "time (s)" models registered points track "error px" "$centre_label" "merge kept/fused/dropped"
+printf '|%s|\n' "$(printf -- '-%.0s' {1..140})"
+for run in mapper mapper_again hierarchical parallel parallel_noba; do
   [[ -f "$work/$run.time" ]] || continue
   m=$(largest_model "$stock" "$work/$run")
   nmodels=$(find "$work/$run" -maxdepth 2 -name cameras.bin | wc -l)
@@ -62,8 +90,10 @@ for run in mapper hierarchical parallel parallel_noba; do
   "$stock" model_analyzer --path "$m" >"$work/$run.analyzer" 2>&1
   read -r reg pts track err <<<"$($stats analyzer "$work/$run.analyzer")"
   rms=-
-  [[ -n "$truth" ]] && read -r rms _ <<<"$(center_rms "$stock" "$m" "$truth")"
-  printf '| %-34s | %8s | %6s | %10s | %8s | %6s | %8s | %10s |\n' "$run" \
-    "$(cut -d' ' -f1 "$work/$run.time")" "$nmodels" "$reg" "$pts" "$track" "$err" "$rms"
+  [[ -n "$reference" ]] && read -r rms _ <<<"$(center_rms "$stock" "$m" "$reference")"
+  counts=-
+  [[ -f "$work/$run/summary.json" ]] && counts=$(merge_counts "$work/$run/summary.json")
+  printf '| %-34s | %8s | %6s | %10s | %8s | %6s | %8s | %10s | %s |\n' "$run" \
+    "$(cut -d' ' -f1 "$work/$run.time")" "$nmodels" "$reg" "$pts" "$track" "$err" "$rms" "$counts"
 done
 [[ "$before" == "$(sha256sum "$db" | cut -d' ' -f1)" ]] || echo "WARNING: parallel_mapper changed the database" >&2

@@ -532,9 +532,13 @@ def mapper_page(database, model_root, summary):
                      graph_plot("view graph coloured by cluster", images, geometries, positions, colors, rings)))
     merges = [[m["model_a"], m["model_b"], m["common_points"], m["inliers"],
                f"{m['inliers'] / m['common_points']:.3f}" if m["common_points"] else "-",
-               "yes" if m["success"] else "no", m.get("reason", "")] for m in summary.get("merges", [])]
+               "yes" if m["success"] else "no",
+               " / ".join(str(m.get(k, "-")) for k in ("points_kept", "points_fused",
+                                                      "points_dropped_conflicting")) if m["success"] else "",
+               m.get("reason", "")] for m in summary.get("merges", [])]
     sections.append(("Merges", table(["model a", "model b", "common points", "Sim3 inliers", "inlier ratio",
-                                      "merged", "note"], merges) if merges else "<p>No merges (one cluster).</p>"))
+                                      "merged", "points of b kept / fused / dropped", "note"], merges)
+                     if merges else "<p>No merges (one cluster).</p>"))
     refine = []
     for k, m in enumerate(summary.get("models", [])):
         r = m.get("final_refinement")

@@ -1,0 +1,51 @@
+#!/usr/bin/env bash
+# End to end on a dense survey (90 % forward, 80 % side overlap, so every
+# image has many verified partners): parallel_mapper forced into >= 3
+# clusters must give a model as good as COLMAP's mapper on the same database
+# (issue 12): points and mean track length at least 97 % of mapper's, mean
+# reprojection error at most 0.02 px above it, every image registered.
+source "$(dirname "$0")/lib.sh"
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+
+make_survey "$work" 4 9 11 --forward_overlap 0.9 --side_overlap 0.8
+"$COLMAP" vlad_hnsw_matcher --database_path "$work/db.db" >"$work/vlad.log" 2>&1
+num_images=$(sqlite3 "$work/db.db" "SELECT COUNT(*) FROM images;")
+partners=$(sqlite3 "$work/db.db" "SELECT printf('%.1f', 2.0 * COUNT(*) / $num_images)
+  FROM two_view_geometries WHERE rows >= 15;")
+echo "verified partners per image: $partners"
+
+mkdir -p "$work/mapper"
+"$COLMAP" mapper --database_path "$work/db.db" --image_path "$work/survey/images" \
+  --output_path "$work/mapper" >"$work/mapper.log" 2>&1
+"$COLMAP" parallel_mapper --database_path "$work/db.db" --image_path "$work/survey/images" \
+  --output_path "$work/parallel" --ParallelMapping.max_cluster_size 12 \
+  --ParallelMapping.image_overlap 4 >"$work/parallel.log" 2>&1
+grep -E '^  (Cluster [0-9]+: .*points|Merge|    points)|tie points|BA' "$work/parallel.log" || true
+
+stats() {
+  "$COLMAP" model_analyzer --path "$1" >"$1.analyzer" 2>&1
+  python3 "$(dirname "$0")/../tools/model_stats.py" analyzer "$1.analyzer"
+}
+read -r m_reg m_points m_track m_error <<<"$(stats "$work/mapper/0")"
+read -r p_reg p_points p_track p_error <<<"$(stats "$work/parallel/0")"
+echo "mapper:          $m_reg images, $m_points points, track $m_track, $m_error px"
+echo "parallel_mapper: $p_reg images, $p_points points, track $p_track, $p_error px"
+
+num_clusters=$(json_value "$work/parallel/summary.json" 'len(d["clusters"])')
+check "at least three clusters ($num_clusters)" test "$num_clusters" -ge 3
+check "a dense graph (>= 15 verified partners per image: $partners)" \
+  python3 -c "import sys; sys.exit(0 if $partners >= 15 else 1)"
+check "every image registered by both ($m_reg, $p_reg of $num_images)" \
+  test "$m_reg" -eq "$num_images" -a "$p_reg" -eq "$num_images"
+check "points >= 97 % of mapper's ($p_points vs $m_points)" \
+  python3 -c "import sys; sys.exit(0 if $p_points >= 0.97 * $m_points else 1)"
+check "mean track length >= 97 % of mapper's ($p_track vs $m_track)" \
+  python3 -c "import sys; sys.exit(0 if $p_track >= 0.97 * $m_track else 1)"
+check "mean reprojection error <= mapper's + 0.02 px ($p_error vs $m_error)" \
+  python3 -c "import sys; sys.exit(0 if $p_error <= $m_error + 0.02 else 1)"
+check "the merges say what became of the points (kept + fused + dropped = points of b)" \
+  test "$(json_value "$work/parallel/summary.json" 'all(m["points_kept"] + m["points_fused"] + m["points_dropped_conflicting"] == m["points_b"] for m in d["merges"] if m["success"]) and len(d["merges"]) >= 2')" = true
+check "... and the log too" grep -q "kept, .* fused" "$work/parallel.log"
+check_centres "$work/parallel/0" "$work/survey/truth" "$num_images" 0.3
+finish
