@@ -152,11 +152,15 @@ void WriteModels(const MapperSummary& s, JsonWriter* json) {
           .Field("tie_adjustment",
                  parallel_sfm::TieAdjustmentText(r.tie_adjustment.outcome))
           .Field("iterations", r.tie_adjustment.iterations)
+          .Field("all_points_adjustment",
+                 parallel_sfm::TieAdjustmentText(r.all_points_adjustment.outcome))
           .Field("points_before", r.num_points_before)
           .Field("tie_points", r.num_tie_points)
           .Field("points_after", r.num_points_after)
           .Field("reprojection_error_before", r.reproj_error_before)
           .Field("reprojection_error_after", r.reproj_error_after)
+          .Field("points_dropped_reprojection", r.points_dropped_reprojection)
+          .Field("points_dropped_angle", r.points_dropped_angle)
           .Field("point_passes", r.point_passes)
           .Field("point_passes_not_converged", r.point_passes_not_converged)
           .Field("camera_shift_rms", r.camera_shift_rms)

@@ -45,10 +45,28 @@ void UpdatePointErrors(colmap::Reconstruction* reconstruction) {
   reconstruction->FilterAllPoints3D(std::numeric_limits<double>::max(), 0.0);
 }
 
+// COLMAP's mapper filter (IncrementalMapper::FilterPoints: reprojection
+// error, then triangulation angle, over all points), each half counted;
+// returns the filtered observations.
+size_t FilterPoints(const colmap::IncrementalMapperOptions& mapper_options,
+                    colmap::Reconstruction* reconstruction,
+                    RefinementSummary* summary) {
+  const colmap::IncrementalMapper::Options options = mapper_options.Mapper();
+  const std::unordered_set<colmap::point3D_t> ids = reconstruction->Point3DIds();
+  const size_t before = reconstruction->NumPoints3D();
+  size_t filtered =
+      reconstruction->FilterPoints3D(options.filter_max_reproj_error, 0.0, ids);
+  const size_t after_error = reconstruction->NumPoints3D();
+  filtered += reconstruction->FilterPoints3D(std::numeric_limits<double>::max(),
+                                             options.filter_min_tri_angle, ids);
+  summary->points_dropped_reprojection += before - after_error;
+  summary->points_dropped_angle += after_error - reconstruction->NumPoints3D();
+  return filtered;
+}
+
 // Re-estimates the points with the cameras held and filters them as
 // COLMAP's mapper does, until few observations change.
 void ReestimateAndFilter(const colmap::IncrementalMapperOptions& mapper_options,
-                         colmap::IncrementalMapper* mapper,
                          colmap::Reconstruction* reconstruction,
                          RefinementSummary* summary) {
   for (int i = 0; i < mapper_options.ba_global_max_refinements; ++i) {
@@ -57,7 +75,7 @@ void ReestimateAndFilter(const colmap::IncrementalMapperOptions& mapper_options,
     if (!ReestimatePoints(mapper_options, reconstruction)) {
       ++summary->point_passes_not_converged;
     }
-    const size_t changed = mapper->FilterPoints(mapper_options.Mapper());
+    const size_t changed = FilterPoints(mapper_options, reconstruction, summary);
     if (changed <= mapper_options.ba_global_max_refinement_change *
                        num_observations) {
       break;
@@ -211,11 +229,20 @@ RefinementSummary RefineGlobally(
   // 2. The cameras of all clusters adjusted together on tie points.
   AdjustAndStep(options, mapper_options, reconstruction, &summary);
   // 3. Points that fit the adjusted cameras, tracks across the borders.
-  ReestimateAndFilter(mapper_options, &mapper, reconstruction, &summary);
+  ReestimateAndFilter(mapper_options, reconstruction, &summary);
   AddStep("points re-estimated, filtered", *reconstruction, &summary);
   TriangulateAcrossBorders(mapper_options, &mapper, reconstruction);
   CompleteTracks(mapper_options, &mapper);
-  ReestimateAndFilter(mapper_options, &mapper, reconstruction, &summary);
+  ReestimateAndFilter(mapper_options, reconstruction, &summary);
+  if (options.all_points) {
+    AddStep("tracks completed, filtered", *reconstruction, &summary);
+    // 4. (Optional) all cameras on all points, then the points again.
+    std::unordered_set<colmap::point3D_t> all;
+    for (const auto& [id, point] : reconstruction->Points3D()) all.insert(id);
+    summary.all_points_adjustment =
+        AdjustOnTiePoints(mapper_options, all, reconstruction);
+    ReestimateAndFilter(mapper_options, reconstruction, &summary);
+  }
   mapper.FilterImages(mapper_options.Mapper());
   mapper.EndReconstruction(/*discard=*/false);
 

@@ -28,6 +28,10 @@ namespace parallel_sfm {
 struct GlobalRefinementOptions {
   // Skip the whole step (to measure what it buys).
   bool enabled = true;
+  // After the tie-point BA, one more BA of all cameras on all points
+  // (COLMAP's global BA; the paper uses tie points only), for the last
+  // millimetres at a cost that grows with the points (docs/design.md).
+  bool all_points = false;
   TiePointOptions tie_points;
 
   [[nodiscard]] bool Check() const { return tie_points.Check(); }
@@ -61,6 +65,8 @@ struct RefinementSummary {
   double reproj_error_before = 0;
   double reproj_error_after = 0;
   TieAdjustmentResult tie_adjustment;
+  // GlobalRefinementOptions::all_points only (else kSkipped).
+  TieAdjustmentResult all_points_adjustment;
   // Re-estimations of all points with the cameras fixed, and those of them
   // that did not converge.
   int point_passes = 0, point_passes_not_converged = 0;
@@ -68,6 +74,10 @@ struct RefinementSummary {
   // keeps COLMAP's gauge, so no alignment): RMS and largest, over the images
   // registered before and after.
   double camera_shift_rms = 0, camera_shift_max = 0;
+  // Points deleted by the filters (COLMAP's mapper thresholds): too large a
+  // reprojection error in all but one image, too small a triangulation
+  // angle.
+  size_t points_dropped_reprojection = 0, points_dropped_angle = 0;
   // The model after each step, in order (the first: as merged).
   std::vector<RefinementStep> steps;
   double seconds = 0;

@@ -19,12 +19,21 @@ Eigen::Matrix3x4d SomeSim3() {
   return m;
 }
 
+// Two rows of 6 images: a holds the left 4 columns, b (in another frame)
+// the right 4; the middle two columns (images 2, 3, 8, 9) are in both.
+const std::set<int> kLeft = {0, 1, 2, 3, 6, 7, 8, 9};
+const std::set<int> kRight = {2, 3, 4, 5, 8, 9, 10, 11};
+std::vector<colmap::Reconstruction> TwoOverlappingModels(const SyntheticScene& scene) {
+  std::vector<colmap::Reconstruction> models;
+  models.push_back(scene.Model(kLeft));
+  models.push_back(scene.Model(kRight, SomeSim3()));
+  return models;
+}
+
 TEST(ModelMerger, Sim3FromCommonPointsRecoversTheTransform) {
   const SyntheticScene scene(2, 6, 3000, 1);
-  const std::set<int> left = {0, 1, 2, 3, 6, 7, 8, 9};
-  const std::set<int> right = {2, 3, 4, 5, 8, 9, 10, 11};
-  const colmap::Reconstruction a = scene.Model(left);
-  const colmap::Reconstruction b = scene.Model(right, SomeSim3());
+  const colmap::Reconstruction a = scene.Model(kLeft);
+  const colmap::Reconstruction b = scene.Model(kRight, SomeSim3());
   EXPECT_GT(FindCommonPoints(a, b).size(), 100u);
   const Sim3Estimate sim3 = EstimateSim3(a, b, MergeOptions());
   ASSERT_TRUE(sim3.success);
@@ -38,19 +47,15 @@ TEST(ModelMerger, Sim3FromCommonPointsRecoversTheTransform) {
 
 TEST(ModelMerger, MergesIntoOneModelWithAllTracks) {
   const SyntheticScene scene(2, 6, 3000, 2);
-  const std::set<int> left = {0, 1, 2, 3, 6, 7, 8, 9};
-  const std::set<int> right = {2, 3, 4, 5, 8, 9, 10, 11};
-  std::vector<colmap::Reconstruction> models;
-  models.push_back(scene.Model(left));
-  models.push_back(scene.Model(right, SomeSim3()));
+  std::vector<colmap::Reconstruction> models = TwoOverlappingModels(scene);
   ModelMerger merger{MergeOptions()};
   const auto merged = merger.Merge(std::move(models));
   ASSERT_EQ(merged.size(), 1u);
   ASSERT_EQ(merger.Log().size(), 1u);
   EXPECT_TRUE(merger.Log()[0].success);
   EXPECT_EQ(merged[0].NumRegImages(), 12u);
-  std::set<int> all = left;
-  all.insert(right.begin(), right.end());
+  std::set<int> all = kLeft;
+  all.insert(kRight.begin(), kRight.end());
   // Every world point seen twice is one track, none duplicated or lost,
   // except those seen exactly once on each side (no shared observation).
   const size_t expected = scene.NumPointsSeenTwice(all);
@@ -61,14 +66,7 @@ TEST(ModelMerger, MergesIntoOneModelWithAllTracks) {
 
 TEST(ModelMerger, CountsWhatBecameOfEveryPoint) {
   const SyntheticScene scene(2, 6, 3000, 5);
-  const std::set<int> left = {0, 1, 2, 3, 6, 7, 8, 9};
-  const std::set<int> right = {2, 3, 4, 5, 8, 9, 10, 11};
-  std::vector<colmap::Reconstruction> models;
-  models.push_back(scene.Model(left));
-  models.push_back(scene.Model(right, SomeSim3()));
-  // A point of b that observes the keypoints of two points of a (a track
-  // that one cluster split and the other did not) and nothing else: b's
-  // track of two world points seen only in the common images 2 and 3.
+  std::vector<colmap::Reconstruction> models = TwoOverlappingModels(scene);
   const colmap::Reconstruction& a = models[0];
   colmap::Reconstruction& b = models[1];
   const auto common = FindCommonPoints(a, b);

@@ -292,6 +292,19 @@ void ParallelMapper::RefineModels(std::vector<colmap::Reconstruction>* models) {
                      s.point_passes - s.point_passes_not_converged,
                      s.point_passes)
               << std::endl;
+    std::cout << colmap::StringPrintf(
+                     "  Points dropped by the filters: %zu for reprojection "
+                     "error > %.1f px, %zu for triangulation angle < %.1f deg",
+                     s.points_dropped_reprojection,
+                     mapper_options_.Mapper().filter_max_reproj_error,
+                     s.points_dropped_angle,
+                     mapper_options_.Mapper().filter_min_tri_angle)
+              << std::endl;
+    if (options_.refinement.all_points) {
+      std::cout << "  BA on all points: "
+                << TieAdjustmentText(s.all_points_adjustment.outcome) << " after "
+                << s.all_points_adjustment.iterations << " iterations" << std::endl;
+    }
     for (const RefinementStep& step : s.steps) {
       std::cout << colmap::StringPrintf(
                        "    %-40s %8zu points, track %.2f, %.3f px",
