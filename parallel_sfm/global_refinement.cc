@@ -247,7 +247,9 @@ RefinementSummary RefineGlobally(
   mapper.EndReconstruction(/*discard=*/false);
 
   UpdatePointErrors(reconstruction);
-  AddStep("tracks completed, filtered (final)", *reconstruction, &summary);
+  AddStep(options.all_points ? "all points adjusted, filtered (final)"
+                             : "tracks completed, filtered (final)",
+          *reconstruction, &summary);
   summary.num_points_after = reconstruction->NumPoints3D();
   summary.reproj_error_after = reconstruction->ComputeMeanReprojectionError();
   double sum_squares = 0;
