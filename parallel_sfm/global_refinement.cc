@@ -64,6 +64,16 @@ size_t FilterPoints(const colmap::IncrementalMapperOptions& mapper_options,
   return filtered;
 }
 
+// One re-estimation of every point (cameras held), counted in `summary`.
+void ReestimatePointsCounted(
+    const colmap::IncrementalMapperOptions& mapper_options,
+    colmap::Reconstruction* reconstruction, RefinementSummary* summary) {
+  ++summary->point_passes;
+  if (!ReestimatePoints(mapper_options, reconstruction)) {
+    ++summary->point_passes_not_converged;
+  }
+}
+
 // Re-estimates the points with the cameras held and filters them as
 // COLMAP's mapper does, until few observations change.
 void ReestimateAndFilter(const colmap::IncrementalMapperOptions& mapper_options,
@@ -71,10 +81,7 @@ void ReestimateAndFilter(const colmap::IncrementalMapperOptions& mapper_options,
                          RefinementSummary* summary) {
   for (int i = 0; i < mapper_options.ba_global_max_refinements; ++i) {
     const size_t num_observations = reconstruction->ComputeNumObservations();
-    ++summary->point_passes;
-    if (!ReestimatePoints(mapper_options, reconstruction)) {
-      ++summary->point_passes_not_converged;
-    }
+    ReestimatePointsCounted(mapper_options, reconstruction, summary);
     const size_t changed = FilterPoints(mapper_options, reconstruction, summary);
     if (changed <= mapper_options.ba_global_max_refinement_change *
                        num_observations) {
@@ -98,10 +105,10 @@ void CompleteTracks(const colmap::IncrementalMapperOptions& mapper_options,
 // clusters that no cluster model triangulated become tracks.
 void TriangulateAcrossBorders(
     const colmap::IncrementalMapperOptions& mapper_options,
-    colmap::IncrementalMapper* mapper,
-    const colmap::Reconstruction* reconstruction) {
+    colmap::IncrementalMapper* mapper) {
   const auto tri_options = mapper_options.Triangulation();
-  for (const colmap::image_t image_id : reconstruction->RegImageIds()) {
+  for (const colmap::image_t image_id :
+       mapper->GetReconstruction().RegImageIds()) {
     mapper->TriangulateImage(tri_options, image_id);
   }
 }
@@ -220,10 +227,7 @@ RefinementSummary RefineGlobally(
   // on nadir blocks) and its own poses of the overlap images, so the merged
   // points disagree with the shared cameras until these are adjusted
   // together, and a filter now would drop good points.
-  ++summary.point_passes;
-  if (!ReestimatePoints(mapper_options, reconstruction)) {
-    ++summary.point_passes_not_converged;
-  }
+  ReestimatePointsCounted(mapper_options, reconstruction, &summary);
   UpdatePointErrors(reconstruction);
   AddStep("points re-estimated", *reconstruction, &summary);
   // 2. The cameras of all clusters adjusted together on tie points.
@@ -231,7 +235,7 @@ RefinementSummary RefineGlobally(
   // 3. Points that fit the adjusted cameras, tracks across the borders.
   ReestimateAndFilter(mapper_options, reconstruction, &summary);
   AddStep("points re-estimated, filtered", *reconstruction, &summary);
-  TriangulateAcrossBorders(mapper_options, &mapper, reconstruction);
+  TriangulateAcrossBorders(mapper_options, &mapper);
   CompleteTracks(mapper_options, &mapper);
   ReestimateAndFilter(mapper_options, reconstruction, &summary);
   if (options.all_points) {
