@@ -68,7 +68,7 @@ void AddRefinementOptions(OptionRegistry* m,
   m->AddDefaultOption("ParallelMapping.global_ba", &r.enabled,
                       "final global BA on tie points (0 to skip)");
   m->AddDefaultOption("ParallelMapping.global_ba_all_points", &r.all_points,
-                      "then one BA on all points too (COLMAP's global BA)");
+                      "then COLMAP's global refinement on all points");
   m->AddDefaultOption("ParallelMapping.tie_max_reproj_error",
                       &r.tie_points.max_reproj_error,
                       "tie points: max mean reprojection error (px)");

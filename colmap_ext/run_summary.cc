@@ -154,6 +154,8 @@ void WriteModels(const MapperSummary& s, JsonWriter* json) {
           .Field("iterations", r.tie_adjustment.iterations)
           .Field("all_points_adjustment",
                  parallel_sfm::TieAdjustmentText(r.all_points_adjustment.outcome))
+          .Field("all_points_rounds", r.all_points_rounds)
+          .Field("all_points_iterations", r.all_points_adjustment.iterations)
           .Field("points_before", r.num_points_before)
           .Field("tie_points", r.num_tie_points)
           .Field("points_after", r.num_points_after)

@@ -18,6 +18,20 @@ bool Converged(const colmap::BundleAdjuster& adjuster) {
   return termination == ceres::CONVERGENCE || termination == ceres::USER_SUCCESS;
 }
 
+// All of `reg_image_ids` (at least 2) in a BA with the gauge of COLMAP's
+// global BA: the first pose and one coordinate of the second camera's
+// position fixed.
+colmap::BundleAdjustmentConfig GlobalConfig(
+    const std::vector<colmap::image_t>& reg_image_ids) {
+  colmap::BundleAdjustmentConfig config;
+  for (const colmap::image_t image_id : reg_image_ids) {
+    config.AddImage(image_id);
+  }
+  config.SetConstantPose(reg_image_ids[0]);
+  config.SetConstantTvec(reg_image_ids[1], {0});
+  return config;
+}
+
 // Every point re-estimated with all cameras held fixed; false when Ceres
 // did not converge.
 bool ReestimatePoints(const colmap::IncrementalMapperOptions& mapper_options,
@@ -151,6 +165,41 @@ void AdjustAndStep(const GlobalRefinementOptions& options,
           *reconstruction, summary);
 }
 
+// COLMAP's global refinement as its mapper ends a reconstruction
+// (IterativeGlobalRefinement, controllers/incremental_mapper.cc): all
+// cameras and points adjusted together with the global BA's gauge, tracks
+// completed and merged, points filtered, repeated until at most
+// ba_global_max_refinement_change of the observations change.
+void RefineAllPoints(const colmap::IncrementalMapperOptions& mapper_options,
+                     colmap::IncrementalMapper* mapper,
+                     colmap::Reconstruction* reconstruction,
+                     RefinementSummary* summary) {
+  const std::vector<colmap::image_t>& reg = reconstruction->RegImageIds();
+  if (reg.size() < 2 || reconstruction->NumPoints3D() == 0) return;
+  const auto tri_options = mapper_options.Triangulation();
+  for (int i = 0; i < mapper_options.ba_global_max_refinements; ++i) {
+    const size_t num_observations = reconstruction->ComputeNumObservations();
+    colmap::BundleAdjuster adjuster(mapper_options.GlobalBundleAdjustment(),
+                                    GlobalConfig(reg));
+    ++summary->all_points_rounds;
+    TieAdjustmentResult& result = summary->all_points_adjustment;
+    if (!adjuster.Solve(reconstruction)) {
+      result.outcome = TieAdjustment::kFailed;
+      return;
+    }
+    result.iterations += static_cast<int>(adjuster.Summary().iterations.size());
+    result.outcome = Converged(adjuster) ? TieAdjustment::kConverged
+                                         : TieAdjustment::kNotConverged;
+    size_t changed = mapper->CompleteTracks(tri_options);
+    changed += mapper->MergeTracks(tri_options);
+    changed += FilterPoints(mapper_options, reconstruction, summary);
+    if (changed <= mapper_options.ba_global_max_refinement_change *
+                       num_observations) {
+      break;
+    }
+  }
+}
+
 }  // namespace
 
 const char* TieAdjustmentText(const TieAdjustment outcome) {
@@ -178,14 +227,8 @@ TieAdjustmentResult AdjustOnTiePoints(
   }
   const std::vector<colmap::image_t>& reg = subset.RegImageIds();
   if (reg.size() < 2 || subset.NumPoints3D() == 0) return result;
-  colmap::BundleAdjustmentConfig config;
-  for (const colmap::image_t image_id : reg) config.AddImage(image_id);
-  // Gauge: as COLMAP's global BA, fix the first pose and one coordinate of
-  // the second camera's position.
-  config.SetConstantPose(reg[0]);
-  config.SetConstantTvec(reg[1], {0});
   colmap::BundleAdjuster adjuster(mapper_options.GlobalBundleAdjustment(),
-                                  config);
+                                  GlobalConfig(reg));
   if (!adjuster.Solve(&subset)) return result;
   result.iterations = static_cast<int>(adjuster.Summary().iterations.size());
   if (adjuster.Summary().termination_type == ceres::FAILURE) {
@@ -240,12 +283,8 @@ RefinementSummary RefineGlobally(
   ReestimateAndFilter(mapper_options, reconstruction, &summary);
   if (options.all_points) {
     AddStep("tracks completed, filtered", *reconstruction, &summary);
-    // 4. (Optional) all cameras on all points, then the points again.
-    std::unordered_set<colmap::point3D_t> all;
-    for (const auto& [id, point] : reconstruction->Points3D()) all.insert(id);
-    summary.all_points_adjustment =
-        AdjustOnTiePoints(mapper_options, all, reconstruction);
-    ReestimateAndFilter(mapper_options, reconstruction, &summary);
+    // 4. (Optional) COLMAP's global refinement on all points.
+    RefineAllPoints(mapper_options, &mapper, reconstruction, &summary);
   }
   mapper.FilterImages(mapper_options.Mapper());
   mapper.EndReconstruction(/*discard=*/false);

@@ -11,6 +11,9 @@
 //     re-triangulation create the tracks across the cluster borders; points
 //     are re-estimated and filtered again and bad images filtered, so every
 //     point of the written model fits the final cameras.
+//  4. Optionally (GlobalRefinementOptions::all_points), COLMAP's mapper's
+//     own global refinement: BA of all cameras and points, track
+//     completion, filter, until few observations change.
 #pragma once
 
 #include <string>
@@ -28,9 +31,10 @@ namespace parallel_sfm {
 struct GlobalRefinementOptions {
   // Skip the whole step (to measure what it buys).
   bool enabled = true;
-  // After the tie-point BA, one more BA of all cameras on all points
-  // (COLMAP's global BA; the paper uses tie points only), for the last
-  // millimetres at a cost that grows with the points (docs/design.md).
+  // After the tie-point BA, COLMAP's global refinement of all cameras and
+  // points (its mapper's last step; the paper uses tie points only), for
+  // the last millimetres at a cost that grows with the points
+  // (docs/design.md).
   bool all_points = false;
   TiePointOptions tie_points;
 
@@ -65,8 +69,11 @@ struct RefinementSummary {
   double reproj_error_before = 0;
   double reproj_error_after = 0;
   TieAdjustmentResult tie_adjustment;
-  // GlobalRefinementOptions::all_points only (else kSkipped).
+  // GlobalRefinementOptions::all_points only (else kSkipped and 0): how
+  // the last BA on all points ended, with the Ceres iterations of all its
+  // rounds (BA, track completion, filter), and the rounds.
   TieAdjustmentResult all_points_adjustment;
+  int all_points_rounds = 0;
   // Re-estimations of all points with the cameras fixed, and those of them
   // that did not converge.
   int point_passes = 0, point_passes_not_converged = 0;

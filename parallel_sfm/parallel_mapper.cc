@@ -301,9 +301,11 @@ void ParallelMapper::RefineModels(std::vector<colmap::Reconstruction>* models) {
                      mapper_options_.Mapper().filter_min_tri_angle)
               << std::endl;
     if (options_.refinement.all_points) {
-      std::cout << "  BA on all points: "
-                << TieAdjustmentText(s.all_points_adjustment.outcome) << " after "
-                << s.all_points_adjustment.iterations << " iterations" << std::endl;
+      std::cout << "  Global refinement on all points: "
+                << s.all_points_rounds << " rounds, the last BA "
+                << TieAdjustmentText(s.all_points_adjustment.outcome) << "; "
+                << s.all_points_adjustment.iterations << " iterations in all"
+                << std::endl;
     }
     for (const RefinementStep& step : s.steps) {
       std::cout << colmap::StringPrintf(

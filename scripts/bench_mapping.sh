@@ -11,6 +11,8 @@
 # env: CLUSTER_SIZE (default 500), OVERLAP (default 50), COLMAP_STOCK,
 #      COLMAP_OURS, SKIP_MAPPER=1 to leave out the (slow) plain mapper,
 #      SKIP_NOBA=1 to leave out parallel_mapper without its final BA,
+#      VARIANT_ARGS="--ParallelMapping.X Y ..." for one more parallel_mapper
+#      run with these options (the row "parallel_variant"),
 #      MAPPER_AGAIN=1 to run mapper a second time (its run-to-run spread:
 #      the row "mapper_again", centres against the first run)
 # The last column sums the merges of parallel_mapper's summary.json: points
@@ -54,6 +56,11 @@ timed parallel "$ours" parallel_mapper --database_path "$db" --image_path "$imag
 timed parallel_noba "$ours" parallel_mapper --database_path "$db" --image_path "$images" \
   --output_path "$work/parallel_noba" --ParallelMapping.max_cluster_size "$cluster_size" \
   --ParallelMapping.image_overlap "$overlap" --ParallelMapping.global_ba 0; }
+[[ -n "${VARIANT_ARGS:-}" ]] && { echo "[bench] parallel_mapper $VARIANT_ARGS" >&2
+# shellcheck disable=SC2086  # the options are words
+timed parallel_variant "$ours" parallel_mapper --database_path "$db" --image_path "$images" \
+  --output_path "$work/parallel_variant" --ParallelMapping.max_cluster_size "$cluster_size" \
+  --ParallelMapping.image_overlap "$overlap" $VARIANT_ARGS; }
 
 # Without a truth: the centres against mapper's model.
 reference=$truth
@@ -74,12 +81,13 @@ print("%d/%d/%d" % tuple(sum(x[k] for x in m) for k in
 }
 
 echo
+[[ -n "${VARIANT_ARGS:-}" ]] && echo "parallel_variant: $VARIANT_ARGS"
 echo "Database: $db ($(sqlite3 "$db" 'SELECT COUNT(*) FROM images;') images), cluster size $cluster_size, overlap $overlap"
 centre_label="centre RMS"
 [[ -z "$truth" && -n "$reference" ]] && centre_label="vs mapper"
 printf '| %-34s | %8s | %6s | %10s | %8s | %6s | %8s | %10s | %s |\n' method "time (s)" models registered points track "error px" "$centre_label" "merge kept/fused/dropped"
 printf '|%s|\n' "$(printf -- '-%.0s' {1..140})"
-for run in mapper mapper_again hierarchical parallel parallel_noba; do
+for run in mapper mapper_again hierarchical parallel parallel_noba parallel_variant; do
   [[ -f "$work/$run.time" ]] || continue
   m=$(largest_model "$stock" "$work/$run")
   nmodels=$(find "$work/$run" -maxdepth 2 -name cameras.bin | wc -l)
