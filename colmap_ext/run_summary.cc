@@ -153,7 +153,10 @@ void WriteModels(const MapperSummary& s, JsonWriter* json) {
                  parallel_sfm::TieAdjustmentText(r.tie_adjustment.outcome))
           .Field("iterations", r.tie_adjustment.iterations)
           .Field("all_points_adjustment",
-                 parallel_sfm::TieAdjustmentText(r.all_points_adjustment.outcome))
+                 r.all_points_rounds == 0
+                     ? "not run"
+                     : parallel_sfm::TieAdjustmentText(
+                           r.all_points_adjustment.outcome))
           .Field("all_points_rounds", r.all_points_rounds)
           .Field("all_points_iterations", r.all_points_adjustment.iterations)
           .Field("points_before", r.num_points_before)

@@ -48,4 +48,21 @@ check "the merges say what became of the points (kept + fused + dropped = points
   test "$(json_value "$work/parallel/summary.json" 'all(m["points_kept"] + m["points_fused"] + m["points_dropped_conflicting"] == m["points_b"] for m in d["merges"] if m["success"]) and len(d["merges"]) >= 2')" = true
 check "... and the log too" grep -q "kept, .* fused" "$work/parallel.log"
 check_centres "$work/parallel/0" "$work/survey/truth" "$num_images" 0.3
+
+# COLMAP's global refinement on all points after the tie-point BA: it ran,
+# and the model is as good.
+"$COLMAP" parallel_mapper --database_path "$work/db.db" --image_path "$work/survey/images" \
+  --output_path "$work/all_points" --ParallelMapping.max_cluster_size 12 \
+  --ParallelMapping.image_overlap 4 --ParallelMapping.global_ba_all_points 1 \
+  --ParallelMapping.write_report 0 >"$work/all_points.log" 2>&1
+read -r a_reg a_points a_track a_error <<<"$(stats "$work/all_points/0")"
+echo "parallel_mapper, global_ba_all_points 1: $a_reg images, $a_points points, track $a_track, $a_error px"
+check "all points: the refinement ran at least one round and its BA converged" \
+  test "$(json_value "$work/all_points/summary.json" 'd["models"][0]["final_refinement"]["all_points_rounds"] >= 1 and d["models"][0]["final_refinement"]["all_points_adjustment"] == "converged"')" = true
+check "all points: the log says so" grep -q "Global refinement on all points: [0-9]* rounds" "$work/all_points.log"
+check "all points: every image, points >= 97 % of mapper's, error <= mapper's + 0.02 px" \
+  python3 -c "import sys; sys.exit(0 if $a_reg == $num_images and $a_points >= 0.97 * $m_points and $a_error <= $m_error + 0.02 else 1)"
+check "without it the summary says it did not run" \
+  test "$(json_value "$work/parallel/summary.json" 'd["models"][0]["final_refinement"]["all_points_adjustment"]')" = "not run"
+check_centres "$work/all_points/0" "$work/survey/truth" "$num_images" 0.3
 finish
