@@ -158,8 +158,7 @@ void AdjustAndStep(const GlobalRefinementOptions& options,
   const auto tie_points = SelectTiePoints(*reconstruction, options.tie_points);
   summary->num_tie_points = tie_points.size();
   summary->tie_adjustment =
-      AdjustOnTiePoints(mapper_options, tie_points,
-                        options.tie_points.max_reproj_error, reconstruction);
+      AdjustOnTiePoints(mapper_options, tie_points, reconstruction);
   UpdatePointErrors(reconstruction);
   AddStep("cameras adjusted on " + std::to_string(tie_points.size()) +
               " tie points (the other points not yet moved)",
@@ -220,14 +219,12 @@ const char* TieAdjustmentText(const TieAdjustment outcome) {
 TieAdjustmentResult AdjustOnTiePoints(
     const colmap::IncrementalMapperOptions& mapper_options,
     const std::unordered_set<colmap::point3D_t>& tie_points,
-    const double max_observation_error,
     colmap::Reconstruction* reconstruction) {
   TieAdjustmentResult result;
   colmap::Reconstruction subset = *reconstruction;
   for (const colmap::point3D_t id : reconstruction->Point3DIds()) {
     if (tie_points.count(id) == 0) subset.DeletePoint3D(id);
   }
-  subset.FilterPoints3D(max_observation_error, 0.0, subset.Point3DIds());
   const std::vector<colmap::image_t>& reg = subset.RegImageIds();
   if (reg.size() < 2 || subset.NumPoints3D() == 0) return result;
   colmap::BundleAdjuster adjuster(mapper_options.GlobalBundleAdjustment(),

@@ -91,14 +91,12 @@ struct RefinementSummary {
 };
 
 // BA of all registered images and cameras of `reconstruction` on
-// `tie_points` only, less their observations with a reprojection error
-// above `max_observation_error` px (a point left with one goes too). In a
-// copy; the refined cameras are copied back unless Ceres failed. The gauge
-// is COLMAP's global BA's.
+// `tie_points` only (in a copy; the refined cameras are copied back unless
+// Ceres failed). The gauge is COLMAP's global BA's.
 TieAdjustmentResult AdjustOnTiePoints(
     const colmap::IncrementalMapperOptions& mapper_options,
     const std::unordered_set<colmap::point3D_t>& tie_points,
-    double max_observation_error, colmap::Reconstruction* reconstruction);
+    colmap::Reconstruction* reconstruction);
 
 // `mapper_options` supplies the bundle-adjustment, triangulation and filter
 // settings, as for COLMAP's mapper; `database_cache` must hold every image

@@ -1,7 +1,5 @@
 #include "parallel_sfm/global_refinement.h"
 
-#include <limits>
-
 #include <gtest/gtest.h>
 
 #include "parallel_sfm/synthetic_scene_test_util.h"
@@ -9,8 +7,6 @@
 namespace colmap_ext {
 namespace parallel_sfm {
 namespace {
-
-constexpr double kNoLimit = std::numeric_limits<double>::max();
 
 std::unordered_set<colmap::point3D_t> AllPoints(const colmap::Reconstruction& model) {
   std::unordered_set<colmap::point3D_t> points;
@@ -34,7 +30,7 @@ TEST(AdjustOnTiePoints, ConvergesAndMovesTheCameraBack) {
   colmap::Reconstruction model = Perturbed(scene, 0.5);
   const Eigen::Vector3d before = model.Image(5).ProjectionCenter();
   const TieAdjustmentResult result = AdjustOnTiePoints(
-      colmap::IncrementalMapperOptions(), AllPoints(model), kNoLimit, &model);
+      colmap::IncrementalMapperOptions(), AllPoints(model), &model);
   EXPECT_EQ(result.outcome, TieAdjustment::kConverged);
   EXPECT_GT(result.iterations, 0);
   EXPECT_NE(model.Image(5).ProjectionCenter(), before);
@@ -46,7 +42,7 @@ TEST(AdjustOnTiePoints, ReportsTheIterationLimit) {
   colmap::IncrementalMapperOptions options;
   options.ba_global_max_num_iterations = 1;
   const TieAdjustmentResult result =
-      AdjustOnTiePoints(options, AllPoints(model), kNoLimit, &model);
+      AdjustOnTiePoints(options, AllPoints(model), &model);
   EXPECT_EQ(result.outcome, TieAdjustment::kNotConverged);
   EXPECT_STREQ(TieAdjustmentText(result.outcome),
                "stopped at the iteration limit without converging");
@@ -57,7 +53,7 @@ TEST(AdjustOnTiePoints, SkipsWithoutTiePoints) {
   colmap::Reconstruction model = Perturbed(scene, 0.5);
   const Eigen::Vector3d before = model.Image(5).ProjectionCenter();
   const TieAdjustmentResult result =
-      AdjustOnTiePoints(colmap::IncrementalMapperOptions(), {}, kNoLimit, &model);
+      AdjustOnTiePoints(colmap::IncrementalMapperOptions(), {}, &model);
   EXPECT_EQ(result.outcome, TieAdjustment::kSkipped);
   EXPECT_EQ(model.Image(5).ProjectionCenter(), before);
 }
