@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <unordered_map>
 
 #include "optim/bundle_adjustment.h"
@@ -78,6 +79,24 @@ size_t FilterPoints(const colmap::IncrementalMapperOptions& mapper_options,
   return filtered;
 }
 
+// The loop of COLMAP's IterativeGlobalRefinement: `round` (which returns
+// the observations it changed, or nothing to stop) up to
+// ba_global_max_refinements times, until at most
+// ba_global_max_refinement_change of the observations change.
+template <typename Round>
+void RepeatWhileChanging(const colmap::IncrementalMapperOptions& mapper_options,
+                         const colmap::Reconstruction& reconstruction,
+                         Round round) {
+  for (int i = 0; i < mapper_options.ba_global_max_refinements; ++i) {
+    const size_t num_observations = reconstruction.ComputeNumObservations();
+    const std::optional<size_t> changed = round();
+    if (!changed || *changed <= mapper_options.ba_global_max_refinement_change *
+                                    num_observations) {
+      return;
+    }
+  }
+}
+
 // One re-estimation of every point (cameras held), counted in `summary`.
 void ReestimatePointsCounted(
     const colmap::IncrementalMapperOptions& mapper_options,
@@ -93,15 +112,13 @@ void ReestimatePointsCounted(
 void ReestimateAndFilter(const colmap::IncrementalMapperOptions& mapper_options,
                          colmap::Reconstruction* reconstruction,
                          RefinementSummary* summary) {
-  for (int i = 0; i < mapper_options.ba_global_max_refinements; ++i) {
-    const size_t num_observations = reconstruction->ComputeNumObservations();
-    ReestimatePointsCounted(mapper_options, reconstruction, summary);
-    const size_t changed = FilterPoints(mapper_options, reconstruction, summary);
-    if (changed <= mapper_options.ba_global_max_refinement_change *
-                       num_observations) {
-      break;
-    }
-  }
+  RepeatWhileChanging(mapper_options, *reconstruction,
+                      [&]() -> std::optional<size_t> {
+                        ReestimatePointsCounted(mapper_options, reconstruction,
+                                                summary);
+                        return FilterPoints(mapper_options, reconstruction,
+                                            summary);
+                      });
 }
 
 // COLMAP's track completion, merging and re-triangulation: they create the
@@ -177,27 +194,24 @@ void RefineAllPoints(const colmap::IncrementalMapperOptions& mapper_options,
   const std::vector<colmap::image_t>& reg = reconstruction->RegImageIds();
   if (reg.size() < 2 || reconstruction->NumPoints3D() == 0) return;
   const auto tri_options = mapper_options.Triangulation();
-  for (int i = 0; i < mapper_options.ba_global_max_refinements; ++i) {
-    const size_t num_observations = reconstruction->ComputeNumObservations();
-    colmap::BundleAdjuster adjuster(mapper_options.GlobalBundleAdjustment(),
-                                    GlobalConfig(reg));
-    ++summary->all_points_rounds;
-    TieAdjustmentResult& result = summary->all_points_adjustment;
-    if (!adjuster.Solve(reconstruction)) {
-      result.outcome = TieAdjustment::kFailed;
-      return;
-    }
-    result.iterations += static_cast<int>(adjuster.Summary().iterations.size());
-    result.outcome = Converged(adjuster) ? TieAdjustment::kConverged
-                                         : TieAdjustment::kNotConverged;
-    size_t changed = mapper->CompleteTracks(tri_options);
-    changed += mapper->MergeTracks(tri_options);
-    changed += FilterPoints(mapper_options, reconstruction, summary);
-    if (changed <= mapper_options.ba_global_max_refinement_change *
-                       num_observations) {
-      break;
-    }
-  }
+  TieAdjustmentResult& result = summary->all_points_adjustment;
+  RepeatWhileChanging(
+      mapper_options, *reconstruction, [&]() -> std::optional<size_t> {
+        colmap::BundleAdjuster adjuster(
+            mapper_options.GlobalBundleAdjustment(), GlobalConfig(reg));
+        ++summary->all_points_rounds;
+        if (!adjuster.Solve(reconstruction)) {
+          result.outcome = TieAdjustment::kFailed;
+          return std::nullopt;
+        }
+        result.iterations +=
+            static_cast<int>(adjuster.Summary().iterations.size());
+        result.outcome = Converged(adjuster) ? TieAdjustment::kConverged
+                                             : TieAdjustment::kNotConverged;
+        return mapper->CompleteTracks(tri_options) +
+               mapper->MergeTracks(tri_options) +
+               FilterPoints(mapper_options, reconstruction, summary);
+      });
 }
 
 }  // namespace
