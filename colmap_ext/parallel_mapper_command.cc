@@ -58,8 +58,11 @@ void PrepareOutput(const std::string& output_path, const bool allow_models,
   fs::create_directories(output_path);
 }
 
-// The options that change the result, one "section.name=value" per line:
-// COLMAP's (its ini) and ours, without the paths, thread counts and waits.
+// The options that change the partition or the cluster models, one
+// "section.name=value" per line: COLMAP's (its ini) and ours, without the
+// paths, thread counts and waits, and without those of the merge, the
+// refinement and the report (they act after the workspace's stages, so a
+// rerun with other values of them reuses every cluster).
 std::string ResultOptionsText(const colmap::OptionManager& manager,
                               const OptionRegistry& ours) {
   const std::string tmp =
@@ -78,7 +81,8 @@ std::string ResultOptionsText(const colmap::OptionManager& manager,
   all += ours.ValuesText();
   const std::regex ignored(
       "(database_path|image_path|output_path|overwrite|ParallelMapping\\."
-      "(workspace_path|lock_timeout|num_workers|stage|cluster_index)|"
+      "(workspace_path|lock_timeout|num_workers|stage|cluster_index|"
+      "merge_.*|global_ba.*|tie_.*|all_points_.*|write_report|report_path)|"
       "Mapper\\.num_threads)=.*");
   std::istringstream lines(all);
   std::string text;

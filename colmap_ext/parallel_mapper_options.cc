@@ -69,6 +69,9 @@ void AddRefinementOptions(OptionRegistry* m,
                       "final global BA on tie points (0 to skip)");
   m->AddDefaultOption("ParallelMapping.global_ba_all_points", &r.all_points,
                       "then COLMAP's global refinement on all points");
+  m->AddDefaultOption("ParallelMapping.all_points_max_reproj_error",
+                      &r.all_points_max_reproj_error,
+                      "that refinement's filter (px); 0: Mapper's");
   m->AddDefaultOption("ParallelMapping.tie_max_reproj_error",
                       &r.tie_points.max_reproj_error,
                       "tie points: max mean reprojection error (px)");

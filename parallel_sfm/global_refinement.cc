@@ -8,10 +8,15 @@
 
 #include "optim/bundle_adjustment.h"
 #include "sfm/incremental_mapper.h"
+#include "util/logging.h"
 #include "util/timer.h"
 
 namespace colmap_ext {
 namespace parallel_sfm {
+
+using colmap::__CheckOptionImpl;
+using colmap::__CheckOptionOpImpl;
+
 namespace {
 
 bool Converged(const colmap::BundleAdjuster& adjuster) {
@@ -62,15 +67,18 @@ void UpdatePointErrors(colmap::Reconstruction* reconstruction) {
 
 // COLMAP's mapper filter (IncrementalMapper::FilterPoints: reprojection
 // error, then triangulation angle, over all points), each half counted;
-// returns the filtered observations.
+// returns the filtered observations. `max_reproj_error` replaces
+// Mapper.filter_max_reproj_error when > 0.
 size_t FilterPoints(const colmap::IncrementalMapperOptions& mapper_options,
                     colmap::Reconstruction* reconstruction,
-                    RefinementSummary* summary) {
+                    RefinementSummary* summary,
+                    const double max_reproj_error = 0) {
   const colmap::IncrementalMapper::Options options = mapper_options.Mapper();
   const std::unordered_set<colmap::point3D_t> ids = reconstruction->Point3DIds();
   const size_t before = reconstruction->NumPoints3D();
-  size_t filtered =
-      reconstruction->FilterPoints3D(options.filter_max_reproj_error, 0.0, ids);
+  size_t filtered = reconstruction->FilterPoints3D(
+      max_reproj_error > 0 ? max_reproj_error : options.filter_max_reproj_error,
+      0.0, ids);
   const size_t after_error = reconstruction->NumPoints3D();
   filtered += reconstruction->FilterPoints3D(std::numeric_limits<double>::max(),
                                              options.filter_min_tri_angle, ids);
@@ -187,7 +195,8 @@ void AdjustAndStep(const GlobalRefinementOptions& options,
 // cameras and points adjusted together with the global BA's gauge, tracks
 // completed and merged, points filtered, repeated until at most
 // ba_global_max_refinement_change of the observations change.
-void RefineAllPoints(const colmap::IncrementalMapperOptions& mapper_options,
+void RefineAllPoints(const GlobalRefinementOptions& options,
+                     const colmap::IncrementalMapperOptions& mapper_options,
                      colmap::IncrementalMapper* mapper,
                      colmap::Reconstruction* reconstruction,
                      RefinementSummary* summary) {
@@ -195,6 +204,8 @@ void RefineAllPoints(const colmap::IncrementalMapperOptions& mapper_options,
   if (reg.size() < 2 || reconstruction->NumPoints3D() == 0) return;
   const auto tri_options = mapper_options.Triangulation();
   TieAdjustmentResult& result = summary->all_points_adjustment;
+  const double max_error = options.all_points_max_reproj_error;
+  FilterPoints(mapper_options, reconstruction, summary, max_error);
   RepeatWhileChanging(
       mapper_options, *reconstruction, [&]() -> std::optional<size_t> {
         colmap::BundleAdjuster adjuster(
@@ -210,11 +221,17 @@ void RefineAllPoints(const colmap::IncrementalMapperOptions& mapper_options,
                                              : TieAdjustment::kNotConverged;
         return mapper->CompleteTracks(tri_options) +
                mapper->MergeTracks(tri_options) +
-               FilterPoints(mapper_options, reconstruction, summary);
+               FilterPoints(mapper_options, reconstruction, summary,
+                            max_error);
       });
 }
 
 }  // namespace
+
+bool GlobalRefinementOptions::Check() const {
+  CHECK_OPTION_GE(all_points_max_reproj_error, 0.0);
+  return tie_points.Check();
+}
 
 const char* TieAdjustmentText(const TieAdjustment outcome) {
   switch (outcome) {
@@ -298,7 +315,8 @@ RefinementSummary RefineGlobally(
   if (options.all_points) {
     AddStep("tracks completed, filtered", *reconstruction, &summary);
     // 4. (Optional) COLMAP's global refinement on all points.
-    RefineAllPoints(mapper_options, &mapper, reconstruction, &summary);
+    RefineAllPoints(options, mapper_options, &mapper, reconstruction,
+                    &summary);
   }
   mapper.FilterImages(mapper_options.Mapper());
   mapper.EndReconstruction(/*discard=*/false);

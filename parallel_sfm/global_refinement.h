@@ -36,9 +36,12 @@ struct GlobalRefinementOptions {
   // the last millimetres at a cost that grows with the points
   // (docs/design.md).
   bool all_points = false;
+  // all_points only: observations with a larger reprojection error (px) are
+  // dropped before and in that refinement; 0: Mapper.filter_max_reproj_error.
+  double all_points_max_reproj_error = 0;
   TiePointOptions tie_points;
 
-  [[nodiscard]] bool Check() const { return tie_points.Check(); }
+  [[nodiscard]] bool Check() const;
 };
 
 // How the bundle adjustment of the cameras on the tie points ended.

@@ -137,9 +137,12 @@ check "reruns reused finished clusters ($total_reused)" test "$total_reused" -ge
 pm "$work/pm" >"$work/pm3.log" 2>&1
 check "a rerun of a finished run maps nothing again" \
   test "$(json_value "$work/pm/summary.json" 'all(c["reused"] for c in d["clusters"]) and d["partition_reused"]')" = true
+pm "$work/pm" --ParallelMapping.tie_max_points_per_image 100 >"$work/pm3b.log" 2>&1
+check "a changed refinement option reuses every cluster and the partition" \
+  test "$(json_value "$work/pm/summary.json" 'all(c["reused"] for c in d["clusters"]) and d["partition_reused"]')" = true
 "$COLMAP" parallel_mapper "${pm_args[@]}" --output_path "$work/pm" \
-  --ParallelMapping.tie_max_points_per_image 100 >"$work/pm4.log" 2>&1 || true
-check "changed options under the workspace are refused" grep -q "holds a run of other inputs" "$work/pm4.log"
+  --ParallelMapping.init_num_trials 3 >"$work/pm4.log" 2>&1 || true
+check "changed cluster options under the workspace are refused" grep -q "holds a run of other inputs" "$work/pm4.log"
 pm "$work/pm" --overwrite 1 >"$work/pm5.log" 2>&1
 check "--overwrite 1 maps afresh" \
   test "$(json_value "$work/pm/summary.json" 'any(c["reused"] for c in d["clusters"]) or d["partition_reused"]')" = false

@@ -126,11 +126,11 @@ model_checks "MPI, resumed" "$work/resumed/0"
 # Changed inputs under the workspace: refused; --overwrite 1 recomputes.
 status=0
 mpi "$COLMAP" parallel_mapper "${pm_args[@]}" --output_path "$work/resumed" \
-  --ParallelMapping.tie_max_points_per_image 100 >"$work/pm_changed.log" 2>&1 || status=$?
+  --ParallelMapping.init_num_trials 3 >"$work/pm_changed.log" 2>&1 || status=$?
 check "changed options under the workspace are refused under MPI" \
   bash -c "test $status -ne 0 && grep -q 'holds a run of other inputs' '$work/pm_changed.log'"
 mpi "$COLMAP" parallel_mapper "${pm_args[@]}" --output_path "$work/resumed" \
-  --ParallelMapping.tie_max_points_per_image 100 --overwrite 1 >"$work/pm_overwrite.log" 2>&1
+  --ParallelMapping.init_num_trials 3 --overwrite 1 >"$work/pm_overwrite.log" 2>&1
 check "--overwrite 1 maps every cluster afresh under MPI" \
   test "$(json_value "$work/resumed/summary.json" 'len(d["clusters"]) > 0 and not any(c["reused"] for c in d["clusters"])')" = true
 status=0
