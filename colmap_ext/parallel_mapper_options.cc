@@ -72,6 +72,9 @@ void AddRefinementOptions(OptionRegistry* m,
   m->AddDefaultOption("ParallelMapping.all_points_max_reproj_error",
                       &r.all_points_max_reproj_error,
                       "that refinement's filter (px); 0: Mapper's");
+  m->AddDefaultOption("ParallelMapping.all_points_cauchy_scale",
+                      &r.all_points_cauchy_scale,
+                      "that refinement's Cauchy loss scale (px); 0: none");
   m->AddDefaultOption("ParallelMapping.tie_max_reproj_error",
                       &r.tie_points.max_reproj_error,
                       "tie points: max mean reprojection error (px)");

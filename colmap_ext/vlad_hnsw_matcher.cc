@@ -117,10 +117,11 @@ void ReportPriors(const VladHnswMatchingOptions& options,
   std::cout << colmap::StringPrintf(
                    "Priors: %d of %d images gated by their position prior "
                    "(median spacing %.2f m, gate %.1f local spacings, at "
-                   "least %d pairs each)",
+                   "least %d pairs each or %.0f %% of those within the gate)",
                    summary->num_usable - summary->num_rig, summary->num_images,
                    summary->median_spacing, options.retrieval.priors.gate_spacings,
-                   options.retrieval.priors.min_pairs)
+                   options.retrieval.priors.min_pairs,
+                   100 * options.retrieval.priors.min_pairs_share)
             << std::endl;
   if (summary->num_rig > 0) {
     std::cout << "Priors: " << summary->num_rig

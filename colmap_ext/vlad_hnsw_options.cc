@@ -102,6 +102,9 @@ void AddPriorOptions(colmap::OptionManager* m, VladHnswMatchingOptions* o) {
                       "gate radius in local spacings of the priors");
   m->AddDefaultOption("VladHnswMatching.prior_min_pairs", &p->min_pairs,
                       "adaptive: pairs kept per gated image at least");
+  m->AddDefaultOption("VladHnswMatching.prior_min_pairs_share",
+                      &p->min_pairs_share,
+                      "... but at most this share of those within the gate");
   m->AddDefaultOption("VladHnswMatching.prior_spacing_neighbors",
                       &p->spacing_neighbors,
                       "nearest priors whose spacing sets the local scale");

@@ -205,11 +205,17 @@ void RefineAllPoints(const GlobalRefinementOptions& options,
   const auto tri_options = mapper_options.Triangulation();
   TieAdjustmentResult& result = summary->all_points_adjustment;
   const double max_error = options.all_points_max_reproj_error;
+  colmap::BundleAdjustmentOptions ba_options =
+      mapper_options.GlobalBundleAdjustment();
+  if (options.all_points_cauchy_scale > 0) {
+    ba_options.loss_function_type =
+        colmap::BundleAdjustmentOptions::LossFunctionType::CAUCHY;
+    ba_options.loss_function_scale = options.all_points_cauchy_scale;
+  }
   FilterPoints(mapper_options, reconstruction, summary, max_error);
   RepeatWhileChanging(
       mapper_options, *reconstruction, [&]() -> std::optional<size_t> {
-        colmap::BundleAdjuster adjuster(
-            mapper_options.GlobalBundleAdjustment(), GlobalConfig(reg));
+        colmap::BundleAdjuster adjuster(ba_options, GlobalConfig(reg));
         ++summary->all_points_rounds;
         if (!adjuster.Solve(reconstruction)) {
           result.outcome = TieAdjustment::kFailed;
@@ -230,6 +236,7 @@ void RefineAllPoints(const GlobalRefinementOptions& options,
 
 bool GlobalRefinementOptions::Check() const {
   CHECK_OPTION_GE(all_points_max_reproj_error, 0.0);
+  CHECK_OPTION_GE(all_points_cauchy_scale, 0.0);
   return tie_points.Check();
 }
 

@@ -39,6 +39,9 @@ struct GlobalRefinementOptions {
   // all_points only: observations with a larger reprojection error (px) are
   // dropped before and in that refinement; 0: Mapper.filter_max_reproj_error.
   double all_points_max_reproj_error = 0;
+  // all_points only: > 0, that BA's residuals under a Cauchy loss of this
+  // scale (px); 0: squared, as COLMAP's global BA.
+  double all_points_cauchy_scale = 0;
   TiePointOptions tie_points;
 
   [[nodiscard]] bool Check() const;

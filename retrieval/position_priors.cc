@@ -31,6 +31,8 @@ double Median(std::vector<double> values) {
 bool PriorOptions::Check() const {
   CHECK_OPTION_GT(gate_spacings, 0.0);
   CHECK_OPTION_GE(min_pairs, 0);
+  CHECK_OPTION_GT(min_pairs_share, 0.0);
+  CHECK_OPTION_LE(min_pairs_share, 1.0);
   CHECK_OPTION_GT(spacing_neighbors, 0);
   CHECK_OPTION_GT(outlier_spacings, 1.0);
   CHECK_OPTION_GT(max_images_per_position, 0);
@@ -203,7 +205,9 @@ std::vector<int> PriorGate::Choose(const int query,
   std::stable_sort(fused.begin(), fused.end(), [&](const int a, const int b) {
     return rank_sum[a] < rank_sum[b];
   });
-  const int top = std::min(options_.min_pairs, m);
+  const int top =
+      std::min(options_.min_pairs,
+               static_cast<int>(std::ceil(options_.min_pairs_share * m)));
   for (int r = 0; r < top; ++r) {
     const int id = passing[fused[r]].id;
     if (std::find(chosen.begin(), chosen.end(), id) == chosen.end()) {

@@ -32,6 +32,14 @@ struct PriorOptions {
   // (>= 0; fewer only when fewer pass). 15 reaches a strong-partner recall
   // (K = 10) of 0.98 on the generated surveys (docs/benchmarks.md).
   int min_pairs = 15;
+  // The floor is also at most this share (0, 1] of the neighbours that pass
+  // the gate (rounded up): where few pass (a corridor, one strip) many of
+  // them lie beyond the image's overlap, and topping up to min_pairs would
+  // match them all. 0.8, the least that keeps recall@5 >= 0.98 on
+  // brighton_beach (18 images, all within one gate): precision 0.669 ->
+  // 0.757 on a generated corridor, 0.697 -> 0.733 on brighton; 0.55 gives
+  // the corridor 0.972 at recall@5 0.988 (docs/benchmarks.md).
+  double min_pairs_share = 0.8;
   // Local spacing: the median spacing (distance to the second nearest prior
   // at another position) over this many nearest images (> 0), so that
   // flights at other heights get their own scale.
@@ -89,7 +97,8 @@ class PriorGate {
 
   // The adaptive selection with priors: of `ranked` (the query's VLAD
   // neighbours, nearest first), the first `cut` (the paper's cut) that pass,
-  // and the min_pairs best that pass when ranked by the sum of their VLAD
+  // and the best that pass (min_pairs, at most min_pairs_share of them) when
+  // ranked by the sum of their VLAD
   // rank and their distance rank (either alone misjudges: the descriptor on
   // repetitive ground, the distance on rig cameras that look elsewhere).
   // Not Gated(): the first `cut`. Neighbour ids, no duplicates.

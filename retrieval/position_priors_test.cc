@@ -176,12 +176,33 @@ TEST(PriorGate, ChooseKeepsTheCutThatPassesAndTheBestByRankSum) {
             (std::vector<int>{19, 6}));
 }
 
+TEST(PriorGate, FloorIsAtMostTheShareOfThoseThatPass) {
+  const auto priors = Grid(30, 1, 10, 20);  // a strip, 10 m apart
+  PriorOptions options;
+  options.gate_spacings = 5.5;  // 55 m: 5 images on either side pass
+  options.min_pairs = 15;
+  std::vector<Neighbor> ranked;  // the descriptor ranks by distance
+  for (int id = 1; id < 30; ++id) {
+    ranked.push_back({id, static_cast<float>(id)});
+  }
+  // Every one of the 5 that pass (image 0 is at the end of the strip).
+  options.min_pairs_share = 1;
+  EXPECT_EQ(PriorGate(options, priors).Choose(0, ranked, 0).size(), 5u);
+  options.min_pairs_share = 0.5;  // ceil(0.5 * 5) = 3, the nearest
+  EXPECT_EQ(PriorGate(options, priors).Choose(0, ranked, 0),
+            (std::vector<int>{1, 2, 3}));
+  // The cut is kept whole, however few the share leaves.
+  EXPECT_EQ(PriorGate(options, priors).Choose(0, ranked, 4).size(), 4u);
+}
+
 TEST(PriorOptions, CheckRejectsOutOfRangeValues) {
   PriorOptions options;
   EXPECT_TRUE(options.Check());
   for (auto breaks : std::vector<void (*)(PriorOptions*)>{
            [](PriorOptions* o) { o->gate_spacings = 0; },
            [](PriorOptions* o) { o->min_pairs = -1; },
+           [](PriorOptions* o) { o->min_pairs_share = 0; },
+           [](PriorOptions* o) { o->min_pairs_share = 1.5; },
            [](PriorOptions* o) { o->spacing_neighbors = 0; },
            [](PriorOptions* o) { o->outlier_spacings = 1; },
            [](PriorOptions* o) { o->max_images_per_position = 0; }}) {
