@@ -67,18 +67,15 @@ void UpdatePointErrors(colmap::Reconstruction* reconstruction) {
 
 // COLMAP's mapper filter (IncrementalMapper::FilterPoints: reprojection
 // error, then triangulation angle, over all points), each half counted;
-// returns the filtered observations. `max_reproj_error` replaces
-// Mapper.filter_max_reproj_error when > 0.
+// returns the filtered observations.
 size_t FilterPoints(const colmap::IncrementalMapperOptions& mapper_options,
                     colmap::Reconstruction* reconstruction,
-                    RefinementSummary* summary,
-                    const double max_reproj_error = 0) {
+                    RefinementSummary* summary) {
   const colmap::IncrementalMapper::Options options = mapper_options.Mapper();
   const std::unordered_set<colmap::point3D_t> ids = reconstruction->Point3DIds();
   const size_t before = reconstruction->NumPoints3D();
-  size_t filtered = reconstruction->FilterPoints3D(
-      max_reproj_error > 0 ? max_reproj_error : options.filter_max_reproj_error,
-      0.0, ids);
+  size_t filtered =
+      reconstruction->FilterPoints3D(options.filter_max_reproj_error, 0.0, ids);
   const size_t after_error = reconstruction->NumPoints3D();
   filtered += reconstruction->FilterPoints3D(std::numeric_limits<double>::max(),
                                              options.filter_min_tri_angle, ids);
@@ -204,7 +201,6 @@ void RefineAllPoints(const GlobalRefinementOptions& options,
   if (reg.size() < 2 || reconstruction->NumPoints3D() == 0) return;
   const auto tri_options = mapper_options.Triangulation();
   TieAdjustmentResult& result = summary->all_points_adjustment;
-  const double max_error = options.all_points_max_reproj_error;
   colmap::BundleAdjustmentOptions ba_options =
       mapper_options.GlobalBundleAdjustment();
   if (options.all_points_cauchy_scale > 0) {
@@ -212,7 +208,8 @@ void RefineAllPoints(const GlobalRefinementOptions& options,
         colmap::BundleAdjustmentOptions::LossFunctionType::CAUCHY;
     ba_options.loss_function_scale = options.all_points_cauchy_scale;
   }
-  FilterPoints(mapper_options, reconstruction, summary, max_error);
+  ba_options.solver_options.function_tolerance =
+      options.all_points_function_tolerance;
   RepeatWhileChanging(
       mapper_options, *reconstruction, [&]() -> std::optional<size_t> {
         colmap::BundleAdjuster adjuster(ba_options, GlobalConfig(reg));
@@ -227,16 +224,15 @@ void RefineAllPoints(const GlobalRefinementOptions& options,
                                              : TieAdjustment::kNotConverged;
         return mapper->CompleteTracks(tri_options) +
                mapper->MergeTracks(tri_options) +
-               FilterPoints(mapper_options, reconstruction, summary,
-                            max_error);
+               FilterPoints(mapper_options, reconstruction, summary);
       });
 }
 
 }  // namespace
 
 bool GlobalRefinementOptions::Check() const {
-  CHECK_OPTION_GE(all_points_max_reproj_error, 0.0);
   CHECK_OPTION_GE(all_points_cauchy_scale, 0.0);
+  CHECK_OPTION_GE(all_points_function_tolerance, 0.0);
   return tie_points.Check();
 }
 

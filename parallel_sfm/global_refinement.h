@@ -11,9 +11,10 @@
 //     re-triangulation create the tracks across the cluster borders; points
 //     are re-estimated and filtered again and bad images filtered, so every
 //     point of the written model fits the final cameras.
-//  4. Optionally (GlobalRefinementOptions::all_points), COLMAP's mapper's
-//     own global refinement: BA of all cameras and points, track
-//     completion, filter, until few observations change.
+//  4. Unless GlobalRefinementOptions::all_points is off, COLMAP's mapper's
+//     own global refinement: BA of all cameras and points (under a Cauchy
+//     loss, which COLMAP's global BA lacks), track completion, filter,
+//     until few observations change.
 #pragma once
 
 #include <string>
@@ -32,16 +33,20 @@ struct GlobalRefinementOptions {
   // Skip the whole step (to measure what it buys).
   bool enabled = true;
   // After the tie-point BA, COLMAP's global refinement of all cameras and
-  // points (its mapper's last step; the paper uses tie points only), for
-  // the last millimetres at a cost that grows with the points
-  // (docs/design.md).
-  bool all_points = false;
-  // all_points only: observations with a larger reprojection error (px) are
-  // dropped before and in that refinement; 0: Mapper.filter_max_reproj_error.
-  double all_points_max_reproj_error = 0;
-  // all_points only: > 0, that BA's residuals under a Cauchy loss of this
-  // scale (px); 0: squared, as COLMAP's global BA.
-  double all_points_cauchy_scale = 0;
+  // points (its mapper's last step; the paper uses tie points only). With
+  // the Cauchy loss below it removes the height bowl that the tie-point BA
+  // leaves on large nadir blocks, for +30-40 % of the mapping time at 1,000
+  // images (docs/design.md); 0 for the paper's tie points only.
+  bool all_points = true;
+  // all_points only: that BA's residuals under a Cauchy loss of this scale
+  // (px, >= 0; 0: squared, as COLMAP's global BA). 1 px, because the few
+  // 1-4 px observations that pass COLMAP's 4 px filter (wrong matches)
+  // decide the bowl: camera centres 0.055 -> 0.023 m at 1,000 images.
+  double all_points_cauchy_scale = 1;
+  // all_points only: that BA stops when an iteration lowers the cost by
+  // less than this share (>= 0; COLMAP's global BA: 0, so it runs to
+  // Mapper.ba_global_max_num_iterations under the Cauchy loss).
+  double all_points_function_tolerance = 1e-6;
   TiePointOptions tie_points;
 
   [[nodiscard]] bool Check() const;

@@ -3,13 +3,17 @@
 # image has many verified partners): parallel_mapper forced into >= 3
 # clusters must give a model as good as COLMAP's mapper on the same database
 # (issue 12): points and mean track length at least 97 % of mapper's, mean
-# reprojection error at most 0.02 px above it, every image registered.
+# reprojection error at most 0.02 px above it, every image registered; and
+# the same with the paper's schedule (tie points only).
 source "$(dirname "$0")/lib.sh"
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 
 make_survey "$work" 4 9 11 --forward_overlap 0.9 --side_overlap 0.8
-"$COLMAP" vlad_hnsw_matcher --database_path "$work/db.db" >"$work/vlad.log" 2>&1
+# The densest pairs the priors give (no share cap on their floor): the test
+# is about mapping a dense graph.
+"$COLMAP" vlad_hnsw_matcher --database_path "$work/db.db" \
+  --VladHnswMatching.prior_min_pairs_share 1 >"$work/vlad.log" 2>&1
 num_images=$(sqlite3 "$work/db.db" "SELECT COUNT(*) FROM images;")
 partners=$(sqlite3 "$work/db.db" "SELECT printf('%.1f', 2.0 * COUNT(*) / $num_images)
   FROM two_view_geometries WHERE rows >= 15;")
@@ -48,21 +52,26 @@ check "the merges say what became of the points (kept + fused + dropped = points
   test "$(json_value "$work/parallel/summary.json" 'all(m["points_kept"] + m["points_fused"] + m["points_dropped_conflicting"] == m["points_b"] for m in d["merges"] if m["success"]) and len(d["merges"]) >= 2')" = true
 check "... and the log too" grep -q "kept, .* fused" "$work/parallel.log"
 check_centres "$work/parallel/0" "$work/survey/truth" "$num_images" 0.3
+read -r m_rms _ <<<"$(center_rms "$COLMAP" "$work/mapper/0" "$work/survey/truth")"
+read -r p_rms _ <<<"$(center_rms "$COLMAP" "$work/parallel/0" "$work/survey/truth")"
+check "camera centres no farther from the truth than mapper's ($p_rms vs $m_rms m)" \
+  python3 -c "import sys; sys.exit(0 if '$p_rms' != '-' and '$m_rms' != '-' and float('$p_rms') <= float('$m_rms') else 1)"
 
-# COLMAP's global refinement on all points after the tie-point BA: it ran,
-# and the model is as good.
+# The default schedule ends with COLMAP's global refinement on all points
+# (Cauchy loss): it ran and converged. With global_ba_all_points 0 (the
+# paper's tie points only) the model is as good on points and error.
+check "the all-points refinement ran at least one round and its BA converged" \
+  test "$(json_value "$work/parallel/summary.json" 'd["models"][0]["final_refinement"]["all_points_rounds"] >= 1 and d["models"][0]["final_refinement"]["all_points_adjustment"] == "converged"')" = true
+check "... and the log says so" grep -q "Global refinement on all points: [0-9]* rounds, the last BA converged" "$work/parallel.log"
 "$COLMAP" parallel_mapper --database_path "$work/db.db" --image_path "$work/survey/images" \
-  --output_path "$work/all_points" --ParallelMapping.max_cluster_size 12 \
-  --ParallelMapping.image_overlap 4 --ParallelMapping.global_ba_all_points 1 \
-  --ParallelMapping.write_report 0 >"$work/all_points.log" 2>&1
-read -r a_reg a_points a_track a_error <<<"$(stats "$work/all_points/0")"
-echo "parallel_mapper, global_ba_all_points 1: $a_reg images, $a_points points, track $a_track, $a_error px"
-check "all points: the refinement ran at least one round and its BA converged" \
-  test "$(json_value "$work/all_points/summary.json" 'd["models"][0]["final_refinement"]["all_points_rounds"] >= 1 and d["models"][0]["final_refinement"]["all_points_adjustment"] == "converged"')" = true
-check "all points: the log says so" grep -q "Global refinement on all points: [0-9]* rounds" "$work/all_points.log"
-check "all points: every image, points >= 97 % of mapper's, error <= mapper's + 0.02 px" \
-  python3 -c "import sys; sys.exit(0 if $a_reg == $num_images and $a_points >= 0.97 * $m_points and $a_error <= $m_error + 0.02 else 1)"
-check "without it the summary says it did not run" \
-  test "$(json_value "$work/parallel/summary.json" 'd["models"][0]["final_refinement"]["all_points_adjustment"]')" = "not run"
-check_centres "$work/all_points/0" "$work/survey/truth" "$num_images" 0.3
+  --output_path "$work/tie_only" --ParallelMapping.max_cluster_size 12 \
+  --ParallelMapping.image_overlap 4 --ParallelMapping.global_ba_all_points 0 \
+  --ParallelMapping.write_report 0 >"$work/tie_only.log" 2>&1
+read -r t_reg t_points t_track t_error <<<"$(stats "$work/tie_only/0")"
+echo "parallel_mapper, global_ba_all_points 0: $t_reg images, $t_points points, track $t_track, $t_error px"
+check "tie points only: every image, points >= 97 % of mapper's, error <= mapper's + 0.02 px" \
+  python3 -c "import sys; sys.exit(0 if $t_reg == $num_images and $t_points >= 0.97 * $m_points and $t_error <= $m_error + 0.02 else 1)"
+check "tie points only: the summary says the all-points refinement did not run" \
+  test "$(json_value "$work/tie_only/summary.json" 'd["models"][0]["final_refinement"]["all_points_adjustment"]')" = "not run"
+check_centres "$work/tie_only/0" "$work/survey/truth" "$num_images" 0.3
 finish
