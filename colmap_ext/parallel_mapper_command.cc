@@ -82,7 +82,7 @@ std::string ResultOptionsText(const colmap::OptionManager& manager,
   const std::regex ignored(
       "(database_path|image_path|output_path|overwrite|ParallelMapping\\."
       "(workspace_path|lock_timeout|num_workers|stage|cluster_index|"
-      "merge_.*|global_ba.*|tie_.*|all_points_.*|write_report|report_path)|"
+      "merge_.*|global_ba.*|ba_.*|tie_.*|write_report|report_path)|"
       "Mapper\\.num_threads)=.*");
   std::istringstream lines(all);
   std::string text;

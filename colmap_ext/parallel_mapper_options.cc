@@ -68,14 +68,12 @@ void AddRefinementOptions(OptionRegistry* m,
   m->AddDefaultOption("ParallelMapping.global_ba", &r.enabled,
                       "final global BA on tie points (0 to skip)");
   m->AddDefaultOption("ParallelMapping.global_ba_all_points", &r.all_points,
-                      "then COLMAP's global refinement on all points "
-                      "(0: tie points only, as the paper)");
-  m->AddDefaultOption("ParallelMapping.all_points_cauchy_scale",
-                      &r.all_points_cauchy_scale,
-                      "that refinement's Cauchy loss scale (px); 0: squared");
-  m->AddDefaultOption("ParallelMapping.all_points_function_tolerance",
-                      &r.all_points_function_tolerance,
-                      "that refinement's BA stops below this cost change");
+                      "then COLMAP's global refinement on all points");
+  m->AddDefaultOption("ParallelMapping.ba_cauchy_scale", &r.cauchy_scale,
+                      "final BAs: Cauchy loss scale (px); 0: squared");
+  m->AddDefaultOption("ParallelMapping.ba_function_tolerance",
+                      &r.function_tolerance,
+                      "final BAs stop below this relative cost change");
   m->AddDefaultOption("ParallelMapping.tie_max_reproj_error",
                       &r.tie_points.max_reproj_error,
                       "tie points: max mean reprojection error (px)");

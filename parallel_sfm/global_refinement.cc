@@ -179,8 +179,9 @@ void AdjustAndStep(const GlobalRefinementOptions& options,
   UpdatePointErrors(reconstruction);
   const auto tie_points = SelectTiePoints(*reconstruction, options.tie_points);
   summary->num_tie_points = tie_points.size();
-  summary->tie_adjustment =
-      AdjustOnTiePoints(mapper_options, tie_points, reconstruction);
+  summary->tie_adjustment = AdjustOnTiePoints(
+      RefinementBundleOptions(options, mapper_options), tie_points,
+      reconstruction);
   UpdatePointErrors(reconstruction);
   AddStep("cameras adjusted on " + std::to_string(tie_points.size()) +
               " tie points (the other points not yet moved)",
@@ -201,15 +202,8 @@ void RefineAllPoints(const GlobalRefinementOptions& options,
   if (reg.size() < 2 || reconstruction->NumPoints3D() == 0) return;
   const auto tri_options = mapper_options.Triangulation();
   TieAdjustmentResult& result = summary->all_points_adjustment;
-  colmap::BundleAdjustmentOptions ba_options =
-      mapper_options.GlobalBundleAdjustment();
-  if (options.all_points_cauchy_scale > 0) {
-    ba_options.loss_function_type =
-        colmap::BundleAdjustmentOptions::LossFunctionType::CAUCHY;
-    ba_options.loss_function_scale = options.all_points_cauchy_scale;
-  }
-  ba_options.solver_options.function_tolerance =
-      options.all_points_function_tolerance;
+  const colmap::BundleAdjustmentOptions ba_options =
+      RefinementBundleOptions(options, mapper_options);
   RepeatWhileChanging(
       mapper_options, *reconstruction, [&]() -> std::optional<size_t> {
         colmap::BundleAdjuster adjuster(ba_options, GlobalConfig(reg));
@@ -231,8 +225,8 @@ void RefineAllPoints(const GlobalRefinementOptions& options,
 }  // namespace
 
 bool GlobalRefinementOptions::Check() const {
-  CHECK_OPTION_GE(all_points_cauchy_scale, 0.0);
-  CHECK_OPTION_GE(all_points_function_tolerance, 0.0);
+  CHECK_OPTION_GE(cauchy_scale, 0.0);
+  CHECK_OPTION_GE(function_tolerance, 0.0);
   return tie_points.Check();
 }
 
@@ -250,8 +244,22 @@ const char* TieAdjustmentText(const TieAdjustment outcome) {
   return "";
 }
 
+colmap::BundleAdjustmentOptions RefinementBundleOptions(
+    const GlobalRefinementOptions& options,
+    const colmap::IncrementalMapperOptions& mapper_options) {
+  colmap::BundleAdjustmentOptions ba_options =
+      mapper_options.GlobalBundleAdjustment();
+  if (options.cauchy_scale > 0) {
+    ba_options.loss_function_type =
+        colmap::BundleAdjustmentOptions::LossFunctionType::CAUCHY;
+    ba_options.loss_function_scale = options.cauchy_scale;
+  }
+  ba_options.solver_options.function_tolerance = options.function_tolerance;
+  return ba_options;
+}
+
 TieAdjustmentResult AdjustOnTiePoints(
-    const colmap::IncrementalMapperOptions& mapper_options,
+    const colmap::BundleAdjustmentOptions& ba_options,
     const std::unordered_set<colmap::point3D_t>& tie_points,
     colmap::Reconstruction* reconstruction) {
   TieAdjustmentResult result;
@@ -261,8 +269,7 @@ TieAdjustmentResult AdjustOnTiePoints(
   }
   const std::vector<colmap::image_t>& reg = subset.RegImageIds();
   if (reg.size() < 2 || subset.NumPoints3D() == 0) return result;
-  colmap::BundleAdjuster adjuster(mapper_options.GlobalBundleAdjustment(),
-                                  GlobalConfig(reg));
+  colmap::BundleAdjuster adjuster(ba_options, GlobalConfig(reg));
   if (!adjuster.Solve(&subset)) return result;
   result.iterations = static_cast<int>(adjuster.Summary().iterations.size());
   if (adjuster.Summary().termination_type == ceres::FAILURE) {

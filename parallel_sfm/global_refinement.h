@@ -11,10 +11,10 @@
 //     re-triangulation create the tracks across the cluster borders; points
 //     are re-estimated and filtered again and bad images filtered, so every
 //     point of the written model fits the final cameras.
-//  4. Unless GlobalRefinementOptions::all_points is off, COLMAP's mapper's
-//     own global refinement: BA of all cameras and points (under a Cauchy
-//     loss, which COLMAP's global BA lacks), track completion, filter,
-//     until few observations change.
+//  4. Optionally (GlobalRefinementOptions::all_points), COLMAP's mapper's
+//     own global refinement: BA of all cameras and points, track
+//     completion, filter, until few observations change.
+// Both BAs are COLMAP's global BA under a Cauchy loss (RefinementBundleOptions).
 #pragma once
 
 #include <string>
@@ -33,20 +33,21 @@ struct GlobalRefinementOptions {
   // Skip the whole step (to measure what it buys).
   bool enabled = true;
   // After the tie-point BA, COLMAP's global refinement of all cameras and
-  // points (its mapper's last step; the paper uses tie points only). With
-  // the Cauchy loss below it removes the height bowl that the tie-point BA
-  // leaves on large nadir blocks, for +30-40 % of the mapping time at 1,000
-  // images (docs/design.md); 0 for the paper's tie points only.
-  bool all_points = true;
-  // all_points only: that BA's residuals under a Cauchy loss of this scale
-  // (px, >= 0; 0: squared, as COLMAP's global BA). 1 px, because the few
-  // 1-4 px observations that pass COLMAP's 4 px filter (wrong matches)
-  // decide the bowl: camera centres 0.055 -> 0.023 m at 1,000 images.
-  double all_points_cauchy_scale = 1;
-  // all_points only: that BA stops when an iteration lowers the cost by
-  // less than this share (>= 0; COLMAP's global BA: 0, so it runs to
-  // Mapper.ba_global_max_num_iterations under the Cauchy loss).
-  double all_points_function_tolerance = 1e-6;
+  // points (its mapper's last step; the paper uses tie points only):
+  // closer to the truth (1,000 images: 0.023 against 0.025 m) for twice the
+  // refinement time, which takes the run past 0.8x hierarchical_mapper's
+  // (docs/design.md).
+  bool all_points = false;
+  // The refinement's bundle adjustments (tie points, all points) put their
+  // residuals under a Cauchy loss of this scale (px, >= 0; 0: squared, as
+  // COLMAP's global BA). 1 px, because the few 1-4 px observations that
+  // pass COLMAP's 4 px filter (wrong matches) bend a flat block into a
+  // bowl: camera centres 0.056 -> 0.025 m at 1,000 images.
+  double cauchy_scale = 1;
+  // They stop when an iteration lowers the cost by less than this share
+  // (>= 0; COLMAP's global BA: 0, which under the Cauchy loss runs to
+  // Mapper.ba_global_max_num_iterations).
+  double function_tolerance = 1e-6;
   TiePointOptions tie_points;
 
   [[nodiscard]] bool Check() const;
@@ -101,11 +102,17 @@ struct RefinementSummary {
   double seconds = 0;
 };
 
+// COLMAP's global BA options (Mapper.ba_global_*) with the refinement's
+// Cauchy loss and function tolerance.
+colmap::BundleAdjustmentOptions RefinementBundleOptions(
+    const GlobalRefinementOptions& options,
+    const colmap::IncrementalMapperOptions& mapper_options);
+
 // BA of all registered images and cameras of `reconstruction` on
 // `tie_points` only (in a copy; the refined cameras are copied back unless
 // Ceres failed). The gauge is COLMAP's global BA's.
 TieAdjustmentResult AdjustOnTiePoints(
-    const colmap::IncrementalMapperOptions& mapper_options,
+    const colmap::BundleAdjustmentOptions& ba_options,
     const std::unordered_set<colmap::point3D_t>& tie_points,
     colmap::Reconstruction* reconstruction);
 

@@ -30,7 +30,8 @@ TEST(AdjustOnTiePoints, ConvergesAndMovesTheCameraBack) {
   colmap::Reconstruction model = Perturbed(scene, 0.5);
   const Eigen::Vector3d before = model.Image(5).ProjectionCenter();
   const TieAdjustmentResult result = AdjustOnTiePoints(
-      colmap::IncrementalMapperOptions(), AllPoints(model), &model);
+      colmap::IncrementalMapperOptions().GlobalBundleAdjustment(),
+      AllPoints(model), &model);
   EXPECT_EQ(result.outcome, TieAdjustment::kConverged);
   EXPECT_GT(result.iterations, 0);
   EXPECT_NE(model.Image(5).ProjectionCenter(), before);
@@ -41,8 +42,8 @@ TEST(AdjustOnTiePoints, ReportsTheIterationLimit) {
   colmap::Reconstruction model = Perturbed(scene, 2.0);
   colmap::IncrementalMapperOptions options;
   options.ba_global_max_num_iterations = 1;
-  const TieAdjustmentResult result =
-      AdjustOnTiePoints(options, AllPoints(model), &model);
+  const TieAdjustmentResult result = AdjustOnTiePoints(
+      options.GlobalBundleAdjustment(), AllPoints(model), &model);
   EXPECT_EQ(result.outcome, TieAdjustment::kNotConverged);
   EXPECT_STREQ(TieAdjustmentText(result.outcome),
                "stopped at the iteration limit without converging");
@@ -52,8 +53,8 @@ TEST(AdjustOnTiePoints, SkipsWithoutTiePoints) {
   const testing::SyntheticScene scene(3, 4, 3000, 3);
   colmap::Reconstruction model = Perturbed(scene, 0.5);
   const Eigen::Vector3d before = model.Image(5).ProjectionCenter();
-  const TieAdjustmentResult result =
-      AdjustOnTiePoints(colmap::IncrementalMapperOptions(), {}, &model);
+  const TieAdjustmentResult result = AdjustOnTiePoints(
+      colmap::IncrementalMapperOptions().GlobalBundleAdjustment(), {}, &model);
   EXPECT_EQ(result.outcome, TieAdjustment::kSkipped);
   EXPECT_EQ(model.Image(5).ProjectionCenter(), before);
 }
