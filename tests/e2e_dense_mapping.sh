@@ -3,8 +3,9 @@
 # image has many verified partners): parallel_mapper forced into >= 3
 # clusters must give a model as good as COLMAP's mapper on the same database
 # (issue 12): points and mean track length at least 97 % of mapper's, mean
-# reprojection error at most 0.02 px above it, every image registered; and
-# the same with the paper's schedule (tie points only).
+# reprojection error at most 0.02 px above it, every image registered,
+# camera centres no farther from the truth; and with the all-points
+# refinement.
 source "$(dirname "$0")/lib.sh"
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
@@ -57,21 +58,21 @@ read -r p_rms _ <<<"$(center_rms "$COLMAP" "$work/parallel/0" "$work/survey/trut
 check "camera centres no farther from the truth than mapper's ($p_rms vs $m_rms m)" \
   python3 -c "import sys; sys.exit(0 if '$p_rms' != '-' and '$m_rms' != '-' and float('$p_rms') <= float('$m_rms') else 1)"
 
-# The default schedule ends with COLMAP's global refinement on all points
-# (Cauchy loss): it ran and converged. With global_ba_all_points 0 (the
-# paper's tie points only) the model is as good on points and error.
-check "the all-points refinement ran at least one round and its BA converged" \
-  test "$(json_value "$work/parallel/summary.json" 'd["models"][0]["final_refinement"]["all_points_rounds"] >= 1 and d["models"][0]["final_refinement"]["all_points_adjustment"] == "converged"')" = true
-check "... and the log says so" grep -q "Global refinement on all points: [0-9]* rounds, the last BA converged" "$work/parallel.log"
+check "the default skips the all-points refinement" \
+  test "$(json_value "$work/parallel/summary.json" 'd["models"][0]["final_refinement"]["all_points_adjustment"]')" = "not run"
+
+# With global_ba_all_points 1 (COLMAP's global refinement on all points
+# after the tie-point BA): it ran and converged, and the model is as good.
 "$COLMAP" parallel_mapper --database_path "$work/db.db" --image_path "$work/survey/images" \
-  --output_path "$work/tie_only" --ParallelMapping.max_cluster_size 12 \
-  --ParallelMapping.image_overlap 4 --ParallelMapping.global_ba_all_points 0 \
-  --ParallelMapping.write_report 0 >"$work/tie_only.log" 2>&1
-read -r t_reg t_points t_track t_error <<<"$(stats "$work/tie_only/0")"
-echo "parallel_mapper, global_ba_all_points 0: $t_reg images, $t_points points, track $t_track, $t_error px"
-check "tie points only: every image, points >= 97 % of mapper's, error <= mapper's + 0.02 px" \
-  python3 -c "import sys; sys.exit(0 if $t_reg == $num_images and $t_points >= 0.97 * $m_points and $t_error <= $m_error + 0.02 else 1)"
-check "tie points only: the summary says the all-points refinement did not run" \
-  test "$(json_value "$work/tie_only/summary.json" 'd["models"][0]["final_refinement"]["all_points_adjustment"]')" = "not run"
-check_centres "$work/tie_only/0" "$work/survey/truth" "$num_images" 0.3
+  --output_path "$work/all_points" --ParallelMapping.max_cluster_size 12 \
+  --ParallelMapping.image_overlap 4 --ParallelMapping.global_ba_all_points 1 \
+  --ParallelMapping.write_report 0 >"$work/all_points.log" 2>&1
+read -r a_reg a_points a_track a_error <<<"$(stats "$work/all_points/0")"
+echo "parallel_mapper, global_ba_all_points 1: $a_reg images, $a_points points, track $a_track, $a_error px"
+check "all points: the refinement ran at least one round and its BA converged" \
+  test "$(json_value "$work/all_points/summary.json" 'd["models"][0]["final_refinement"]["all_points_rounds"] >= 1 and d["models"][0]["final_refinement"]["all_points_adjustment"] == "converged"')" = true
+check "all points: the log says so" grep -q "Global refinement on all points: [0-9]* rounds, the last BA converged" "$work/all_points.log"
+check "all points: every image, points >= 97 % of mapper's, error <= mapper's + 0.02 px" \
+  python3 -c "import sys; sys.exit(0 if $a_reg == $num_images and $a_points >= 0.97 * $m_points and $a_error <= $m_error + 0.02 else 1)"
+check_centres "$work/all_points/0" "$work/survey/truth" "$num_images" 0.3
 finish
