@@ -35,11 +35,11 @@ struct PriorOptions {
   // The floor is also at most this share (0, 1] of the neighbours that pass
   // the gate (rounded up): where few pass (a corridor, one strip) many of
   // them lie beyond the image's overlap, and topping up to min_pairs would
-  // match them all. 0.8, the least that keeps recall@5 >= 0.98 on
-  // brighton_beach (18 images, all within one gate): precision 0.669 ->
-  // 0.757 on a generated corridor, 0.697 -> 0.733 on brighton; 0.55 gives
-  // the corridor 0.972 at recall@5 0.988 (docs/benchmarks.md).
-  double min_pairs_share = 0.8;
+  // match them all. 1 (no cap) by default: 0.8 cost the 40-image test
+  // survey recall@10 (0.976 < 0.98) in one fresh-clone run; 0.55 gives a
+  // generated corridor precision 0.972 at recall@5 0.988 (0.669 without);
+  // docs/design.md, Pairs from position priors, rule 4.
+  double min_pairs_share = 1;
   // Local spacing: the median spacing (distance to the second nearest prior
   // at another position) over this many nearest images (> 0), so that
   // flights at other heights get their own scale.
