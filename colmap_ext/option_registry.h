@@ -7,12 +7,18 @@
 #include <functional>
 #include <sstream>
 #include <string>
-#include <utility>
 #include <vector>
 
 #include "util/option_manager.h"
 
 namespace colmap_ext {
+
+// What a change of an option means for a rerun that reuses stored work (the
+// workspace of parallel_mapper): kStoredResults options shape what was
+// stored (the partition, the cluster models), so a change redoes it;
+// kLaterStages options (paths, run controls, the stages after the stored
+// ones) leave it valid.
+enum class OptionScope { kStoredResults, kLaterStages };
 
 class OptionRegistry {
  public:
@@ -20,22 +26,27 @@ class OptionRegistry {
 
   template <typename T>
   void AddDefaultOption(const std::string& name, T* value,
-                        const std::string& help) {
+                        const std::string& help,
+                        const OptionScope scope = OptionScope::kStoredResults) {
     manager_->AddDefaultOption(name, value, help);
-    Record(name, value);
+    Record(name, value, scope);
   }
   template <typename T>
-  void AddRequiredOption(const std::string& name, T* value,
-                         const std::string& help) {
+  void AddRequiredOption(
+      const std::string& name, T* value, const std::string& help,
+      const OptionScope scope = OptionScope::kStoredResults) {
     manager_->AddRequiredOption(name, value, help);
-    Record(name, value);
+    Record(name, value, scope);
   }
 
   // "name=value" lines of every option registered here, in order.
-  std::string ValuesText() const {
-    std::string text;
-    for (const auto& [name, value] : values_) text += name + "=" + value() + "\n";
-    return text;
+  std::string ValuesText() const { return Values(nullptr); }
+
+  // The same, of the kStoredResults options only: what a fingerprint of
+  // stored work must hold.
+  std::string StoredResultsText() const {
+    const OptionScope scope = OptionScope::kStoredResults;
+    return Values(&scope);
   }
 
   // The options named "Section.name" as ini sections ("[Section]", then
@@ -43,7 +54,7 @@ class OptionRegistry {
   // OptionManager::Write wrote, so that a project.ini holds them too.
   std::string IniSections() const {
     std::string text, section;
-    for (const auto& [name, value] : values_) {
+    for (const auto& [name, value, scope] : values_) {
       const size_t dot = name.find('.');
       if (dot == std::string::npos) continue;  // command-line level
       if (name.substr(0, dot) != section) {
@@ -56,17 +67,36 @@ class OptionRegistry {
   }
 
  private:
+  struct Entry {
+    std::string name;
+    std::function<std::string()> value;
+    OptionScope scope;
+  };
+
+  // Of all options (only == nullptr) or of those of scope *only.
+  std::string Values(const OptionScope* only) const {
+    std::string text;
+    for (const auto& [name, value, scope] : values_) {
+      if (only == nullptr || scope == *only)
+        text += name + "=" + value() + "\n";
+    }
+    return text;
+  }
+
   template <typename T>
-  void Record(const std::string& name, const T* value) {
-    values_.emplace_back(name, [value] {
-      std::ostringstream out;
-      out << *value;
-      return out.str();
-    });
+  void Record(const std::string& name, const T* value,
+              const OptionScope scope) {
+    values_.push_back({name,
+                       [value] {
+                         std::ostringstream out;
+                         out << *value;
+                         return out.str();
+                       },
+                       scope});
   }
 
   colmap::OptionManager* manager_;
-  std::vector<std::pair<std::string, std::function<std::string()>>> values_;
+  std::vector<Entry> values_;
 };
 
 }  // namespace colmap_ext

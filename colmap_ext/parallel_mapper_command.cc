@@ -59,37 +59,27 @@ void PrepareOutput(const std::string& output_path, const bool allow_models,
 }
 
 // The options that change the partition or the cluster models, one
-// "section.name=value" per line: COLMAP's (its ini) and ours, without the
-// paths, thread counts and waits, and without those of the merge, the
-// refinement and the report (they act after the workspace's stages, so a
-// rerun with other values of them reuses every cluster).
+// "section.name=value" per line: COLMAP's (its ini, without the paths and
+// the thread count) and ours of OptionScope::kStoredResults (those of the
+// merge, the refinement and the report act after the workspace's stages,
+// so a rerun with other values of them reuses every cluster).
 std::string ResultOptionsText(const colmap::OptionManager& manager,
                               const OptionRegistry& ours) {
   const std::string tmp =
       TemporarySibling((fs::temp_directory_path() / "parallel_mapper.ini").string());
   manager.Write(tmp);
+  const std::regex ignored("(database_path|image_path|Mapper\\.num_threads)=.*");
   std::ifstream file(tmp);
-  std::string line, section, all;
+  std::string line, section, text;
   while (std::getline(file, line)) {
     if (!line.empty() && line[0] == '[') {
       section = line.substr(1, line.size() - 2) + ".";
-    } else {
-      all += section + line + "\n";
+    } else if (!std::regex_match(section + line, ignored)) {
+      text += section + line + "\n";
     }
   }
   fs::remove(tmp);
-  all += ours.ValuesText();
-  const std::regex ignored(
-      "(database_path|image_path|output_path|overwrite|ParallelMapping\\."
-      "(workspace_path|lock_timeout|num_workers|stage|cluster_index|"
-      "merge_.*|global_ba.*|ba_.*|tie_.*|write_report|report_path)|"
-      "Mapper\\.num_threads)=.*");
-  std::istringstream lines(all);
-  std::string text;
-  while (std::getline(lines, line)) {
-    if (!std::regex_match(line, ignored)) text += line + "\n";
-  }
-  return text;
+  return text + ours.StoredResultsText();
 }
 
 // COLMAP's mapper discards models smaller than Mapper.min_model_size, so

@@ -24,6 +24,10 @@ bool ParallelMapperCommandOptions::Check() const {
 
 namespace {
 
+// Options that act after the stored stages of the workspace (the partition,
+// the cluster models): a rerun that changes only these reuses them.
+constexpr OptionScope kLater = OptionScope::kLaterStages;
+
 void AddGraphAndPartitionOptions(OptionRegistry* m,
                                  ParallelMapperCommandOptions* command) {
   parallel_sfm::ParallelMapperOptions* o = &command->mapper;
@@ -47,47 +51,49 @@ void AddGraphAndPartitionOptions(OptionRegistry* m,
 void AddMappingAndMergeOptions(OptionRegistry* m,
                                parallel_sfm::ParallelMapperOptions* o) {
   m->AddDefaultOption("ParallelMapping.num_workers", &o->mapping.num_workers,
-                      "clusters mapped at once; -1: min(clusters, cores, 8)");
+                      "clusters mapped at once; -1: min(clusters, cores, 8)",
+                      kLater);
   m->AddDefaultOption("ParallelMapping.init_num_trials",
                       &o->mapping.init_num_trials,
                       "initialisation trials per cluster");
-  m->AddDefaultOption("ParallelMapping.merge_min_common_points",
-                      &o->merge.min_common_points,
-                      "common 3D points needed to merge two models, >= 3");
-  m->AddDefaultOption("ParallelMapping.merge_min_inlier_ratio",
-                      &o->merge.min_inlier_ratio,
-                      "share of common points that must be Sim3 inliers");
-  m->AddDefaultOption("ParallelMapping.merge_max_relative_error",
-                      &o->merge.max_relative_error,
-                      "Sim3 RANSAC threshold relative to the model radius");
+  m->AddDefaultOption(
+      "ParallelMapping.merge_min_common_points", &o->merge.min_common_points,
+      "common 3D points needed to merge two models, >= 3", kLater);
+  m->AddDefaultOption(
+      "ParallelMapping.merge_min_inlier_ratio", &o->merge.min_inlier_ratio,
+      "share of common points that must be Sim3 inliers", kLater);
+  m->AddDefaultOption(
+      "ParallelMapping.merge_max_relative_error", &o->merge.max_relative_error,
+      "Sim3 RANSAC threshold relative to the model radius", kLater);
 }
 
 void AddRefinementOptions(OptionRegistry* m,
                           parallel_sfm::ParallelMapperOptions* o) {
   auto& r = o->refinement;
   m->AddDefaultOption("ParallelMapping.global_ba", &r.enabled,
-                      "final global BA on tie points (0 to skip)");
+                      "final global BA on tie points (0 to skip)", kLater);
   m->AddDefaultOption("ParallelMapping.global_ba_all_points", &r.all_points,
-                      "then COLMAP's global refinement on all points");
+                      "then COLMAP's global refinement on all points", kLater);
   m->AddDefaultOption("ParallelMapping.ba_cauchy_scale", &r.cauchy_scale,
-                      "final BAs: Cauchy loss scale (px); 0: squared");
+                      "final BAs: Cauchy loss scale (px); 0: squared", kLater);
   m->AddDefaultOption("ParallelMapping.ba_function_tolerance",
                       &r.function_tolerance,
-                      "final BAs stop below this relative cost change");
+                      "final BAs stop below this relative cost change", kLater);
   m->AddDefaultOption("ParallelMapping.tie_max_reproj_error",
                       &r.tie_points.max_reproj_error,
-                      "tie points: max mean reprojection error (px)");
+                      "tie points: max mean reprojection error (px)", kLater);
   m->AddDefaultOption("ParallelMapping.tie_min_track_length",
                       &r.tie_points.min_track_length,
-                      "tie points: min track length, >= 2");
+                      "tie points: min track length, >= 2", kLater);
   m->AddDefaultOption("ParallelMapping.tie_grid_size", &r.tie_points.grid_size,
-                      "tie points: grid cells per image side");
+                      "tie points: grid cells per image side", kLater);
   m->AddDefaultOption("ParallelMapping.tie_max_points_per_image",
                       &r.tie_points.max_points_per_image,
-                      "tie points: cap per image");
+                      "tie points: cap per image", kLater);
   m->AddDefaultOption("ParallelMapping.tie_min_points_per_image",
                       &r.tie_points.min_points_per_image,
-                      "tie points: at least this many per image, over the cap");
+                      "tie points: at least this many per image, over the cap",
+                      kLater);
 }
 
 }  // namespace
@@ -95,25 +101,29 @@ void AddRefinementOptions(OptionRegistry* m,
 void AddParallelMapperOptions(OptionRegistry* manager,
                               ParallelMapperCommandOptions* options) {
   manager->AddRequiredOption("output_path", &options->output_path,
-                             "folder for the models 0/, 1/, ...");
+                             "folder for the models 0/, 1/, ...", kLater);
   manager->AddDefaultOption("overwrite", &options->overwrite,
-                            "write into a non-empty output_path");
+                            "write into a non-empty output_path", kLater);
   manager->AddDefaultOption("ParallelMapping.stage", &options->stage,
-                            "all, or one stage: partition, cluster, merge");
+                            "all, or one stage: partition, cluster, merge",
+                            kLater);
   manager->AddDefaultOption("ParallelMapping.cluster_index",
                             &options->cluster_index,
-                            "stage cluster: which cluster, from 0");
+                            "stage cluster: which cluster, from 0", kLater);
   manager->AddDefaultOption("ParallelMapping.workspace_path",
                             &options->workspace_path,
                             "finished stages kept for a rerun; empty: "
-                            "output_path/workspace");
-  manager->AddDefaultOption("ParallelMapping.lock_timeout",
-                            &options->lock_timeout,
-                            "seconds to wait for another process's lock");
-  manager->AddDefaultOption("ParallelMapping.write_report", &options->write_report,
-                            "write the HTML quality report");
-  manager->AddDefaultOption("ParallelMapping.report_path", &options->report_path,
-                            "folder of report.html; empty: output_path");
+                            "output_path/workspace",
+                            kLater);
+  manager->AddDefaultOption(
+      "ParallelMapping.lock_timeout", &options->lock_timeout,
+      "seconds to wait for another process's lock", kLater);
+  manager->AddDefaultOption("ParallelMapping.write_report",
+                            &options->write_report,
+                            "write the HTML quality report", kLater);
+  manager->AddDefaultOption(
+      "ParallelMapping.report_path", &options->report_path,
+      "folder of report.html; empty: output_path", kLater);
   AddGraphAndPartitionOptions(manager, options);
   AddMappingAndMergeOptions(manager, &options->mapper);
   AddRefinementOptions(manager, &options->mapper);
@@ -121,10 +131,11 @@ void AddParallelMapperOptions(OptionRegistry* manager,
 
 bool ParseModes(ParallelMapperCommandOptions* options) {
   using parallel_sfm::PartitionMethod;
-  return ParseMode<PartitionMethod>(
-      "ParallelMapping.partition_method", options->partition_method,
-      {{"spectral", PartitionMethod::kSpectral}, {"metis", PartitionMethod::kMetis}},
-      &options->mapper.partition.method);
+  return ParseMode<PartitionMethod>("ParallelMapping.partition_method",
+                                    options->partition_method,
+                                    {{"spectral", PartitionMethod::kSpectral},
+                                     {"metis", PartitionMethod::kMetis}},
+                                    &options->mapper.partition.method);
 }
 
 }  // namespace colmap_ext

@@ -205,9 +205,11 @@ std::vector<int> PriorGate::Choose(const int query,
   std::stable_sort(fused.begin(), fused.end(), [&](const int a, const int b) {
     return rank_sum[a] < rank_sum[b];
   });
-  const int top =
-      std::min(options_.min_pairs,
-               static_cast<int>(std::ceil(options_.min_pairs_share * m)));
+  // The epsilon keeps a product that is a whole number from rounding up
+  // (0.28 * 25 = 7.000000000000001).
+  const int top = std::min(
+      options_.min_pairs,
+      static_cast<int>(std::ceil(options_.min_pairs_share * m - 1e-9)));
   for (int r = 0; r < top; ++r) {
     const int id = passing[fused[r]].id;
     if (std::find(chosen.begin(), chosen.end(), id) == chosen.end()) {

@@ -195,6 +195,19 @@ TEST(PriorGate, FloorIsAtMostTheShareOfThoseThatPass) {
   EXPECT_EQ(PriorGate(options, priors).Choose(0, ranked, 4).size(), 4u);
 }
 
+TEST(PriorGate, FloorOfAWholeShareDoesNotRoundUp) {
+  const auto priors = Grid(30, 1, 10, 20);  // a strip, 10 m apart
+  PriorOptions options;
+  options.gate_spacings = 25.5;  // 255 m: images 1 .. 25 pass
+  options.min_pairs = 15;
+  options.min_pairs_share = 0.28;  // 0.28 * 25 is 7.000000000000001
+  std::vector<Neighbor> ranked;
+  for (int id = 1; id < 30; ++id) {
+    ranked.push_back({id, static_cast<float>(id)});
+  }
+  EXPECT_EQ(PriorGate(options, priors).Choose(0, ranked, 0).size(), 7u);
+}
+
 TEST(PriorOptions, CheckRejectsOutOfRangeValues) {
   PriorOptions options;
   EXPECT_TRUE(options.Check());

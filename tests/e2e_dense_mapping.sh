@@ -54,7 +54,7 @@ check "the merges say what became of the points (kept + fused + dropped = points
 check "... and the log too" grep -q "kept, .* fused" "$work/parallel.log"
 check_centres "$work/parallel/0" "$work/survey/truth" "$num_images" 0.3
 read -r m_rms _ <<<"$(center_rms "$COLMAP" "$work/mapper/0" "$work/survey/truth")"
-read -r p_rms _ <<<"$(center_rms "$COLMAP" "$work/parallel/0" "$work/survey/truth")"
+p_rms=$centres_rms
 check "camera centres no farther from the truth than mapper's ($p_rms vs $m_rms m)" \
   python3 -c "import sys; sys.exit(0 if '$p_rms' != '-' and '$m_rms' != '-' and float('$p_rms') <= float('$m_rms') else 1)"
 

@@ -21,10 +21,11 @@ check() {
 
 # check_centres MODEL TRUTH COUNT MAX_RMS: camera centres of MODEL within
 # MAX_RMS metres RMS of the truth text model after a similarity alignment,
-# over all COUNT images.
+# over all COUNT images; the RMS is left in centres_rms.
 check_centres() {
   local rms aligned
   read -r rms aligned <<<"$(center_rms "$COLMAP" "$1" "$2")"
+  centres_rms=$rms  # for a caller that compares it with another model's
   check "camera centres within $4 m RMS of the truth after alignment ($rms m, $aligned of $3 images)" \
     python3 -c "import sys; sys.exit(0 if '$rms' != '-' and float('$rms') < $4 and $aligned == $3 else 1)"
 }
