@@ -179,6 +179,7 @@ void WriteModels(const MapperSummary& s, JsonWriter* json) {
             .Field("observations", step.num_observations)
             .Field("mean_track_length", step.mean_track_length)
             .Field("mean_reprojection_error", step.reproj_error)
+            .Field("seconds", step.seconds)
             .EndObject();
       }
       json->EndArray();

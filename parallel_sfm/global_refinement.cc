@@ -161,9 +161,10 @@ std::unordered_map<colmap::image_t, Eigen::Vector3d> CameraCentres(
 
 void AddStep(const std::string& name,
              const colmap::Reconstruction& reconstruction,
-             RefinementSummary* summary) {
+             const colmap::Timer& timer, RefinementSummary* summary) {
   RefinementStep step;
   step.name = name;
+  step.seconds = timer.ElapsedSeconds();
   step.num_points = reconstruction.NumPoints3D();
   step.num_observations = reconstruction.ComputeNumObservations();
   step.mean_track_length = reconstruction.ComputeMeanTrackLength();
@@ -174,6 +175,7 @@ void AddStep(const std::string& name,
 // One bundle adjustment of all cameras on freshly selected tie points.
 void AdjustAndStep(const GlobalRefinementOptions& options,
                    const colmap::IncrementalMapperOptions& mapper_options,
+                   const colmap::Timer& timer,
                    colmap::Reconstruction* reconstruction,
                    RefinementSummary* summary) {
   UpdatePointErrors(reconstruction);
@@ -185,7 +187,7 @@ void AdjustAndStep(const GlobalRefinementOptions& options,
   UpdatePointErrors(reconstruction);
   AddStep("cameras adjusted on " + std::to_string(tie_points.size()) +
               " tie points (the other points not yet moved)",
-          *reconstruction, summary);
+          *reconstruction, timer, summary);
 }
 
 // COLMAP's global refinement as its mapper ends a reconstruction
@@ -303,7 +305,7 @@ RefinementSummary RefineGlobally(
   const std::unordered_map<colmap::image_t, Eigen::Vector3d> centres_before =
       CameraCentres(*reconstruction);
 
-  AddStep("merged", *reconstruction, &summary);
+  AddStep("merged", *reconstruction, timer, &summary);
   colmap::IncrementalMapper mapper(&database_cache);
   mapper.BeginReconstruction(reconstruction);
   // 1. Every point re-estimated with the merged cameras, nothing filtered:
@@ -313,17 +315,17 @@ RefinementSummary RefineGlobally(
   // together, and a filter now would drop good points.
   ReestimatePointsCounted(mapper_options, reconstruction, &summary);
   UpdatePointErrors(reconstruction);
-  AddStep("points re-estimated", *reconstruction, &summary);
+  AddStep("points re-estimated", *reconstruction, timer, &summary);
   // 2. The cameras of all clusters adjusted together on tie points.
-  AdjustAndStep(options, mapper_options, reconstruction, &summary);
+  AdjustAndStep(options, mapper_options, timer, reconstruction, &summary);
   // 3. Points that fit the adjusted cameras, tracks across the borders.
   ReestimateAndFilter(mapper_options, reconstruction, &summary);
-  AddStep("points re-estimated, filtered", *reconstruction, &summary);
+  AddStep("points re-estimated, filtered", *reconstruction, timer, &summary);
   TriangulateAcrossBorders(mapper_options, &mapper);
   CompleteTracks(mapper_options, &mapper);
   ReestimateAndFilter(mapper_options, reconstruction, &summary);
   if (options.all_points) {
-    AddStep("tracks completed, filtered", *reconstruction, &summary);
+    AddStep("tracks completed, filtered", *reconstruction, timer, &summary);
     // 4. (Optional) COLMAP's global refinement on all points.
     RefineAllPoints(options, mapper_options, &mapper, reconstruction,
                     &summary);
@@ -334,7 +336,7 @@ RefinementSummary RefineGlobally(
   UpdatePointErrors(reconstruction);
   AddStep(options.all_points ? "all points adjusted, filtered (final)"
                              : "tracks completed, filtered (final)",
-          *reconstruction, &summary);
+          *reconstruction, timer, &summary);
   summary.num_points_after = reconstruction->NumPoints3D();
   summary.reproj_error_after = reconstruction->ComputeMeanReprojectionError();
   double sum_squares = 0;

@@ -72,6 +72,7 @@ struct RefinementStep {
   std::string name;
   size_t num_points = 0, num_observations = 0;
   double mean_track_length = 0, reproj_error = 0;
+  double seconds = 0;  // since the refinement began
 };
 
 struct RefinementSummary {

@@ -309,9 +309,9 @@ void ParallelMapper::RefineModels(std::vector<colmap::Reconstruction>* models) {
     }
     for (const RefinementStep& step : s.steps) {
       std::cout << colmap::StringPrintf(
-                       "    %-40s %8zu points, track %.2f, %.3f px",
+                       "    %-40s %8zu points, track %.2f, %.3f px, at %.1f s",
                        (step.name + ":").c_str(), step.num_points,
-                       step.mean_track_length, step.reproj_error)
+                       step.mean_track_length, step.reproj_error, step.seconds)
                 << std::endl;
     }
     if (s.tie_adjustment.outcome != TieAdjustment::kConverged) {

@@ -1,10 +1,15 @@
 # Tools for users and for the tests and benchmarks: the survey simulator
 # (rendered UAV surveys with ground truth; the first stage of
 # scripts/demo.sh) and synthetic_database (feature databases of any size
-# without rendering, for the scaling benchmark).
+# without rendering, for the scaling benchmark); the Python tools beside
+# them use the standard library only.
 add_subdirectory(survey_simulator)
 
 find_package(Boost REQUIRED COMPONENTS program_options)
 add_executable(synthetic_database synthetic_database.cc)
 target_link_libraries(synthetic_database PRIVATE colmap_ext_simulator
   Boost::program_options)
+
+# gcp_check.py (ground control points against a model) on a hand-made model.
+add_test(NAME gcp_check_test
+  COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/gcp_check_test.py)
