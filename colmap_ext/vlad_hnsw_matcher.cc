@@ -123,6 +123,16 @@ void ReportPriors(const VladHnswMatchingOptions& options,
                    options.retrieval.priors.min_pairs,
                    100 * options.retrieval.priors.min_pairs_share)
             << std::endl;
+  if (summary->num_on_line > 0) {
+    std::cout << colmap::StringPrintf(
+                     "Priors: %d images lie on one line with their nearest "
+                     "(a corridor): at least %d pairs each or %.0f %% of "
+                     "those within the gate",
+                     summary->num_on_line, options.retrieval.priors.min_pairs,
+                     100 * std::min(options.retrieval.priors.min_pairs_share,
+                                    options.retrieval.priors.line_min_pairs_share))
+              << std::endl;
+  }
   if (summary->num_rig > 0) {
     std::cout << "Priors: " << summary->num_rig
               << " images share their position with others (rig cameras): "

@@ -105,6 +105,9 @@ void AddPriorOptions(colmap::OptionManager* m, VladHnswMatchingOptions* o) {
   m->AddDefaultOption("VladHnswMatching.prior_min_pairs_share",
                       &p->min_pairs_share,
                       "... but at most this share of those within the gate");
+  m->AddDefaultOption("VladHnswMatching.prior_line_min_pairs_share",
+                      &p->line_min_pairs_share,
+                      "... or this share where the priors lie on one line");
   m->AddDefaultOption("VladHnswMatching.prior_spacing_neighbors",
                       &p->spacing_neighbors,
                       "nearest priors whose spacing sets the local scale");

@@ -6,6 +6,8 @@
 #include <map>
 #include <numeric>
 
+#include <Eigen/Eigenvalues>
+
 #include "util/logging.h"
 #include "util/misc.h"
 
@@ -18,6 +20,25 @@ using colmap::__CheckOptionOpImpl;
 
 // Priors closer than this (m) are one position: a rig's cameras.
 constexpr double kSamePosition = 0.01;
+
+// Points lie along one line when their spread across their main axis (the
+// standard deviation) is below this share of that along it. A generated
+// corridor with 5 m GPS noise at 24 m spacing: 0.07; two strips 35 m apart:
+// 0.28; a block's corner (a quarter disc): ~0.6.
+constexpr double kLineWidthRatio = 0.15;
+
+bool AlongOneLine(const std::vector<Eigen::Vector2d>& points) {
+  if (points.size() < 3) return false;
+  Eigen::Vector2d mean = Eigen::Vector2d::Zero();
+  for (const auto& p : points) mean += p;
+  mean /= static_cast<double>(points.size());
+  Eigen::Matrix2d covariance = Eigen::Matrix2d::Zero();
+  for (const auto& p : points) covariance += (p - mean) * (p - mean).transpose();
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> solver(covariance);
+  const Eigen::Vector2d variances = solver.eigenvalues();  // increasing
+  return variances(1) > 0 &&
+         variances(0) < kLineWidthRatio * kLineWidthRatio * variances(1);
+}
 
 double Median(std::vector<double> values) {
   if (values.empty()) return std::numeric_limits<double>::quiet_NaN();
@@ -33,6 +54,8 @@ bool PriorOptions::Check() const {
   CHECK_OPTION_GE(min_pairs, 0);
   CHECK_OPTION_GT(min_pairs_share, 0.0);
   CHECK_OPTION_LE(min_pairs_share, 1.0);
+  CHECK_OPTION_GT(line_min_pairs_share, 0.0);
+  CHECK_OPTION_LE(line_min_pairs_share, 1.0);
   CHECK_OPTION_GT(spacing_neighbors, 0);
   CHECK_OPTION_GT(outlier_spacings, 1.0);
   CHECK_OPTION_GT(max_images_per_position, 0);
@@ -45,6 +68,7 @@ PriorGate::PriorGate(const PriorOptions& options,
       xy_(priors.size(), Eigen::Vector2d::Zero()),
       usable_(priors.size(), 0),
       rig_(priors.size(), 0),
+      on_line_(priors.size(), 0),
       radius_(priors.size(), 0.0) {
   CHECK(options.Check());
   summary_.num_images = static_cast<int>(priors.size());
@@ -67,6 +91,9 @@ PriorGate::PriorGate(const PriorOptions& options,
       enough && (options.use == PriorUse::kOn ||
                  (options.use == PriorUse::kAuto &&
                   2 * summary_.num_usable >= summary_.num_images));
+  for (size_t i = 0; i < priors.size(); ++i) {
+    if (Gated(static_cast<int>(i)) && on_line_[i]) ++summary_.num_on_line;
+  }
 }
 
 // Positions shared by too many images, then priors far from all others.
@@ -151,6 +178,11 @@ void PriorGate::ComputeRadii(const PriorOptions& options) {
     }
     const double scale = local.empty() ? summary_.median_spacing : Median(local);
     radius_[ids[a]] = options.gate_spacings * scale;
+    std::vector<Eigen::Vector2d> nearest{xy_[ids[a]]};
+    for (const Neighbor& n : near[a]) {
+      if (!outlier[n.id]) nearest.push_back(xy_[ids[n.id]]);
+    }
+    on_line_[ids[a]] = AlongOneLine(nearest) ? 1 : 0;
   }
 }
 
@@ -207,9 +239,12 @@ std::vector<int> PriorGate::Choose(const int query,
   });
   // The epsilon keeps a product that is a whole number from rounding up
   // (0.28 * 25 = 7.000000000000001).
-  const int top = std::min(
-      options_.min_pairs,
-      static_cast<int>(std::ceil(options_.min_pairs_share * m - 1e-9)));
+  const double share =
+      OnLine(query) ? std::min(options_.min_pairs_share,
+                               options_.line_min_pairs_share)
+                    : options_.min_pairs_share;
+  const int top = std::min(options_.min_pairs,
+                           static_cast<int>(std::ceil(share * m - 1e-9)));
   for (int r = 0; r < top; ++r) {
     const int id = passing[fused[r]].id;
     if (std::find(chosen.begin(), chosen.end(), id) == chosen.end()) {

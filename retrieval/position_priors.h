@@ -40,6 +40,14 @@ struct PriorOptions {
   // generated corridor precision 0.972 at recall@5 0.988 (0.669 without);
   // docs/design.md, Pairs from position priors, rule 4.
   double min_pairs_share = 1;
+  // Where an image's nearest priors lie along one line (a corridor: one
+  // strip), the floor is at most this share (0, 1] of those that pass,
+  // rounded up: a strip image overlaps only its nearest few of the ~2 x
+  // gate_spacings that pass. 0.55 gives a generated corridor precision
+  // 0.972 at recall@5 0.988 (1: 0.669 at 1.000); blocks, their edges and
+  // corners, and two strips are not on a line (docs/design.md, Pairs from
+  // position priors, rule 4).
+  double line_min_pairs_share = 0.55;
   // Local spacing: the median spacing (distance to the second nearest prior
   // at another position) over this many nearest images (> 0), so that
   // flights at other heights get their own scale.
@@ -70,6 +78,8 @@ struct PriorGateSummary {
   // chooses their pairs (on a 5-camera oblique survey the gate cost recall
   // and the distance-ranked floor precision; docs/design.md).
   int num_rig = 0;
+  // Gated, with the nearest priors along one line (line_min_pairs_share).
+  int num_on_line = 0;
   double median_spacing = 0;  // m, of the usable priors' spacings
   bool active = false;  // the gate is used (PriorUse and num_usable decide)
 };
@@ -84,6 +94,8 @@ class PriorGate {
   const PriorGateSummary& Summary() const { return summary_; }
   bool Active() const { return summary_.active; }
   bool Usable(int image) const { return usable_[image] != 0; }
+  // Whether the image's nearest priors lie along one line (a corridor).
+  bool OnLine(int image) const { return on_line_[image] != 0; }
   // Whether the gate chooses this image's pairs: active, usable, no rig.
   bool Gated(int image) const;
   // The gate radius around image `image` (m); 0 when it has no usable prior.
@@ -97,7 +109,8 @@ class PriorGate {
 
   // The adaptive selection with priors: of `ranked` (the query's VLAD
   // neighbours, nearest first), the first `cut` (the paper's cut) that pass,
-  // and the best that pass (min_pairs, at most min_pairs_share of them) when
+  // and the best that pass (min_pairs, at most min_pairs_share of them, or
+  // line_min_pairs_share where OnLine(query)) when
   // ranked by the sum of their VLAD
   // rank and their distance rank (either alone misjudges: the descriptor on
   // repetitive ground, the distance on rig cameras that look elsewhere).
@@ -115,6 +128,7 @@ class PriorGate {
   std::vector<Eigen::Vector2d> xy_;
   std::vector<char> usable_;
   std::vector<char> rig_;
+  std::vector<char> on_line_;
   std::vector<double> radius_;
   PriorGateSummary summary_;
 };

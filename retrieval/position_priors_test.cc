@@ -185,6 +185,7 @@ TEST(PriorGate, FloorIsAtMostTheShareOfThoseThatPass) {
   for (int id = 1; id < 30; ++id) {
     ranked.push_back({id, static_cast<float>(id)});
   }
+  options.line_min_pairs_share = 1;  // the share alone, not the line's
   // Every one of the 5 that pass (image 0 is at the end of the strip).
   options.min_pairs_share = 1;
   EXPECT_EQ(PriorGate(options, priors).Choose(0, ranked, 0).size(), 5u);
@@ -208,6 +209,50 @@ TEST(PriorGate, FloorOfAWholeShareDoesNotRoundUp) {
   EXPECT_EQ(PriorGate(options, priors).Choose(0, ranked, 0).size(), 7u);
 }
 
+TEST(PriorGate, OneStripIsALineABlockAndTwoStripsAreNot) {
+  PriorOptions options;
+  std::vector<PositionPrior> strip;  // 24 m apart, +-5 m of noise across
+  for (int i = 0; i < 30; ++i) {
+    strip.emplace_back(Eigen::Vector3d(24.0 * i, 5.0 * std::sin(7.0 * i), 50));
+  }
+  const PriorGate on_strip(options, strip);
+  for (int i = 0; i < 30; ++i) EXPECT_TRUE(on_strip.OnLine(i)) << i;
+  EXPECT_EQ(on_strip.Summary().num_on_line, 30);
+  const PriorGate block(options, Grid(12, 3, 10, 20));
+  for (int i = 0; i < 36; ++i) EXPECT_FALSE(block.OnLine(i)) << i;  // corners too
+  EXPECT_EQ(block.Summary().num_on_line, 0);
+  const PriorGate two_strips(options, Grid(30, 2, 10, 35));
+  for (int i = 0; i < 60; ++i) EXPECT_FALSE(two_strips.OnLine(i)) << i;
+}
+
+TEST(PriorGate, FloorOnALineIsTheLineShare) {
+  const auto priors = Grid(30, 1, 10, 20);  // a strip, 10 m apart
+  PriorOptions options;
+  options.gate_spacings = 5.5;  // 55 m: 5 on either side pass
+  options.min_pairs = 15;
+  std::vector<Neighbor> ranked;
+  for (int id = 0; id < 30; ++id) {
+    if (id != 15) ranked.push_back({id, static_cast<float>(std::abs(id - 15))});
+  }
+  std::stable_sort(ranked.begin(), ranked.end(),  // the descriptor's order
+                   [](const Neighbor& a, const Neighbor& b) {
+                     return a.distance < b.distance;
+                   });
+  // 10 pass; ceil(0.55 * 10) = 6, the nearest three on either side.
+  const PriorGate gate(options, priors);
+  ASSERT_TRUE(gate.OnLine(15));
+  std::vector<int> chosen = gate.Choose(15, ranked, 0);
+  std::sort(chosen.begin(), chosen.end());
+  EXPECT_EQ(chosen, (std::vector<int>{12, 13, 14, 16, 17, 18}));
+  // The general share still applies where it is smaller.
+  options.min_pairs_share = 0.3;
+  EXPECT_EQ(PriorGate(options, priors).Choose(15, ranked, 0).size(), 3u);
+  // 1: every one that passes, as before the line rule.
+  options.min_pairs_share = 1;
+  options.line_min_pairs_share = 1;
+  EXPECT_EQ(PriorGate(options, priors).Choose(15, ranked, 0).size(), 10u);
+}
+
 TEST(PriorOptions, CheckRejectsOutOfRangeValues) {
   PriorOptions options;
   EXPECT_TRUE(options.Check());
@@ -216,6 +261,8 @@ TEST(PriorOptions, CheckRejectsOutOfRangeValues) {
            [](PriorOptions* o) { o->min_pairs = -1; },
            [](PriorOptions* o) { o->min_pairs_share = 0; },
            [](PriorOptions* o) { o->min_pairs_share = 1.5; },
+           [](PriorOptions* o) { o->line_min_pairs_share = 0; },
+           [](PriorOptions* o) { o->line_min_pairs_share = 1.1; },
            [](PriorOptions* o) { o->spacing_neighbors = 0; },
            [](PriorOptions* o) { o->outlier_spacings = 1; },
            [](PriorOptions* o) { o->max_images_per_position = 0; }}) {
