@@ -152,6 +152,7 @@ void WriteModels(const MapperSummary& s, JsonWriter* json) {
           .Field("tie_adjustment",
                  parallel_sfm::TieAdjustmentText(r.tie_adjustment.outcome))
           .Field("iterations", r.tie_adjustment.iterations)
+          .Field("tie_rounds", r.tie_rounds)
           .Field("all_points_adjustment",
                  r.all_points_rounds == 0
                      ? "not run"

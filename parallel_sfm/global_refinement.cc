@@ -172,7 +172,8 @@ void AddStep(const std::string& name,
   summary->steps.push_back(step);
 }
 
-// One bundle adjustment of all cameras on freshly selected tie points.
+// One bundle adjustment of all cameras on freshly selected tie points,
+// counted in `summary` (TieAdjustment is ordered from best to worst).
 void AdjustAndStep(const GlobalRefinementOptions& options,
                    const colmap::IncrementalMapperOptions& mapper_options,
                    const colmap::Timer& timer,
@@ -181,9 +182,17 @@ void AdjustAndStep(const GlobalRefinementOptions& options,
   UpdatePointErrors(reconstruction);
   const auto tie_points = SelectTiePoints(*reconstruction, options.tie_points);
   summary->num_tie_points = tie_points.size();
-  summary->tie_adjustment = AdjustOnTiePoints(
+  const TieAdjustmentResult result = AdjustOnTiePoints(
       RefinementBundleOptions(options, mapper_options), tie_points,
       reconstruction);
+  // The worse outcome of the rounds so far, their iterations summed.
+  if (summary->tie_rounds == 0 ||
+      static_cast<int>(result.outcome) >
+          static_cast<int>(summary->tie_adjustment.outcome)) {
+    summary->tie_adjustment.outcome = result.outcome;
+  }
+  summary->tie_adjustment.iterations += result.iterations;
+  ++summary->tie_rounds;
   UpdatePointErrors(reconstruction);
   AddStep("cameras adjusted on " + std::to_string(tie_points.size()) +
               " tie points (the other points not yet moved)",
@@ -324,8 +333,13 @@ RefinementSummary RefineGlobally(
   TriangulateAcrossBorders(mapper_options, &mapper);
   CompleteTracks(mapper_options, &mapper);
   ReestimateAndFilter(mapper_options, reconstruction, &summary);
+  AddStep("tracks completed, filtered", *reconstruction, timer, &summary);
+  // 4. The cameras adjusted again on tie points chosen now, with the tracks
+  // across the borders (which step 2 did not have) among them.
+  AdjustAndStep(options, mapper_options, timer, reconstruction, &summary);
+  ReestimateAndFilter(mapper_options, reconstruction, &summary);
   if (options.all_points) {
-    AddStep("tracks completed, filtered", *reconstruction, timer, &summary);
+    AddStep("points re-estimated, filtered", *reconstruction, timer, &summary);
     // 4. (Optional) COLMAP's global refinement on all points.
     RefineAllPoints(options, mapper_options, &mapper, reconstruction,
                     &summary);
@@ -335,7 +349,7 @@ RefinementSummary RefineGlobally(
 
   UpdatePointErrors(reconstruction);
   AddStep(options.all_points ? "all points adjusted, filtered (final)"
-                             : "tracks completed, filtered (final)",
+                             : "points re-estimated, filtered (final)",
           *reconstruction, timer, &summary);
   summary.num_points_after = reconstruction->NumPoints3D();
   summary.reproj_error_after = reconstruction->ComputeMeanReprojectionError();

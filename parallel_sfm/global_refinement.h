@@ -9,12 +9,15 @@
 //  3. Every point is re-estimated with the adjusted cameras and filtered as
 //     COLMAP's mapper does; COLMAP's track completion, merging and
 //     re-triangulation create the tracks across the cluster borders; points
-//     are re-estimated and filtered again and bad images filtered, so every
-//     point of the written model fits the final cameras.
-//  4. Optionally (GlobalRefinementOptions::all_points), COLMAP's mapper's
+//     are re-estimated and filtered again.
+//  4. Tie points are selected again, now with the tracks across the
+//     borders, and the cameras adjusted on them once more; every point is
+//     re-estimated and filtered, and bad images filtered, so every point of
+//     the written model fits the final cameras.
+//  5. Optionally (GlobalRefinementOptions::all_points), COLMAP's mapper's
 //     own global refinement: BA of all cameras and points, track
 //     completion, filter, until few observations change.
-// Both BAs are COLMAP's global BA under a Cauchy loss (RefinementBundleOptions).
+// All BAs are COLMAP's global BA under a Cauchy loss (RefinementBundleOptions).
 #pragma once
 
 #include <string>
@@ -77,11 +80,14 @@ struct RefinementStep {
 
 struct RefinementSummary {
   size_t num_points_before = 0;
-  size_t num_tie_points = 0;
+  size_t num_tie_points = 0;  // of the last tie-point BA
   size_t num_points_after = 0;
   double reproj_error_before = 0;
   double reproj_error_after = 0;
+  // The tie-point BAs (steps 2 and 4): the worse outcome, the iterations
+  // of both, and how many ran.
   TieAdjustmentResult tie_adjustment;
+  int tie_rounds = 0;
   // GlobalRefinementOptions::all_points only (else kSkipped and 0): how
   // the last BA on all points ended, with the Ceres iterations of all its
   // rounds (BA, track completion, filter), and the rounds.

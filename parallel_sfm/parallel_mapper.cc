@@ -285,9 +285,9 @@ void ParallelMapper::RefineModels(std::vector<colmap::Reconstruction>* models) {
                      s.reproj_error_after, s.seconds)
               << std::endl;
     std::cout << colmap::StringPrintf(
-                     "  Tie-point BA: %s after %d iterations; point "
-                     "re-estimation: %d of %d passes converged",
-                     TieAdjustmentText(s.tie_adjustment.outcome),
+                     "  Tie-point BAs (%d): %s after %d iterations in all; "
+                     "point re-estimation: %d of %d passes converged",
+                     s.tie_rounds, TieAdjustmentText(s.tie_adjustment.outcome),
                      s.tie_adjustment.iterations,
                      s.point_passes - s.point_passes_not_converged,
                      s.point_passes)
