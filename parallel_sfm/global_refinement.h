@@ -35,11 +35,11 @@ namespace parallel_sfm {
 struct GlobalRefinementOptions {
   // Skip the whole step (to measure what it buys).
   bool enabled = true;
-  // After the tie-point BA, COLMAP's global refinement of all cameras and
-  // points (its mapper's last step; the paper uses tie points only):
-  // closer to the truth (1,000 images: 0.023 against 0.025 m) for twice the
-  // refinement time, which takes the run past 0.8x hierarchical_mapper's
-  // (docs/design.md).
+  // After the tie-point BAs, COLMAP's global refinement of all cameras and
+  // points (its mapper's last step; the paper uses tie points only): at
+  // 1,000 images 0.0240 against 0.0246 m, 0.213 against 0.226 px, for 97 s
+  // more refinement, which takes the run to 0.91x hierarchical_mapper's
+  // time (docs/benchmarks.md).
   bool all_points = false;
   // The refinement's bundle adjustments (tie points, all points) put their
   // residuals under a Cauchy loss of this scale (px, >= 0; 0: squared, as
@@ -49,8 +49,12 @@ struct GlobalRefinementOptions {
   double cauchy_scale = 1;
   // They stop when an iteration lowers the cost by less than this share
   // (>= 0; COLMAP's global BA: 0, which under the Cauchy loss runs to
-  // Mapper.ba_global_max_num_iterations).
-  double function_tolerance = 1e-6;
+  // Mapper.ba_global_max_num_iterations). 1e-4: at 1,000 images each
+  // iteration costs ~4 s whatever the points (the cameras' linear solve),
+  // and 1e-6 took the two tie-point BAs 58 iterations (242 s, 0.99x
+  // hierarchical_mapper's time) for camera centres 0.0229 against 0.0246 m
+  // with 1e-4 (23 iterations; mapper 0.0291).
+  double function_tolerance = 1e-4;
   TiePointOptions tie_points;
 
   [[nodiscard]] bool Check() const;
