@@ -340,7 +340,7 @@ RefinementSummary RefineGlobally(
   ReestimateAndFilter(mapper_options, reconstruction, &summary);
   if (options.all_points) {
     AddStep("points re-estimated, filtered", *reconstruction, timer, &summary);
-    // 4. (Optional) COLMAP's global refinement on all points.
+    // 5. (Optional) COLMAP's global refinement on all points.
     RefineAllPoints(options, mapper_options, &mapper, reconstruction,
                     &summary);
   }

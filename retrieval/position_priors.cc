@@ -22,9 +22,11 @@ using colmap::__CheckOptionOpImpl;
 constexpr double kSamePosition = 0.01;
 
 // Points lie along one line when their spread across their main axis (the
-// standard deviation) is below this share of that along it. A generated
-// corridor with 5 m GPS noise at 24 m spacing: 0.07; two strips 35 m apart:
-// 0.28; a block's corner (a quarter disc): ~0.6.
+// standard deviation) is below this share of that along it. Over an
+// image's 18 nearest priors: a generated corridor (5 m GPS noise, 24.5 m
+// spacing) 0.035-0.044; two strips 35 m apart at 10 m spacing 0.60-0.63; a
+// 12 x 3 block, corners included, >= 0.66; the 1,000-image survey >= 0.46;
+// brighton_beach 0.89.
 constexpr double kLineWidthRatio = 0.15;
 
 bool AlongOneLine(const std::vector<Eigen::Vector2d>& points) {
