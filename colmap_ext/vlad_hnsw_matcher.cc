@@ -129,8 +129,7 @@ void ReportPriors(const VladHnswMatchingOptions& options,
                      "(a corridor): at least %d pairs each or %.0f %% of "
                      "those within the gate",
                      summary->num_on_line, options.retrieval.priors.min_pairs,
-                     100 * std::min(options.retrieval.priors.min_pairs_share,
-                                    options.retrieval.priors.line_min_pairs_share))
+                     100 * options.retrieval.priors.LineShare())
               << std::endl;
   }
   if (summary->num_rig > 0) {

@@ -242,9 +242,7 @@ std::vector<int> PriorGate::Choose(const int query,
   // The epsilon keeps a product that is a whole number from rounding up
   // (0.28 * 25 = 7.000000000000001).
   const double share =
-      OnLine(query) ? std::min(options_.min_pairs_share,
-                               options_.line_min_pairs_share)
-                    : options_.min_pairs_share;
+      OnLine(query) ? options_.LineShare() : options_.min_pairs_share;
   const int top = std::min(options_.min_pairs,
                            static_cast<int>(std::ceil(share * m - 1e-9)));
   for (int r = 0; r < top; ++r) {

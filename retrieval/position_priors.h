@@ -8,6 +8,7 @@
 // Not in the paper; measured in docs/benchmarks.md ("Pairs from priors").
 #pragma once
 
+#include <algorithm>
 #include <optional>
 #include <string>
 #include <vector>
@@ -48,6 +49,10 @@ struct PriorOptions {
   // corners, and two strips are not on a line (docs/design.md, Pairs from
   // position priors, rule 4).
   double line_min_pairs_share = 0.55;
+  // The floor's share for an image on a line: the smaller of the two.
+  double LineShare() const {
+    return std::min(min_pairs_share, line_min_pairs_share);
+  }
   // Local spacing: the median spacing (distance to the second nearest prior
   // at another position) over this many nearest images (> 0), so that
   // flights at other heights get their own scale.
