@@ -432,6 +432,7 @@ void SetClusterMapperDefaults(colmap::IncrementalMapperOptions* mapper) {
 int RunParallelMapper(int argc, char** argv) {
   colmap::OptionManager manager;
   ParallelMapperCommandOptions options;
+  manager.AddRandomOptions();  // --random_seed, as COLMAP's mapper
   manager.AddDatabaseOptions();
   manager.AddImageOptions();
   SetClusterMapperDefaults(manager.mapper.get());

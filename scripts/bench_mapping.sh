@@ -14,7 +14,10 @@
 #      VARIANT_ARGS="--ParallelMapping.X Y ..." for one more parallel_mapper
 #      run with these options (the row "parallel_variant"),
 #      MAPPER_AGAIN=1 to run mapper a second time (its run-to-run spread:
-#      the row "mapper_again", centres against the first run)
+#      the row "mapper_again", centres against the first run),
+#      MAPPER_SEEDS="1 2 3" to run mapper again with each of these
+#      --random_seed values (COLMAP's RANSAC draws; the default seed is 0):
+#      mapper's spread over its random draws, rows "mapper_seedN"
 # The last column sums the merges of parallel_mapper's summary.json: points
 # of the merged-in models kept / fused with the same keypoints' point /
 # dropped (conflicting tracks).
@@ -42,6 +45,11 @@ timed() {
   --database_path "$db" --image_path "$images" --output_path "$work/mapper"; }
 [[ -n "${MAPPER_AGAIN:-}" ]] && { echo "[bench] mapper again" >&2; timed mapper_again "$stock" mapper \
   --database_path "$db" --image_path "$images" --output_path "$work/mapper_again"; }
+for seed in ${MAPPER_SEEDS:-}; do
+  echo "[bench] mapper --random_seed $seed" >&2
+  timed "mapper_seed$seed" "$stock" mapper --database_path "$db" --image_path "$images" \
+    --output_path "$work/mapper_seed$seed" --random_seed "$seed"
+done
 echo "[bench] hierarchical_mapper" >&2
 timed hierarchical "$stock" hierarchical_mapper --database_path "$db" \
   --image_path "$images" --output_path "$work/hierarchical" \
@@ -87,7 +95,9 @@ centre_label="centre RMS"
 [[ -z "$truth" && -n "$reference" ]] && centre_label="vs mapper"
 printf '| %-34s | %8s | %6s | %10s | %8s | %6s | %8s | %10s | %s |\n' method "time (s)" models registered points track "error px" "$centre_label" "merge kept/fused/dropped"
 printf '|%s|\n' "$(printf -- '-%.0s' {1..140})"
-for run in mapper mapper_again hierarchical parallel parallel_noba parallel_variant; do
+seed_runs=()
+for seed in ${MAPPER_SEEDS:-}; do seed_runs+=("mapper_seed$seed"); done
+for run in mapper mapper_again "${seed_runs[@]}" hierarchical parallel parallel_noba parallel_variant; do
   [[ -f "$work/$run.time" ]] || continue
   m=$(largest_model "$stock" "$work/$run")
   nmodels=$(find "$work/$run" -maxdepth 2 -name cameras.bin | wc -l)
