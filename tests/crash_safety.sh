@@ -143,6 +143,10 @@ check "a changed refinement option reuses every cluster and the partition" \
 "$COLMAP" parallel_mapper "${pm_args[@]}" --output_path "$work/pm" \
   --ParallelMapping.init_num_trials 3 >"$work/pm4.log" 2>&1 || true
 check "changed cluster options under the workspace are refused" grep -q "holds a run of other inputs" "$work/pm4.log"
+"$COLMAP" parallel_mapper "${pm_args[@]}" --output_path "$work/pm" \
+  --random_seed 7 >"$work/pm4b.log" 2>&1 || true
+check "... and so is another --random_seed (the clusters' RANSAC draws)" \
+  grep -q "holds a run of other inputs" "$work/pm4b.log"
 pm "$work/pm" --overwrite 1 >"$work/pm5.log" 2>&1
 check "--overwrite 1 maps afresh" \
   test "$(json_value "$work/pm/summary.json" 'any(c["reused"] for c in d["clusters"]) or d["partition_reused"]')" = false

@@ -42,6 +42,8 @@ check "the database is unchanged" test "$before" = "$(sha "$work/db.db")"
 check "project.ini holds our options too" \
   grep -qx "max_cluster_size=12" "$work/sparse/0/project.ini"
 check "... under their section" grep -qx "\[ParallelMapping\]" "$work/sparse/0/project.ini"
+check "... and COLMAP's --random_seed, as colmap mapper writes it" \
+  grep -qx "random_seed=0" "$work/sparse/0/project.ini"
 
 # An output folder with models of another run (no workspace of these inputs).
 mkdir -p "$work/foreign"
