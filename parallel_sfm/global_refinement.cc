@@ -334,15 +334,16 @@ RefinementSummary RefineGlobally(
   CompleteTracks(mapper_options, &mapper);
   ReestimateAndFilter(mapper_options, reconstruction, &summary);
   AddStep("tracks completed, filtered", *reconstruction, timer, &summary);
-  // 4. The cameras adjusted again on tie points chosen now, with the tracks
-  // across the borders (which step 2 did not have) among them.
-  AdjustAndStep(options, mapper_options, timer, reconstruction, &summary);
-  ReestimateAndFilter(mapper_options, reconstruction, &summary);
   if (options.all_points) {
-    AddStep("points re-estimated, filtered", *reconstruction, timer, &summary);
-    // 5. (Optional) COLMAP's global refinement on all points.
+    // 5. (Optional) COLMAP's global refinement on all points, which has the
+    // tracks across the borders too, in place of step 4.
     RefineAllPoints(options, mapper_options, &mapper, reconstruction,
                     &summary);
+  } else {
+    // 4. The cameras adjusted again on tie points chosen now, with the
+    // tracks across the borders (which step 2 did not have) among them.
+    AdjustAndStep(options, mapper_options, timer, reconstruction, &summary);
+    ReestimateAndFilter(mapper_options, reconstruction, &summary);
   }
   mapper.FilterImages(mapper_options.Mapper());
   mapper.EndReconstruction(/*discard=*/false);

@@ -14,9 +14,9 @@
 //     borders, and the cameras adjusted on them once more; every point is
 //     re-estimated and filtered, and bad images filtered, so every point of
 //     the written model fits the final cameras.
-//  5. Optionally (GlobalRefinementOptions::all_points), COLMAP's mapper's
-//     own global refinement: BA of all cameras and points, track
-//     completion, filter, until few observations change.
+//  5. Optionally (GlobalRefinementOptions::all_points), in place of step 4,
+//     COLMAP's mapper's own global refinement: BA of all cameras and
+//     points, track completion, filter, until few observations change.
 // All BAs are COLMAP's global BA under a Cauchy loss (RefinementBundleOptions).
 #pragma once
 

@@ -17,7 +17,8 @@
 #      the row "mapper_again", centres against the first run),
 #      MAPPER_SEEDS="1 2 3" to run mapper again with each of these
 #      --random_seed values (COLMAP's RANSAC draws; the default seed is 0):
-#      mapper's spread over its random draws, rows "mapper_seedN"
+#      mapper's spread over its random draws, rows "mapper_seedN",
+#      OURS_SEEDS="1 2" the same for parallel_mapper (rows "parallel_seedN")
 # The last column sums the merges of parallel_mapper's summary.json: points
 # of the merged-in models kept / fused with the same keypoints' point /
 # dropped (conflicting tracks).
@@ -64,6 +65,12 @@ timed parallel "$ours" parallel_mapper --database_path "$db" --image_path "$imag
 timed parallel_noba "$ours" parallel_mapper --database_path "$db" --image_path "$images" \
   --output_path "$work/parallel_noba" --ParallelMapping.max_cluster_size "$cluster_size" \
   --ParallelMapping.image_overlap "$overlap" --ParallelMapping.global_ba 0; }
+for seed in ${OURS_SEEDS:-}; do
+  echo "[bench] parallel_mapper --random_seed $seed" >&2
+  timed "parallel_seed$seed" "$ours" parallel_mapper --database_path "$db" --image_path "$images" \
+    --output_path "$work/parallel_seed$seed" --ParallelMapping.max_cluster_size "$cluster_size" \
+    --ParallelMapping.image_overlap "$overlap" --random_seed "$seed"
+done
 [[ -n "${VARIANT_ARGS:-}" ]] && { echo "[bench] parallel_mapper $VARIANT_ARGS" >&2
 # shellcheck disable=SC2086  # the options are words
 timed parallel_variant "$ours" parallel_mapper --database_path "$db" --image_path "$images" \
@@ -97,7 +104,10 @@ printf '| %-34s | %8s | %6s | %10s | %8s | %6s | %8s | %10s | %s |\n' method "ti
 printf '|%s|\n' "$(printf -- '-%.0s' {1..140})"
 seed_runs=()
 for seed in ${MAPPER_SEEDS:-}; do seed_runs+=("mapper_seed$seed"); done
-for run in mapper mapper_again "${seed_runs[@]}" hierarchical parallel parallel_noba parallel_variant; do
+our_seed_runs=()
+for seed in ${OURS_SEEDS:-}; do our_seed_runs+=("parallel_seed$seed"); done
+for run in mapper mapper_again "${seed_runs[@]}" hierarchical parallel "${our_seed_runs[@]}" \
+    parallel_noba parallel_variant; do
   [[ -f "$work/$run.time" ]] || continue
   m=$(largest_model "$stock" "$work/$run")
   nmodels=$(find "$work/$run" -maxdepth 2 -name cameras.bin | wc -l)
