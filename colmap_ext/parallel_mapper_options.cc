@@ -72,8 +72,10 @@ void AddRefinementOptions(OptionRegistry* m,
   auto& r = o->refinement;
   m->AddDefaultOption("ParallelMapping.global_ba", &r.enabled,
                       "final global BA on tie points (0 to skip)", kLater);
-  m->AddDefaultOption("ParallelMapping.global_ba_all_points", &r.all_points,
-                      "then COLMAP's global refinement on all points", kLater);
+  m->AddDefaultOption(
+      "ParallelMapping.global_ba_all_points", &r.all_points,
+      "COLMAP's refinement on all points instead of the 2nd tie-point BA",
+      kLater);
   m->AddDefaultOption("ParallelMapping.ba_cauchy_scale", &r.cauchy_scale,
                       "final BAs: Cauchy loss scale (px); 0: squared", kLater);
   m->AddDefaultOption("ParallelMapping.ba_function_tolerance",

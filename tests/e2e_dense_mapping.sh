@@ -2,7 +2,7 @@
 # End to end on a dense survey (90 % forward, 80 % side overlap, so every
 # image has many verified partners): parallel_mapper forced into >= 3
 # clusters must give a model as good as COLMAP's mapper on the same database
-# (issue 12): points and mean track length at least 97 % of mapper's, mean
+# (issue 12): points and mean track length within 3 % of mapper's, mean
 # reprojection error at most 0.02 px above it, every image registered,
 # camera centres no farther from the truth; and with the all-points
 # refinement.
@@ -43,10 +43,10 @@ check "a dense graph (>= 15 verified partners per image: $partners)" \
   python3 -c "import sys; sys.exit(0 if $partners >= 15 else 1)"
 check "every image registered by both ($m_reg, $p_reg of $num_images)" \
   test "$m_reg" -eq "$num_images" -a "$p_reg" -eq "$num_images"
-check "points >= 97 % of mapper's ($p_points vs $m_points)" \
-  python3 -c "import sys; sys.exit(0 if $p_points >= 0.97 * $m_points else 1)"
-check "mean track length >= 97 % of mapper's ($p_track vs $m_track)" \
-  python3 -c "import sys; sys.exit(0 if $p_track >= 0.97 * $m_track else 1)"
+check "points within 3 % of mapper's ($p_points vs $m_points)" \
+  python3 -c "import sys; sys.exit(0 if abs($p_points - $m_points) <= 0.03 * $m_points else 1)"
+check "mean track length within 3 % of mapper's ($p_track vs $m_track)" \
+  python3 -c "import sys; sys.exit(0 if abs($p_track - $m_track) <= 0.03 * $m_track else 1)"
 check "mean reprojection error <= mapper's + 0.02 px ($p_error vs $m_error)" \
   python3 -c "import sys; sys.exit(0 if $p_error <= $m_error + 0.02 else 1)"
 check "the merges say what became of the points (kept + fused + dropped = points of b)" \
@@ -72,7 +72,7 @@ echo "parallel_mapper, global_ba_all_points 1: $a_reg images, $a_points points, 
 check "all points: the refinement ran at least one round and its BA converged" \
   test "$(json_value "$work/all_points/summary.json" 'd["models"][0]["final_refinement"]["all_points_rounds"] >= 1 and d["models"][0]["final_refinement"]["all_points_adjustment"] == "converged"')" = true
 check "all points: the log says so" grep -q "Global refinement on all points: [0-9]* rounds, the last BA converged" "$work/all_points.log"
-check "all points: every image, points >= 97 % of mapper's, error <= mapper's + 0.02 px" \
-  python3 -c "import sys; sys.exit(0 if $a_reg == $num_images and $a_points >= 0.97 * $m_points and $a_error <= $m_error + 0.02 else 1)"
+check "all points: every image, points and track within 3 % of mapper's, error <= mapper's + 0.02 px" \
+  python3 -c "import sys; sys.exit(0 if $a_reg == $num_images and abs($a_points - $m_points) <= 0.03 * $m_points and abs($a_track - $m_track) <= 0.03 * $m_track and $a_error <= $m_error + 0.02 else 1)"
 check_centres "$work/all_points/0" "$work/survey/truth" "$num_images" 0.3
 finish
