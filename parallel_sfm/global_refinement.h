@@ -35,11 +35,11 @@ namespace parallel_sfm {
 struct GlobalRefinementOptions {
   // Skip the whole step (to measure what it buys).
   bool enabled = true;
-  // After the tie-point BAs, COLMAP's global refinement of all cameras and
-  // points (its mapper's last step; the paper uses tie points only): at
-  // 1,000 images 0.0240 against 0.0246 m, 0.213 against 0.226 px, for 97 s
-  // more refinement, which takes the run to 0.91x hierarchical_mapper's
-  // time (docs/benchmarks.md).
+  // In place of the second tie-point BA, COLMAP's global refinement of all
+  // cameras and points (its mapper's last step; the paper uses tie points
+  // only): at 1,000 images 0.0254 against 0.0362 m, 0.213 against 0.226
+  // px, for 84 s (44 %) more refinement, which takes the run to 0.83x
+  // hierarchical_mapper's time (docs/benchmarks.md, 2026-12-19).
   bool all_points = false;
   // The refinement's bundle adjustments (tie points, all points) put their
   // residuals under a Cauchy loss of this scale (px, >= 0; 0: squared, as
