@@ -41,16 +41,25 @@ timed() {
   rm -rf "$work/$name"; mkdir -p "$work/$name"
   /usr/bin/time -f "%e %M" -o "$work/$name.time" "$@" >"$work/$name.log" 2>&1 || true
 }
+# run_seeds PREFIX "SEEDS" COMMAND...: for each seed S, COMMAND with
+# --random_seed S and its output in WORK/PREFIX<S> (the run "PREFIX<S>").
+run_seeds() {
+  local prefix=$1 seeds=$2 seed
+  shift 2
+  for seed in $seeds; do
+    echo "[bench] $* --random_seed $seed" >&2
+    timed "$prefix$seed" "$@" --output_path "$work/$prefix$seed" --random_seed "$seed"
+  done
+}
+# seed_runs PREFIX "SEEDS": the names of those runs.
+seed_runs() { local seed; for seed in $2; do echo "$1$seed"; done; }
 
 [[ -z "${SKIP_MAPPER:-}" ]] && { echo "[bench] mapper" >&2; timed mapper "$stock" mapper \
   --database_path "$db" --image_path "$images" --output_path "$work/mapper"; }
 [[ -n "${MAPPER_AGAIN:-}" ]] && { echo "[bench] mapper again" >&2; timed mapper_again "$stock" mapper \
   --database_path "$db" --image_path "$images" --output_path "$work/mapper_again"; }
-for seed in ${MAPPER_SEEDS:-}; do
-  echo "[bench] mapper --random_seed $seed" >&2
-  timed "mapper_seed$seed" "$stock" mapper --database_path "$db" --image_path "$images" \
-    --output_path "$work/mapper_seed$seed" --random_seed "$seed"
-done
+run_seeds mapper_seed "${MAPPER_SEEDS:-}" "$stock" mapper --database_path "$db" \
+  --image_path "$images"
 echo "[bench] hierarchical_mapper" >&2
 timed hierarchical "$stock" hierarchical_mapper --database_path "$db" \
   --image_path "$images" --output_path "$work/hierarchical" \
@@ -65,12 +74,9 @@ timed parallel "$ours" parallel_mapper --database_path "$db" --image_path "$imag
 timed parallel_noba "$ours" parallel_mapper --database_path "$db" --image_path "$images" \
   --output_path "$work/parallel_noba" --ParallelMapping.max_cluster_size "$cluster_size" \
   --ParallelMapping.image_overlap "$overlap" --ParallelMapping.global_ba 0; }
-for seed in ${OURS_SEEDS:-}; do
-  echo "[bench] parallel_mapper --random_seed $seed" >&2
-  timed "parallel_seed$seed" "$ours" parallel_mapper --database_path "$db" --image_path "$images" \
-    --output_path "$work/parallel_seed$seed" --ParallelMapping.max_cluster_size "$cluster_size" \
-    --ParallelMapping.image_overlap "$overlap" --random_seed "$seed"
-done
+run_seeds parallel_seed "${OURS_SEEDS:-}" "$ours" parallel_mapper --database_path "$db" \
+  --image_path "$images" --ParallelMapping.max_cluster_size "$cluster_size" \
+  --ParallelMapping.image_overlap "$overlap"
 [[ -n "${VARIANT_ARGS:-}" ]] && { echo "[bench] parallel_mapper $VARIANT_ARGS" >&2
 # shellcheck disable=SC2086  # the options are words
 timed parallel_variant "$ours" parallel_mapper --database_path "$db" --image_path "$images" \
@@ -102,12 +108,9 @@ centre_label="centre RMS"
 [[ -z "$truth" && -n "$reference" ]] && centre_label="vs mapper"
 printf '| %-34s | %8s | %6s | %10s | %8s | %6s | %8s | %10s | %s |\n' method "time (s)" models registered points track "error px" "$centre_label" "merge kept/fused/dropped"
 printf '|%s|\n' "$(printf -- '-%.0s' {1..140})"
-seed_runs=()
-for seed in ${MAPPER_SEEDS:-}; do seed_runs+=("mapper_seed$seed"); done
-our_seed_runs=()
-for seed in ${OURS_SEEDS:-}; do our_seed_runs+=("parallel_seed$seed"); done
-for run in mapper mapper_again "${seed_runs[@]}" hierarchical parallel "${our_seed_runs[@]}" \
-    parallel_noba parallel_variant; do
+# shellcheck disable=SC2046  # the run names are words
+for run in mapper mapper_again $(seed_runs mapper_seed "${MAPPER_SEEDS:-}") hierarchical \
+    parallel $(seed_runs parallel_seed "${OURS_SEEDS:-}") parallel_noba parallel_variant; do
   [[ -f "$work/$run.time" ]] || continue
   m=$(largest_model "$stock" "$work/$run")
   nmodels=$(find "$work/$run" -maxdepth 2 -name cameras.bin | wc -l)
