@@ -37,6 +37,9 @@ read -r p_reg p_points p_track p_error <<<"$(stats "$work/parallel/0")"
 echo "mapper:          $m_reg images, $m_points points, track $m_track, $m_error px"
 echo "parallel_mapper: $p_reg images, $p_points points, track $p_track, $p_error px"
 
+# within A B SHARE: A differs from B by at most SHARE of B.
+within() { python3 -c "import sys; sys.exit(0 if abs($1 - $2) <= $3 * $2 else 1)"; }
+
 num_clusters=$(json_value "$work/parallel/summary.json" 'len(d["clusters"])')
 check "at least three clusters ($num_clusters)" test "$num_clusters" -ge 3
 check "a dense graph (>= 15 verified partners per image: $partners)" \
@@ -44,9 +47,9 @@ check "a dense graph (>= 15 verified partners per image: $partners)" \
 check "every image registered by both ($m_reg, $p_reg of $num_images)" \
   test "$m_reg" -eq "$num_images" -a "$p_reg" -eq "$num_images"
 check "points within 3 % of mapper's ($p_points vs $m_points)" \
-  python3 -c "import sys; sys.exit(0 if abs($p_points - $m_points) <= 0.03 * $m_points else 1)"
+  within "$p_points" "$m_points" 0.03
 check "mean track length within 3 % of mapper's ($p_track vs $m_track)" \
-  python3 -c "import sys; sys.exit(0 if abs($p_track - $m_track) <= 0.03 * $m_track else 1)"
+  within "$p_track" "$m_track" 0.03
 check "mean reprojection error <= mapper's + 0.02 px ($p_error vs $m_error)" \
   python3 -c "import sys; sys.exit(0 if $p_error <= $m_error + 0.02 else 1)"
 check "the merges say what became of the points (kept + fused + dropped = points of b)" \
@@ -72,7 +75,12 @@ echo "parallel_mapper, global_ba_all_points 1: $a_reg images, $a_points points, 
 check "all points: the refinement ran at least one round and its BA converged" \
   test "$(json_value "$work/all_points/summary.json" 'd["models"][0]["final_refinement"]["all_points_rounds"] >= 1 and d["models"][0]["final_refinement"]["all_points_adjustment"] == "converged"')" = true
 check "all points: the log says so" grep -q "Global refinement on all points: [0-9]* rounds, the last BA converged" "$work/all_points.log"
-check "all points: every image, points and track within 3 % of mapper's, error <= mapper's + 0.02 px" \
-  python3 -c "import sys; sys.exit(0 if $a_reg == $num_images and abs($a_points - $m_points) <= 0.03 * $m_points and abs($a_track - $m_track) <= 0.03 * $m_track and $a_error <= $m_error + 0.02 else 1)"
+check "all points: every image ($a_reg of $num_images)" test "$a_reg" -eq "$num_images"
+check "all points: points within 3 % of mapper's ($a_points vs $m_points)" \
+  within "$a_points" "$m_points" 0.03
+check "all points: mean track length within 3 % of mapper's ($a_track vs $m_track)" \
+  within "$a_track" "$m_track" 0.03
+check "all points: mean reprojection error <= mapper's + 0.02 px ($a_error vs $m_error)" \
+  python3 -c "import sys; sys.exit(0 if $a_error <= $m_error + 0.02 else 1)"
 check_centres "$work/all_points/0" "$work/survey/truth" "$num_images" 0.3
 finish
