@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
-# kill -9 at seeded random moments: vlad_hnsw_matcher 10 times during
-# matching and its expansion round, parallel_mapper 5 times. After each kill
+# kill -9 at seeded random moments: vlad_hnsw_matcher 7 times while the
+# retrieved pairs are matched and 3 times in its expansion round (timed from
+# the log line that starts each), parallel_mapper 5 times. After each kill
 # the database is consistent and the rerun completes; the matcher's final
 # pairs are those an uninterrupted run matches (see below for COLMAP's own
 # run-to-run noise), and parallel_mapper's output holds only complete models,
@@ -50,17 +51,22 @@ check "the reference run expanded" \
 # noise only.
 expected_retrieved=$(wc -l <"$work/ref_list.txt")
 survived=0 tried=0 in_expansion=0
-# kill_trial N DELAY: one kill and its checks; false on any failure.
+# kill_trial N DELAY START: one kill, DELAY seconds after the log line START,
+# and its checks; false on any failure. A kill counts as one in the
+# expansion round when the round had started and the run had not finished
+# (COLMAP's timer prints "Elapsed time" last).
 kill_trial() {
-  local n=$1 d=$2 pid kept expanded num_matched differ
+  local n=$1 d=$2 start=$3 pid kept expanded num_matched differ
   cp "$base" "$work/k.db"; rm -f "$work/k.db-wal" "$work/k.db-shm"
   "$COLMAP" vlad_hnsw_matcher --database_path "$work/k.db" "${args[@]}" >"$work/k.log" 2>&1 &
   pid=$!  # colmap itself (a function run with & would be a subshell)
-  wait_for_line "Matching block \[1/" "$work/k.log"
+  wait_for_line "$start" "$work/k.log"
   sleep "$d"
   kill -9 "$pid" 2>/dev/null || true
   wait "$pid" 2>/dev/null || true
-  grep -q "Match-graph expansion" "$work/k.log" && in_expansion=$((in_expansion + 1))
+  if grep -q "Match-graph expansion" "$work/k.log" && ! grep -q "Elapsed time" "$work/k.log"; then
+    in_expansion=$((in_expansion + 1))
+  fi
   kept=$(sqlite3 "$work/k.db" 'SELECT COUNT(*) FROM matches;')
   db_consistent "$work/k.db" || { fail "kill $n after $d s: database inconsistent"; return 1; }
   match "$work/k.db" --VladHnswMatching.match_list_path "$work/k_list.txt" \
@@ -81,10 +87,19 @@ kill_trial() {
   [[ $differ -le $(( num_matched / 20 + 2 )) ]] \
     || { fail "kill $n: $differ pairs differ from the uninterrupted run"; return 1; }
 }
-# 7 kills while the retrieved pairs are matched, 3 in the expansion round.
-for d in $(delays 7 7 0 "$expansion_start") $(delays 8 3 "$expansion_start" "$span"); do
+# 7 kills while the retrieved pairs are matched, timed from the first block;
+# then kills timed from the start of the expansion round (within the first
+# half of its length in the reference run, which a loaded machine stretches)
+# until 3 have landed in it, at most 6 tries.
+for d in $(delays 7 7 0 "$expansion_start"); do
   tried=$((tried + 1))
-  if kill_trial "$tried" "$d"; then survived=$((survived + 1)); fi
+  if kill_trial "$tried" "$d" "Matching block \[1/"; then survived=$((survived + 1)); fi
+done
+in_expansion=0
+for d in $(delays 8 6 0 "$(python3 -c "print(($span - $expansion_start) / 2)")"); do
+  [[ $in_expansion -ge 3 ]] && break
+  tried=$((tried + 1))
+  if kill_trial "$tried" "$d" "Match-graph expansion"; then survived=$((survived + 1)); fi
 done
 echo "vlad_hnsw_matcher kills survived: $survived / $tried ($in_expansion in the expansion round)"
 check "every matcher kill survived ($survived / $tried)" test "$survived" -eq "$tried"
