@@ -13,3 +13,7 @@ target_link_libraries(synthetic_database PRIVATE colmap_ext_simulator
 # gcp_check.py (ground control points against a model) on a hand-made model.
 add_test(NAME gcp_check_test
   COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/gcp_check_test.py)
+# prefix_study.py (depth, feedback and oracle rules over a ranking) on a
+# hand-made strip.
+add_test(NAME prefix_study_test
+  COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/prefix_study_test.py)

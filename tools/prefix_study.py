@@ -1,0 +1,160 @@
+#!/usr/bin/env python3
+"""How far a per-image prefix of a neighbour ranking can go (standard library
+only). Used for issue 13 to ask what limits precision at a strong-partner
+recall target on a survey with priors (docs/design.md, "What limits
+brighton's precision").
+
+  prefix_study.py EXHAUSTIVE_DB VLAD_DIR [--metres] [--target 0.98]
+
+EXHAUSTIVE_DB: the survey matched exhaustively (the truth: >= 15 inliers).
+VLAD_DIR: k1.txt ... kN.txt, the match lists of vlad_hnsw_matcher with
+  --VladHnswMatching.selection fixed --VladHnswMatching.fixed_num_neighbors k
+  --VladHnswMatching.use_priors off (scripts/study_prefix_depth.sh makes
+  them). A pair's VLAD rank is the first k that lists it.
+--metres: the priors are metres, not latitude / longitude / height.
+
+For three rankings of each image's partners (GPS distance, VLAD rank, and
+the sum of both ranks) it prints, with precision and recall@5 / @10 as in
+pair_metrics.py strong:
+  depth D     every image keeps its first D partners (k nearest);
+  feedback    each image goes down its ranking one partner per round and
+              stops at its first pair that fails verification;
+  oracle K    per-image prefixes chosen knowing the truth (greedy: the
+              fewest failing pairs per strong partner gained) until
+              recall@K >= target: what a rule that knew each image's depth
+              could reach with that ranking.
+"""
+import argparse
+import math
+import os
+import sqlite3
+import sys
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import pair_metrics as pm  # noqa: E402
+
+MIN_INLIERS = 15
+
+
+def read_positions(db, metres):
+    """{name: (x, y)}: priors in metres (lat / lon through an equirectangular
+    projection about their mean), heights ignored."""
+    con = sqlite3.connect(f"file:{db}?mode=ro", uri=True)
+    rows = con.execute("SELECT name, prior_tx, prior_ty FROM images").fetchall()
+    if metres:
+        return {n: (x, y) for n, x, y in rows}
+    lat0 = sum(r[1] for r in rows) / len(rows)
+    east = 111320.0 * math.cos(math.radians(lat0))
+    return {n: (lon * east, lat * 110540.0) for n, lat, lon in rows}
+
+
+def read_vlad_ranks(vlad_dir):
+    ranks, k = {}, 1
+    while os.path.exists(os.path.join(vlad_dir, f"k{k}.txt")):
+        for pair in pm.read_pairs(os.path.join(vlad_dir, f"k{k}.txt")):
+            ranks.setdefault(pair, k)
+        k += 1
+    return ranks, k
+
+
+class Study:
+    def __init__(self, counts, positions, vlad_ranks, unranked):
+        self.counts = counts
+        self.names = sorted(positions)
+        self.pos = positions
+        self.vlad = vlad_ranks
+        self.unranked = unranked
+
+    def verified(self, a, b):
+        return self.counts.get(pm.canonical(a, b), 0) >= MIN_INLIERS
+
+    def ranking(self, image, mode):
+        others = [j for j in self.names if j != image]
+        by_distance = sorted(others, key=lambda j: (math.dist(self.pos[image], self.pos[j]), j))
+        gps = {j: r for r, j in enumerate(by_distance)}
+        vlad = {j: self.vlad.get(pm.canonical(image, j), self.unranked) for j in others}
+        key = {"gps": lambda j: (gps[j], j),
+               "vlad": lambda j: (vlad[j], gps[j], j),
+               "fused": lambda j: (vlad[j] + gps[j], gps[j], j)}[mode]
+        return sorted(others, key=key)
+
+    def rankings(self, mode):
+        return {i: self.ranking(i, mode) for i in self.names}
+
+    def depth(self, ranked, d):
+        return {pm.canonical(i, j) for i in self.names for j in ranked[i][:d]}
+
+    def feedback(self, ranked):
+        """One partner per round for each image still going; an image stops
+        after its first failing pair (a pair already matched by its partner
+        is free and is judged the same way)."""
+        matched, depth, going = set(), dict.fromkeys(self.names, 0), set(self.names)
+        while going:
+            for i in sorted(going):
+                matched.add(pm.canonical(i, ranked[i][depth[i]]))
+            stopped = set()
+            for i in going:
+                depth[i] += 1
+                if (not self.verified(i, ranked[i][depth[i] - 1])
+                        or depth[i] == len(ranked[i])):
+                    stopped.add(i)
+            going -= stopped
+        return matched
+
+    def oracle(self, ranked, k, target):
+        strong = pm.strong_partners(self.counts, k, MIN_INLIERS)
+        need = math.ceil(len(strong) * target - 1e-9)
+        prefix = dict.fromkeys(self.names, 0)
+        chosen = set()
+        while len(chosen & strong) < need:
+            best = None
+            for i in self.names:
+                for end in range(prefix[i] + 1, len(ranked[i]) + 1):
+                    new = {pm.canonical(i, j) for j in ranked[i][prefix[i]:end]} - chosen
+                    gain = len(new & strong)
+                    if not gain:
+                        continue
+                    cost = sum(1 for p in new if self.counts.get(p, 0) < MIN_INLIERS)
+                    key = (cost / gain, -gain, i, end)
+                    if best is None or key < best:
+                        best = key
+            if best is None:
+                break
+            _, _, i, end = best
+            chosen |= {pm.canonical(i, j) for j in ranked[i][prefix[i]:end]}
+            prefix[i] = end
+        return chosen
+
+    def row(self, label, pairs):
+        precision, (r5, r10) = pm.strong_scores(pairs, self.counts, [5, 10], MIN_INLIERS)
+        fails = sum(1 for p in pairs if self.counts.get(p, 0) < MIN_INLIERS)
+        return f"| {label} | {len(pairs)} | {fails} | {precision:.3f} | {r5:.3f} | {r10:.3f} |"
+
+
+def main(argv):
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("exhaustive_db")
+    parser.add_argument("vlad_dir")
+    parser.add_argument("--metres", action="store_true")
+    parser.add_argument("--target", type=float, default=0.98)
+    parser.add_argument("--max_depth", type=int, default=12)
+    args = parser.parse_args(argv)
+    vlad, unranked = read_vlad_ranks(args.vlad_dir)
+    if not vlad:
+        sys.exit(f"error: no k1.txt in {args.vlad_dir}; run scripts/study_prefix_depth.sh")
+    study = Study(pm.inlier_counts(args.exhaustive_db),
+                  read_positions(args.exhaustive_db, args.metres), vlad, unranked)
+    print("| rule | pairs | failing | precision | recall@5 | recall@10 |")
+    print("|---|---|---|---|---|---|")
+    for mode in ("gps", "vlad", "fused"):
+        ranked = study.rankings(mode)
+        for d in range(1, min(args.max_depth, len(study.names) - 1) + 1):
+            print(study.row(f"{mode} depth {d}", study.depth(ranked, d)))
+        print(study.row(f"{mode} feedback (stop at the first failure)", study.feedback(ranked)))
+        for k in (5, 10):
+            print(study.row(f"{mode} oracle recall@{k} >= {args.target}",
+                            study.oracle(ranked, k, args.target)))
+
+
+if __name__ == "__main__":
+    main(sys.argv[1:])
