@@ -116,10 +116,12 @@ void ReportPriors(const VladHnswMatchingOptions& options,
   }
   std::cout << colmap::StringPrintf(
                    "Priors: %d of %d images gated by their position prior "
-                   "(median spacing %.2f m, gate %.1f local spacings, at "
-                   "least %d pairs each or %.0f %% of those within the gate)",
+                   "(median spacing %.2f m, gate %.2f local spacings, across "
+                   "the track %.2f times wider, at least %d pairs each or "
+                   "%.0f %% of those within the gate)",
                    summary->num_usable - summary->num_rig, summary->num_images,
                    summary->median_spacing, options.retrieval.priors.gate_spacings,
+                   options.retrieval.priors.across_scale,
                    options.retrieval.priors.min_pairs,
                    100 * options.retrieval.priors.min_pairs_share)
             << std::endl;

@@ -100,6 +100,8 @@ void AddPriorOptions(colmap::OptionManager* m, VladHnswMatchingOptions* o) {
                       "priors are latitude, longitude, height; 0: metres");
   m->AddDefaultOption("VladHnswMatching.prior_gate_spacings", &p->gate_spacings,
                       "gate radius in local spacings of the priors");
+  m->AddDefaultOption("VladHnswMatching.prior_across_scale", &p->across_scale,
+                      "distances across an image's track count this much less");
   m->AddDefaultOption("VladHnswMatching.prior_min_pairs", &p->min_pairs,
                       "adaptive: pairs kept per gated image at least");
   m->AddDefaultOption("VladHnswMatching.prior_min_pairs_share",

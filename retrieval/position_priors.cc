@@ -53,6 +53,7 @@ double Median(std::vector<double> values) {
 
 bool PriorOptions::Check() const {
   CHECK_OPTION_GT(gate_spacings, 0.0);
+  CHECK_OPTION_GE(across_scale, 1.0);
   CHECK_OPTION_GE(min_pairs, 0);
   CHECK_OPTION_GT(min_pairs_share, 0.0);
   CHECK_OPTION_LE(min_pairs_share, 1.0);
@@ -71,7 +72,8 @@ PriorGate::PriorGate(const PriorOptions& options,
       usable_(priors.size(), 0),
       rig_(priors.size(), 0),
       on_line_(priors.size(), 0),
-      radius_(priors.size(), 0.0) {
+      radius_(priors.size(), 0.0),
+      track_(priors.size(), Eigen::Vector2d::UnitX()) {
   CHECK(options.Check());
   summary_.num_images = static_cast<int>(priors.size());
   for (size_t i = 0; i < priors.size(); ++i) {
@@ -181,8 +183,17 @@ void PriorGate::ComputeRadii(const PriorOptions& options) {
     const double scale = local.empty() ? summary_.median_spacing : Median(local);
     radius_[ids[a]] = options.gate_spacings * scale;
     std::vector<Eigen::Vector2d> nearest{xy_[ids[a]]};
+    bool has_track = false;
     for (const Neighbor& n : near[a]) {
-      if (!outlier[n.id]) nearest.push_back(xy_[ids[n.id]]);
+      if (outlier[n.id]) continue;
+      // The track: towards the nearest prior at another position (along a
+      // strip the next station, as forward spacing < side spacing).
+      const Eigen::Vector2d step = xy_[ids[n.id]] - xy_[ids[a]];
+      if (!has_track && step.norm() > kSamePosition) {
+        track_[ids[a]] = step.normalized();
+        has_track = true;
+      }
+      nearest.push_back(xy_[ids[n.id]]);
     }
     on_line_[ids[a]] = AlongOneLine(nearest) ? 1 : 0;
   }
@@ -192,9 +203,17 @@ bool PriorGate::Gated(const int image) const {
   return Active() && usable_[image] && !rig_[image];
 }
 
+double PriorGate::FootprintDistance(const int from, const int to) const {
+  const Eigen::Vector2d d = xy_[to] - xy_[from];
+  const Eigen::Vector2d& t = track_[from];
+  const double along = d.dot(t);
+  const double across = (t.x() * d.y() - t.y() * d.x()) / options_.across_scale;
+  return std::hypot(along, across);
+}
+
 bool PriorGate::Passes(const int query, const Neighbor& neighbor) const {
   return usable_[neighbor.id] &&
-         (xy_[neighbor.id] - xy_[query]).norm() <= radius_[query];
+         FootprintDistance(query, neighbor.id) <= radius_[query];
 }
 
 std::vector<Neighbor> PriorGate::Filter(
@@ -227,7 +246,7 @@ std::vector<int> PriorGate::Choose(const int query,
   std::vector<int> by_distance(m);
   std::iota(by_distance.begin(), by_distance.end(), 0);
   const auto distance = [&](const int k) {
-    return (xy_[passing[k].id] - xy_[query]).squaredNorm();
+    return FootprintDistance(query, passing[k].id);
   };
   std::stable_sort(by_distance.begin(), by_distance.end(),
                    [&](const int a, const int b) { return distance(a) < distance(b); });

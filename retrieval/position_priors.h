@@ -26,8 +26,14 @@ enum class PriorUse { kAuto, kOn, kOff };
 struct PriorOptions {
   PriorUse use = PriorUse::kAuto;
   // Gate radius in local spacings (> 0): a neighbour is kept when its prior
-  // lies within this many times the image's local spacing.
+  // lies within this many times the image's local spacing, measured as
+  // FootprintDistance (across_scale).
   double gate_spacings = 5;
+  // An image's ground is wider across its track than along it (the image's
+  // width lies across the flight line): the part of a distance across the
+  // image's track (the direction to its nearest prior) counts this many
+  // times less (>= 1; 1: the plain planar distance).
+  double across_scale = 1;
   // Adaptive selection: the paper's cut on the whole ranking, less the
   // neighbours the gate vetoes, topped up to the best min_pairs that pass
   // (>= 0; fewer only when fewer pass). 15 reaches a strong-partner recall
@@ -90,7 +96,8 @@ struct PriorGateSummary {
 };
 
 // Which neighbours pass the gate. Planar (x, y) distances, as COLMAP's
-// spatial_matcher with ignore_z: the height of a GPS fix is its worst axis.
+// spatial_matcher with ignore_z: the height of a GPS fix is its worst axis;
+// across an image's track they count across_scale times less.
 class PriorGate {
  public:
   // `priors[i]` belongs to image i (the FeatureSource's order).
@@ -105,6 +112,12 @@ class PriorGate {
   bool Gated(int image) const;
   // The gate radius around image `image` (m); 0 when it has no usable prior.
   double Radius(int image) const { return radius_[image]; }
+  // Unit direction of the image's track: towards its nearest prior at
+  // another position ((1, 0) when it has none).
+  const Eigen::Vector2d& Track(int image) const { return track_[image]; }
+  // The planar distance from `from`'s prior to `to`'s, its component across
+  // Track(from) divided by options.across_scale.
+  double FootprintDistance(int from, int to) const;
 
   // The neighbours of `query` that pass: all of them when the query is not
   // Gated(); otherwise those with a usable prior within Radius(query), in
@@ -135,6 +148,7 @@ class PriorGate {
   std::vector<char> rig_;
   std::vector<char> on_line_;
   std::vector<double> radius_;
+  std::vector<Eigen::Vector2d> track_;
   PriorGateSummary summary_;
 };
 

@@ -72,6 +72,29 @@ TEST(PriorGate, EachFlightGetsTheRadiusOfItsOwnSpacing) {
   EXPECT_EQ(gate.Filter(20, AllBut(20, 40)).size(), 12u);
 }
 
+TEST(PriorGate, AcrossTheTrackTheGateReachesAcrossScaleTimesFarther) {
+  const auto priors = Grid(12, 5, 10, 20);  // 5 strips 20 m apart, 10 m along
+  PriorOptions options;
+  options.gate_spacings = 3;  // 30 m
+  const int query = 2 * 12 + 1;  // (110, 140), the middle strip
+  const PriorGate plain(options, priors);
+  // The track runs along the strip (its nearest prior is on it).
+  EXPECT_NEAR(std::abs(plain.Track(query).x()), 1, 1e-12);
+  EXPECT_DOUBLE_EQ(plain.FootprintDistance(query, 1), 40);  // (110, 100)
+  // Plain distances: the strips 40 m away are beyond 30 m.
+  std::vector<int> expected = {12, 13, 14, 15, 24, 26, 27, 28, 36, 37, 38, 39};
+  EXPECT_EQ(Ids(plain.Filter(query, AllBut(query, 60))), expected);
+  options.across_scale = 2;
+  const PriorGate wide(options, priors);
+  // 40 m across counts 20: those strips pass within sqrt(30^2 - 20^2) =
+  // 22.4 m along, the next ones (20 m across: 10) within 28.3 m; along the
+  // strip nothing changes.
+  EXPECT_DOUBLE_EQ(wide.FootprintDistance(query, 1), 20);
+  EXPECT_DOUBLE_EQ(wide.FootprintDistance(query, query + 2), 20);
+  expected = {0, 1, 2, 3, 12, 13, 14, 15, 24, 26, 27, 28, 36, 37, 38, 39, 48, 49, 50, 51};
+  EXPECT_EQ(Ids(wide.Filter(query, AllBut(query, 60))), expected);
+}
+
 // A rig: stations 15 m apart, 5 cameras each (ids 5 * station + camera).
 std::vector<PositionPrior> Rig(int stations) {
   std::vector<PositionPrior> priors;
@@ -258,6 +281,7 @@ TEST(PriorOptions, CheckRejectsOutOfRangeValues) {
   EXPECT_TRUE(options.Check());
   for (auto breaks : std::vector<void (*)(PriorOptions*)>{
            [](PriorOptions* o) { o->gate_spacings = 0; },
+           [](PriorOptions* o) { o->across_scale = 0.5; },
            [](PriorOptions* o) { o->min_pairs = -1; },
            [](PriorOptions* o) { o->min_pairs_share = 0; },
            [](PriorOptions* o) { o->min_pairs_share = 1.5; },

@@ -57,20 +57,49 @@ def read_vlad_ranks(vlad_dir):
     return ranks, k
 
 
+def median(values):
+    v = sorted(values)
+    return (v[(len(v) - 1) // 2] + v[len(v) // 2]) / 2
+
+
 class Study:
-    def __init__(self, counts, positions, vlad_ranks, unranked):
+    def __init__(self, counts, positions, vlad_ranks, unranked, across_scale=1.0):
         self.counts = counts
         self.names = sorted(positions)
         self.pos = positions
         self.vlad = vlad_ranks
         self.unranked = unranked
+        self.across_scale = across_scale
+        self._layout()
+
+    def _layout(self):
+        """Each image's local spacing as retrieval/position_priors.cc has it
+        (the median over itself and its 8 nearest of the distance to the
+        second nearest prior) and its track: the direction to its nearest."""
+        near = {i: sorted((math.dist(self.pos[i], self.pos[j]), j)
+                          for j in self.names if j != i) for i in self.names}
+        spacing = {i: near[i][min(1, len(near[i]) - 1)][0] for i in self.names}
+        self.spacing = {i: median([spacing[i]] + [spacing[j] for _, j in near[i][:8]])
+                        for i in self.names}
+        self.track = {}
+        for i in self.names:
+            d, j = near[i][0]
+            self.track[i] = ((self.pos[j][0] - self.pos[i][0]) / d,
+                             (self.pos[j][1] - self.pos[i][1]) / d) if d > 0 else (1.0, 0.0)
+
+    def footprint_distance(self, i, j):
+        """The planar distance with its component across i's track divided
+        by across_scale: an image's ground is wider across its track."""
+        dx, dy = self.pos[j][0] - self.pos[i][0], self.pos[j][1] - self.pos[i][1]
+        tx, ty = self.track[i]
+        return math.hypot(dx * tx + dy * ty, (dy * tx - dx * ty) / self.across_scale)
 
     def verified(self, a, b):
         return self.counts.get(pm.canonical(a, b), 0) >= MIN_INLIERS
 
     def ranking(self, image, mode):
         others = [j for j in self.names if j != image]
-        by_distance = sorted(others, key=lambda j: (math.dist(self.pos[image], self.pos[j]), j))
+        by_distance = sorted(others, key=lambda j: (self.footprint_distance(image, j), j))
         gps = {j: r for r, j in enumerate(by_distance)}
         vlad = {j: self.vlad.get(pm.canonical(image, j), self.unranked) for j in others}
         key = {"gps": lambda j: (gps[j], j),
@@ -125,6 +154,12 @@ class Study:
             prefix[i] = end
         return chosen
 
+    def gate(self, spacings):
+        """Every pair within `spacings` local spacings of either image
+        (footprint distance): the prior gate alone, before any floor."""
+        return {pm.canonical(i, j) for i in self.names for j in self.names
+                if i != j and self.footprint_distance(i, j) <= spacings * self.spacing[i]}
+
     def row(self, label, pairs):
         precision, (r5, r10) = pm.strong_scores(pairs, self.counts, [5, 10], MIN_INLIERS)
         fails = sum(1 for p in pairs if self.counts.get(p, 0) < MIN_INLIERS)
@@ -138,14 +173,21 @@ def main(argv):
     parser.add_argument("--metres", action="store_true")
     parser.add_argument("--target", type=float, default=0.98)
     parser.add_argument("--max_depth", type=int, default=12)
+    parser.add_argument("--across_scale", type=float, default=1.0,
+                        help="distances across an image's track count this much less")
+    parser.add_argument("--gates", default="",
+                        help="comma-separated gate radii (local spacings) to score")
     args = parser.parse_args(argv)
     vlad, unranked = read_vlad_ranks(args.vlad_dir)
     if not vlad:
         sys.exit(f"error: no k1.txt in {args.vlad_dir}; run scripts/study_prefix_depth.sh")
     study = Study(pm.inlier_counts(args.exhaustive_db),
-                  read_positions(args.exhaustive_db, args.metres), vlad, unranked)
+                  read_positions(args.exhaustive_db, args.metres), vlad, unranked,
+                  args.across_scale)
     print("| rule | pairs | failing | precision | recall@5 | recall@10 |")
     print("|---|---|---|---|---|---|")
+    for g in [float(x) for x in args.gates.split(",") if x]:
+        print(study.row(f"gate {g:g} spacings", study.gate(g)))
     for mode in ("gps", "vlad", "fused"):
         ranked = study.rankings(mode)
         for d in range(1, min(args.max_depth, len(study.names) - 1) + 1):
