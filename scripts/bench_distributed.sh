@@ -34,10 +34,6 @@ if [[ ! -f $work/db.db ]]; then
 fi
 num_images=$(sqlite3 "$work/db.db" "SELECT COUNT(*) FROM images;")
 
-timed() {  # timed NAME COMMAND...: wall seconds and peak KB into NAME.time
-  local name=$1; shift
-  /usr/bin/time -f "%e %M" -o "$work/$name.time" "$@" >"$work/$name.log" 2>&1
-}
 for run in threads mpi; do rm -f "$work/$run.db"*; cp "$work/db.db" "$work/$run.db"; done
 echo "[bench] vlad_hnsw_matcher, one process, $(nproc) threads" >&2
 timed match_threads "$colmap" vlad_hnsw_matcher --database_path "$work/threads.db" \

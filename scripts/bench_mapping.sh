@@ -36,10 +36,11 @@ stats="python3 $root/tools/model_stats.py"
 source "$root/tools/common.sh"
 mkdir -p "$work"
 
-timed() {
-  local name=$1; shift
-  rm -rf "$work/$name"; mkdir -p "$work/$name"
-  /usr/bin/time -f "%e %M" -o "$work/$name.time" "$@" >"$work/$name.log" 2>&1 || true
+# run NAME COMMAND...: COMMAND timed (tools/common.sh) with a fresh output
+# folder WORK/NAME; a failed run is a row of the table, not the end.
+run() {
+  rm -rf "${work:?}/$1"; mkdir -p "$work/$1"
+  timed "$@" || true
 }
 # run_seeds PREFIX "SEEDS" COMMAND...: for each seed S, COMMAND with
 # --random_seed S and its output in WORK/PREFIX<S> (the run "PREFIX<S>").
@@ -48,30 +49,30 @@ run_seeds() {
   shift 2
   for seed in $seeds; do
     echo "[bench] $* --random_seed $seed" >&2
-    timed "$prefix$seed" "$@" --output_path "$work/$prefix$seed" --random_seed "$seed"
+    run "$prefix$seed" "$@" --output_path "$work/$prefix$seed" --random_seed "$seed"
   done
 }
 # seed_runs PREFIX "SEEDS": the names of those runs.
 seed_runs() { local seed; for seed in $2; do echo "$1$seed"; done; }
 
-[[ -z "${SKIP_MAPPER:-}" ]] && { echo "[bench] mapper" >&2; timed mapper "$stock" mapper \
+[[ -z "${SKIP_MAPPER:-}" ]] && { echo "[bench] mapper" >&2; run mapper "$stock" mapper \
   --database_path "$db" --image_path "$images" --output_path "$work/mapper"; }
-[[ -n "${MAPPER_AGAIN:-}" ]] && { echo "[bench] mapper again" >&2; timed mapper_again "$stock" mapper \
+[[ -n "${MAPPER_AGAIN:-}" ]] && { echo "[bench] mapper again" >&2; run mapper_again "$stock" mapper \
   --database_path "$db" --image_path "$images" --output_path "$work/mapper_again"; }
 run_seeds mapper_seed "${MAPPER_SEEDS:-}" "$stock" mapper --database_path "$db" \
   --image_path "$images"
 echo "[bench] hierarchical_mapper" >&2
-timed hierarchical "$stock" hierarchical_mapper --database_path "$db" \
+run hierarchical "$stock" hierarchical_mapper --database_path "$db" \
   --image_path "$images" --output_path "$work/hierarchical" \
   --leaf_max_num_images "$cluster_size" --image_overlap "$overlap"
 echo "[bench] parallel_mapper" >&2
 # (Stock COLMAP rewrites the database header when it opens it; ours must not.)
 before=$(sha256sum "$db" | cut -d' ' -f1)
-timed parallel "$ours" parallel_mapper --database_path "$db" --image_path "$images" \
+run parallel "$ours" parallel_mapper --database_path "$db" --image_path "$images" \
   --output_path "$work/parallel" --ParallelMapping.max_cluster_size "$cluster_size" \
   --ParallelMapping.image_overlap "$overlap"
 [[ -z "${SKIP_NOBA:-}" ]] && { echo "[bench] parallel_mapper without final BA" >&2
-timed parallel_noba "$ours" parallel_mapper --database_path "$db" --image_path "$images" \
+run parallel_noba "$ours" parallel_mapper --database_path "$db" --image_path "$images" \
   --output_path "$work/parallel_noba" --ParallelMapping.max_cluster_size "$cluster_size" \
   --ParallelMapping.image_overlap "$overlap" --ParallelMapping.global_ba 0; }
 run_seeds parallel_seed "${OURS_SEEDS:-}" "$ours" parallel_mapper --database_path "$db" \
@@ -79,7 +80,7 @@ run_seeds parallel_seed "${OURS_SEEDS:-}" "$ours" parallel_mapper --database_pat
   --ParallelMapping.image_overlap "$overlap"
 [[ -n "${VARIANT_ARGS:-}" ]] && { echo "[bench] parallel_mapper $VARIANT_ARGS" >&2
 # shellcheck disable=SC2086  # the options are words
-timed parallel_variant "$ours" parallel_mapper --database_path "$db" --image_path "$images" \
+run parallel_variant "$ours" parallel_mapper --database_path "$db" --image_path "$images" \
   --output_path "$work/parallel_variant" --ParallelMapping.max_cluster_size "$cluster_size" \
   --ParallelMapping.image_overlap "$overlap" $VARIANT_ARGS; }
 

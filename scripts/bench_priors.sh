@@ -37,11 +37,6 @@ metrics="python3 $root/tools/pair_metrics.py"
 source "$root/tools/common.sh"
 mkdir -p "$work"
 
-timed() {  # timed NAME COMMAND...: wall seconds in WORK/NAME.time
-  local name=$1; shift
-  /usr/bin/time -f "%e" -o "$work/$name.time" "$@" >"$work/$name.log" 2>&1
-}
-seconds() { [[ -f "$work/$1.time" ]] && cat "$work/$1.time" || echo -; }
 fresh() { rm -f "$work/$1.db"*; cp "$features" "$work/$1.db"; }
 retrieve() {  # retrieve NAME OPTIONS...: our pairs, retrieval only
   local name=$1; shift

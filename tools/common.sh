@@ -47,7 +47,8 @@ timed() {
   local name=$1; shift
   /usr/bin/time -f "%e %M" -o "$work/$name.time" "$@" >"$work/$name.log" 2>&1
 }
-seconds() { cut -d' ' -f1 "$work/$1.time"; }
+# seconds NAME: the wall seconds of run NAME, "-" when it did not run.
+seconds() { if [[ -f "$work/$1.time" ]]; then cut -d' ' -f1 "$work/$1.time"; else echo -; fi; }
 peak_mib() { echo $(( $(cut -d' ' -f2 "$work/$1.time") / 1024 )); }
 # fresh_copy NAME: WORK/NAME.db, a new copy of $db.
 fresh_copy() { rm -f "$work/$1.db"*; cp "$db" "$work/$1.db"; }
