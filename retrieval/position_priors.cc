@@ -42,6 +42,25 @@ bool AlongOneLine(const std::vector<Eigen::Vector2d>& points) {
          variances(0) < kLineWidthRatio * kLineWidthRatio * variances(1);
 }
 
+// Two steps lie on either side of an image when they are at least this far
+// from perpendicular (cos 135 degrees): a strip's stations, not the end of
+// a strip and the next strip beside it.
+constexpr double kOppositeCosine = -0.7;
+
+// The track of an image from the steps to its two nearest priors at other
+// positions: through both when they lie on either side (a station inside a
+// strip: the line through its neighbours, which halves their GPS noise),
+// else towards the nearest (the end of a strip; along a strip the next
+// station is the nearest, as forward spacing < side spacing).
+Eigen::Vector2d TrackDirection(const std::vector<Eigen::Vector2d>& steps) {
+  if (steps.empty()) return Eigen::Vector2d::UnitX();
+  if (steps.size() == 2 &&
+      steps[0].normalized().dot(steps[1].normalized()) < kOppositeCosine) {
+    return (steps[1] - steps[0]).normalized();
+  }
+  return steps[0].normalized();
+}
+
 double Median(std::vector<double> values) {
   if (values.empty()) return std::numeric_limits<double>::quiet_NaN();
   const size_t mid = values.size() / 2;
@@ -183,18 +202,14 @@ void PriorGate::ComputeRadii(const PriorOptions& options) {
     const double scale = local.empty() ? summary_.median_spacing : Median(local);
     radius_[ids[a]] = options.gate_spacings * scale;
     std::vector<Eigen::Vector2d> nearest{xy_[ids[a]]};
-    bool has_track = false;
+    std::vector<Eigen::Vector2d> steps;  // to the two nearest other positions
     for (const Neighbor& n : near[a]) {
       if (outlier[n.id]) continue;
-      // The track: towards the nearest prior at another position (along a
-      // strip the next station, as forward spacing < side spacing).
       const Eigen::Vector2d step = xy_[ids[n.id]] - xy_[ids[a]];
-      if (!has_track && step.norm() > kSamePosition) {
-        track_[ids[a]] = step.normalized();
-        has_track = true;
-      }
+      if (steps.size() < 2 && step.norm() > kSamePosition) steps.push_back(step);
       nearest.push_back(xy_[ids[n.id]]);
     }
+    track_[ids[a]] = TrackDirection(steps);
     on_line_[ids[a]] = AlongOneLine(nearest) ? 1 : 0;
   }
 }

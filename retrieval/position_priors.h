@@ -31,8 +31,8 @@ struct PriorOptions {
   double gate_spacings = 5;
   // An image's ground is wider across its track than along it (the image's
   // width lies across the flight line): the part of a distance across the
-  // image's track (the direction to its nearest prior) counts this many
-  // times less (>= 1; 1: the plain planar distance).
+  // image's track (PriorGate::Track) counts this many times less (>= 1;
+  // 1: the plain planar distance).
   double across_scale = 1;
   // Adaptive selection: the paper's cut on the whole ranking, less the
   // neighbours the gate vetoes, topped up to the best min_pairs that pass
@@ -112,8 +112,9 @@ class PriorGate {
   bool Gated(int image) const;
   // The gate radius around image `image` (m); 0 when it has no usable prior.
   double Radius(int image) const { return radius_[image]; }
-  // Unit direction of the image's track: towards its nearest prior at
-  // another position ((1, 0) when it has none).
+  // Unit direction of the image's track: through its two nearest priors at
+  // other positions when they lie on either side of it, else towards the
+  // nearest ((1, 0) when it has none).
   const Eigen::Vector2d& Track(int image) const { return track_[image]; }
   // The planar distance from `from`'s prior to `to`'s, its component across
   // Track(from) divided by options.across_scale.

@@ -95,6 +95,21 @@ TEST(PriorGate, AcrossTheTrackTheGateReachesAcrossScaleTimesFarther) {
   EXPECT_EQ(Ids(wide.Filter(query, AllBut(query, 60))), expected);
 }
 
+TEST(PriorGate, TrackRunsThroughBothNeighboursInsideAStripToTheNearestAtItsEnd) {
+  // A strip along x whose middle fix is 2 m off the line (GPS noise), and a
+  // second strip 30 m away.
+  std::vector<PositionPrior> priors = {
+      Eigen::Vector3d(0, 0, 50), Eigen::Vector3d(10, 2, 50), Eigen::Vector3d(20, 0, 50),
+      Eigen::Vector3d(0, 30, 50), Eigen::Vector3d(10, 30, 50), Eigen::Vector3d(20, 30, 50)};
+  const PriorGate gate(PriorOptions(), priors);
+  // Inside: the line through (0, 0) and (20, 0), not the noisy step to one.
+  EXPECT_NEAR(std::abs(gate.Track(1).x()), 1, 1e-12);
+  EXPECT_NEAR(gate.Track(1).y(), 0, 1e-12);
+  // At the end: towards the nearest, (10, 2).
+  const Eigen::Vector2d to_nearest = Eigen::Vector2d(10, 2).normalized();
+  EXPECT_NEAR(std::abs(gate.Track(0).dot(to_nearest)), 1, 1e-12);
+}
+
 // A rig: stations 15 m apart, 5 cameras each (ids 5 * station + camera).
 std::vector<PositionPrior> Rig(int stations) {
   std::vector<PositionPrior> priors;

@@ -75,7 +75,9 @@ class Study:
     def _layout(self):
         """Each image's local spacing as retrieval/position_priors.cc has it
         (the median over itself and its 8 nearest of the distance to the
-        second nearest prior) and its track: the direction to its nearest."""
+        second nearest prior) and its track as PriorGate::Track: through its
+        two nearest when they lie on either side (> 135 degrees apart), else
+        towards the nearest."""
         near = {i: sorted((math.dist(self.pos[i], self.pos[j]), j)
                           for j in self.names if j != i) for i in self.names}
         spacing = {i: near[i][min(1, len(near[i]) - 1)][0] for i in self.names}
@@ -83,9 +85,14 @@ class Study:
                         for i in self.names}
         self.track = {}
         for i in self.names:
-            d, j = near[i][0]
-            self.track[i] = ((self.pos[j][0] - self.pos[i][0]) / d,
-                             (self.pos[j][1] - self.pos[i][1]) / d) if d > 0 else (1.0, 0.0)
+            steps = [(self.pos[j][0] - self.pos[i][0], self.pos[j][1] - self.pos[i][1])
+                     for d, j in near[i] if d > 0][:2]
+            unit = [(x / math.hypot(x, y), y / math.hypot(x, y)) for x, y in steps]
+            if len(unit) == 2 and unit[0][0] * unit[1][0] + unit[0][1] * unit[1][1] < -0.7:
+                x, y = steps[1][0] - steps[0][0], steps[1][1] - steps[0][1]
+                self.track[i] = (x / math.hypot(x, y), y / math.hypot(x, y))
+            else:
+                self.track[i] = unit[0] if unit else (1.0, 0.0)
 
     def footprint_distance(self, i, j):
         """The planar distance with its component across i's track divided
