@@ -220,6 +220,8 @@ bool PriorGate::Gated(const int image) const {
 
 double PriorGate::FootprintDistance(const int from, const int to) const {
   const Eigen::Vector2d d = xy_[to] - xy_[from];
+  // Scale 1 is the plain distance exactly (no rounding through the track).
+  if (options_.across_scale == 1) return d.norm();
   const Eigen::Vector2d& t = track_[from];
   const double along = d.dot(t);
   const double across = (t.x() * d.y() - t.y() * d.x()) / options_.across_scale;
