@@ -100,13 +100,18 @@ TEST(VladHnswMatchingOptions, PriorOptionsAreRegisteredAndChecked) {
   AddVladHnswMatchingOptions(&manager, &options);
   const char* argv[] = {"colmap", "--VladHnswMatching.prior_gate_spacings", "4",
                         "--VladHnswMatching.prior_min_pairs", "0",
-                        "--VladHnswMatching.prior_is_gps", "0"};
-  manager.Parse(7, const_cast<char**>(argv));
+                        "--VladHnswMatching.prior_is_gps", "0",
+                        "--VladHnswMatching.prior_across_scale", "2.5"};
+  manager.Parse(9, const_cast<char**>(argv));
   EXPECT_EQ(options.retrieval.priors.gate_spacings, 4);
   EXPECT_EQ(options.retrieval.priors.min_pairs, 0);
   EXPECT_FALSE(options.prior_is_gps);
+  EXPECT_EQ(options.retrieval.priors.across_scale, 2.5);
   EXPECT_TRUE(options.Check());
   options.retrieval.priors.gate_spacings = 0;
+  EXPECT_FALSE(options.Check());
+  options.retrieval.priors.gate_spacings = 4;
+  options.retrieval.priors.across_scale = 0.9;
   EXPECT_FALSE(options.Check());
 }
 
