@@ -32,20 +32,21 @@ import sys
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import pair_metrics as pm  # noqa: E402
+from quality_report import gps_to_enu  # noqa: E402
 
 MIN_INLIERS = 15
 
 
 def read_positions(db, metres):
-    """{name: (x, y)}: priors in metres (lat / lon through an equirectangular
-    projection about their mean), heights ignored."""
+    """{name: (x, y)}: priors in metres (latitude / longitude / height to
+    east-north-up about their mean, quality_report.gps_to_enu), heights
+    ignored."""
     con = sqlite3.connect(f"file:{db}?mode=ro", uri=True)
-    rows = con.execute("SELECT name, prior_tx, prior_ty FROM images").fetchall()
+    rows = con.execute("SELECT name, prior_tx, prior_ty, prior_tz FROM images").fetchall()
     if metres:
-        return {n: (x, y) for n, x, y in rows}
-    lat0 = sum(r[1] for r in rows) / len(rows)
-    east = 111320.0 * math.cos(math.radians(lat0))
-    return {n: (lon * east, lat * 110540.0) for n, lat, lon in rows}
+        return {n: (x, y) for n, x, y, _ in rows}
+    enu = gps_to_enu({n: (lat, lon, h or 0.0) for n, lat, lon, h in rows})
+    return {n: (east, north) for n, (east, north, _) in enu.items()}
 
 
 def read_vlad_ranks(vlad_dir):
@@ -58,8 +59,8 @@ def read_vlad_ranks(vlad_dir):
 
 
 def median(values):
-    v = sorted(values)
-    return (v[(len(v) - 1) // 2] + v[len(v) // 2]) / 2
+    """The upper median, as Median() in retrieval/position_priors.cc."""
+    return sorted(values)[len(values) // 2]
 
 
 class Study:

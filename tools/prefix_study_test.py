@@ -20,10 +20,11 @@ INLIERS = {("a", "b"): 100, ("b", "c"): 100, ("c", "d"): 100, ("d", "e"): 100,
 
 def make_db(path):
     con = sqlite3.connect(path)
-    con.execute("CREATE TABLE images (image_id INTEGER, name TEXT, prior_tx REAL, prior_ty REAL)")
+    con.execute("CREATE TABLE images (image_id INTEGER, name TEXT, prior_tx REAL, prior_ty REAL, "
+                "prior_tz REAL)")
     con.execute("CREATE TABLE two_view_geometries (pair_id INTEGER, rows INTEGER)")
     for i, name in enumerate(NAMES):
-        con.execute("INSERT INTO images VALUES (?, ?, ?, 0)", (i + 1, name, 10.0 * i))
+        con.execute("INSERT INTO images VALUES (?, ?, ?, 0, 0)", (i + 1, name, 10.0 * i))
     ids = {n: i + 1 for i, n in enumerate(NAMES)}
     for (a, b), n in INLIERS.items():
         con.execute("INSERT INTO two_view_geometries VALUES (?, ?)",
