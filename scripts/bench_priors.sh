@@ -14,8 +14,10 @@
 #   FEATURES_DB    features only; EXHAUSTIVE_DB: the same after exhaustive_matcher
 #   TRUTH_DIR      a text model of the true cameras (survey_simulator's truth/)
 # env: COLMAP_STOCK (/usr/bin/colmap), COLMAP_OURS (build/colmap), TOP_K (30),
-#      VOCAB_WORDS (65536), MAPPER (list of methods to map, default
-#      "exhaustive ours_priors ours_paper spatial vocab"), FULL (0): 1 also
+#      VOCAB_WORDS (65536), VARIANT_ARGS (our retrieval with these options
+#      as one more row, "ours_variant"), MAPPER (list of methods to map,
+#      default "exhaustive ours_priors ours_paper spatial vocab", and
+#      ours_variant with VARIANT_ARGS), FULL (0): 1 also
 #      runs the full matchers (ours, vocab_tree_matcher, spatial_matcher) for
 #      their times; with 0, spatial_matcher's pairs are its rule applied to
 #      the priors (the 50 nearest within 100 m, ignore_z, as COLMAP 3.8's
@@ -32,7 +34,7 @@ stock=${COLMAP_STOCK:-/usr/bin/colmap}
 ours=${COLMAP_OURS:-$root/build/colmap}
 top_k=${TOP_K:-30}
 vocab_words=${VOCAB_WORDS:-65536}
-to_map=${MAPPER-exhaustive ours_priors ours_paper spatial vocab}
+to_map=${MAPPER-exhaustive ours_priors ours_paper spatial vocab${VARIANT_ARGS:+ ours_variant}}
 metrics="python3 $root/tools/pair_metrics.py"
 source "$root/tools/common.sh"
 mkdir -p "$work"
@@ -48,6 +50,8 @@ retrieve() {  # retrieve NAME OPTIONS...: our pairs, retrieval only
 echo "[bench] ours" >&2
 retrieve ours_priors --VladHnswMatching.use_priors on
 retrieve ours_paper --VladHnswMatching.use_priors off
+# shellcheck disable=SC2086  # the options are words
+[[ -n "${VARIANT_ARGS:-}" ]] && retrieve ours_variant $VARIANT_ARGS
 retrieve gps_vlad_top20 --VladHnswMatching.use_priors on --VladHnswMatching.selection fixed \
   --VladHnswMatching.fixed_num_neighbors 20
 full=${FULL:-0}
@@ -159,6 +163,7 @@ row "spatial_matcher (COLMAP defaults)" spatial spatial
 row "GPS-gated VLAD top 20 (OpenSfM-like)" gps_vlad_top20 gps_vlad_top20
 row "ours, priors off (paper)" ours_paper ours_paper
 row "ours, priors on" ours_priors ours_priors
+[[ -n "${VARIANT_ARGS:-}" ]] && row "ours, $VARIANT_ARGS" ours_variant ours_variant
 echo "Times: choosing the pairs (vocab tree: retrieval, without building the tree: $(seconds vocab_builder) s);"
 echo "full runs with matching: ours $(seconds ours_full) s, vocab_tree_matcher $(seconds vocab_matcher) s, spatial_matcher $(seconds spatial) s (FULL=1)."
 echo "Camera centres: RMS (m) after a similarity alignment, to the truth and to the exhaustive model."
