@@ -4,6 +4,9 @@
 #include <filesystem>
 #include <iostream>
 #include <stdexcept>
+#include <optional>
+#include <set>
+#include <unordered_map>
 #include <unordered_set>
 
 #include "base/database.h"
@@ -19,6 +22,7 @@
 #include "colmap_ext/run_summary.h"
 #include "colmap_ext/scratch_matcher.h"
 #include "colmap_ext/vlad_hnsw_options.h"
+#include "retrieval/footprint.h"
 #include "retrieval/transitive_pairs.h"
 #include "util/misc.h"
 #include "util/option_manager.h"
@@ -120,8 +124,8 @@ void ReportPriors(const VladHnswMatchingOptions& options,
                    "the track %.2f times wider, at least %d pairs each or "
                    "%.0f %% of those within the gate)",
                    summary->num_usable - summary->num_rig, summary->num_images,
-                   summary->median_spacing, options.retrieval.priors.gate_spacings,
-                   options.retrieval.priors.across_scale,
+                   summary->median_spacing, summary->gate_spacings,
+                   summary->across_scale,
                    options.retrieval.priors.min_pairs,
                    100 * options.retrieval.priors.min_pairs_share)
             << std::endl;
@@ -322,30 +326,13 @@ int ReportInterrupted(const size_t num_matched) {
 
 // Matches the retrieved pairs, then the expansion rounds; each stage's
 // figures go to `stages`. False when interrupted.
-bool MatchPairs(const colmap::SiftMatchingOptions& sift_options,
-                const VladHnswMatchingOptions& options, const ImageIdPairs& pairs,
-                const std::string& database_path, colmap::Database* database,
-                MpiJobScheduler* scheduler,
-                std::vector<MatchingStageFigures>* stages) {
-  const ScopedExitNote note(
-      "matching stopped on the SQLite error above; every block committed "
-      "before it is kept. 'database is locked': another program held the "
-      "database longer than --VladHnswMatching.lock_timeout; 'disk is full': "
-      "free space beside the database. Then run the same command again: it "
-      "matches only the missing pairs.");
+bool MatchPairs(const VladHnswMatchingOptions& options, const ImageIdPairs& pairs,
+                const int min_num_inliers, colmap::Database* database,
+                PairMatcher* matcher, std::vector<MatchingStageFigures>* stages) {
   colmap::PrintHeading1("Matching and verifying the retrieved pairs");
-  const int min_num_inliers = sift_options.min_num_inliers;
-  std::unique_ptr<MatchingJobMaker> job_maker;
-  if (scheduler) {
-    job_maker = std::make_unique<MatchingJobMaker>(database_path,
-                                                   options.lock_timeout);
-  }
-  PairMatcher matcher(sift_options, options.matching, options.block_size, database,
-                      &ScopedInterruptHandler::Interrupted,
-                      scheduler, job_maker.get());
   ChosenPairs chosen;
   chosen.Add(pairs);
-  if (!MatchStage("Matching", pairs, min_num_inliers, &matcher, stages)) {
+  if (!MatchStage("Matching", pairs, min_num_inliers, matcher, stages)) {
     return false;
   }
   for (int round = 1; round <= options.transitive_iterations; ++round) {
@@ -353,11 +340,115 @@ bool MatchPairs(const colmap::SiftMatchingOptions& sift_options,
         ExpansionPairs(options, min_num_inliers, round, *database, chosen);
     chosen.Add(expansion);
     if (!MatchStage(colmap::StringPrintf("Expansion %d", round), expansion,
-                    min_num_inliers, &matcher, stages)) {
+                    min_num_inliers, matcher, stages)) {
       return false;
     }
   }
   return true;
+}
+
+// Whether this run learns its prior gate (retrieval/footprint.h): asked for,
+// with the adaptive selection and the priors not off. Fixed top-N keeps the
+// fixed gate, for comparisons (the OpenSfM-style rule).
+bool LearnsGate(const VladHnswMatchingOptions& options) {
+  return options.footprint.learn &&
+         options.retrieval.selection.mode == retrieval::SelectionMode::kAdaptive &&
+         options.retrieval.priors.use != retrieval::PriorUse::kOff;
+}
+
+// The retrieval's options for its first round: the narrow gate when
+// learning, round (across_scale 1).
+retrieval::PairRetrieverOptions FirstRoundOptions(
+    const VladHnswMatchingOptions& options) {
+  retrieval::PairRetrieverOptions first = options.retrieval;
+  if (LearnsGate(options)) {
+    first.priors.gate_spacings = options.footprint.core_spacings;
+    first.priors.across_scale = 1;
+  }
+  return first;
+}
+
+// The inliers of the first round's pairs that verified (>= min_num_inliers)
+// in the database; `figures` counts them.
+std::vector<retrieval::IndexedInliers> FirstRoundInliers(
+    const colmap::Database& database, const DatabaseFeatureSource& source,
+    const retrieval::ImageIndexPairs& first, const int min_num_inliers,
+    LearnedGateFigures* figures) {
+  std::unordered_map<uint32_t, int> index_of;
+  for (int i = 0; i < source.NumImages(); ++i) {
+    index_of[source.Image(i).ImageId()] = i;
+  }
+  std::set<std::pair<int, int>> wanted(first.begin(), first.end());
+  std::vector<retrieval::IndexedInliers> verified;
+  for (const auto& p : ReadVerifiedPairs(database, min_num_inliers)) {
+    const auto a = index_of.find(p.image_id1);
+    const auto b = index_of.find(p.image_id2);
+    if (a == index_of.end() || b == index_of.end()) continue;
+    const int first_index = std::min(a->second, b->second);
+    const int second_index = std::max(a->second, b->second);
+    if (wanted.count({first_index, second_index})) {
+      verified.push_back({first_index, second_index, p.num_inliers});
+    }
+  }
+  figures->first_round_pairs = first.size();
+  figures->first_round_verified = verified.size();
+  return verified;
+}
+
+// The learned gate: the first round's verified pairs fit the footprint, and
+// the retriever chooses the pairs again through the gate it gives (without
+// a fit, through the fixed gate). The first round's pairs stay chosen: they
+// are matched already.
+retrieval::ImageIndexPairs LearnGate(const VladHnswMatchingOptions& options,
+                                     const DatabaseFeatureSource& source,
+                                     const colmap::Database& database,
+                                     const int min_num_inliers,
+                                     const retrieval::ImageIndexPairs& first,
+                                     retrieval::PairRetriever* retriever,
+                                     LearnedGateFigures* figures) {
+  const std::vector<retrieval::IndexedInliers> verified =
+      FirstRoundInliers(database, source, first, min_num_inliers, figures);
+  const std::vector<retrieval::FootprintSample> samples =
+      retrieval::FootprintSamples(*retriever->Gate(), verified);
+  const std::optional<retrieval::Footprint> footprint =
+      retrieval::FitFootprint(samples, options.footprint);
+  retrieval::PriorOptions gate = options.retrieval.priors;
+  if (footprint) {
+    gate = retrieval::LearnedGate(gate, *footprint, options.footprint);
+    figures->fitted = true;
+    figures->num_samples = footprint->num_samples;
+    figures->num_images = footprint->num_images;
+    figures->footprint_along = footprint->along;
+    figures->footprint_across = footprint->across;
+    std::cout << colmap::StringPrintf(
+                     "Learned gate: %zu of %zu first-round pairs verified; "
+                     "footprint %.2f x %.2f local spacings (along x across the "
+                     "track, %d pair ends from %d images): gate %.2f spacings, "
+                     "across the track %.2f times wider",
+                     verified.size(), first.size(), footprint->along,
+                     footprint->across, footprint->num_samples,
+                     footprint->num_images, gate.gate_spacings,
+                     gate.across_scale)
+              << std::endl;
+  } else {
+    std::cerr << colmap::StringPrintf(
+                     "WARNING: the gate could not be learned: %zu of %zu "
+                     "first-round pairs verified (at least %d pair ends from "
+                     "%d images needed%s); using the fixed gate of %.2f "
+                     "spacings, across scale %.2f (--VladHnswMatching."
+                     "prior_gate_spacings, prior_across_scale)",
+                     verified.size(), first.size(), options.footprint.min_samples,
+                     options.footprint.min_images,
+                     options.retrieval_only
+                         ? "; retrieval_only reads the verifications the "
+                           "database already has"
+                         : "",
+                     gate.gate_spacings, gate.across_scale)
+              << std::endl;
+  }
+  std::set<std::pair<int, int>> pairs(first.begin(), first.end());
+  for (const auto& p : retriever->Reselect(gate)) pairs.insert(p);
+  return retrieval::ImageIndexPairs(pairs.begin(), pairs.end());
 }
 
 MatcherSummary RetrievalFigures(const DatabaseFeatureSource& source,
@@ -433,26 +524,65 @@ int Run(const MpiSession& session, const colmap::OptionManager& manager,
   CheckEnoughImages(source, options.retrieval);
 
   colmap::PrintHeading1("VLAD + HNSW match-pair retrieval");
-  retrieval::PairRetriever retriever(options.retrieval, &source,
+  retrieval::PairRetriever retriever(FirstRoundOptions(options), &source,
                                      &ScopedInterruptHandler::Interrupted);
   const bool had_codebook = LoadCodebook(options.codebook_path, &retriever);
   SetPriors(options, source, &retriever);
-  const retrieval::ImageIndexPairs pairs = retriever.Run();
-  ReportPriors(options, retriever.PriorSummary());
+  retrieval::ImageIndexPairs pairs = retriever.Run();
   if (!had_codebook && !options.codebook_path.empty()) {
     SaveCodebook(options.codebook_path, retriever.GetCodebook());
   }
+
+  const ScopedExitNote note(
+      "matching stopped on the SQLite error above; every block committed "
+      "before it is kept. 'database is locked': another program held the "
+      "database longer than --VladHnswMatching.lock_timeout; 'disk is full': "
+      "free space beside the database. Then run the same command again: it "
+      "matches only the missing pairs.");
+  const int min_num_inliers = sift_options.min_num_inliers;
+  std::unique_ptr<MatchingJobMaker> job_maker;
+  if (scheduler) {
+    job_maker = std::make_unique<MatchingJobMaker>(*manager.database_path,
+                                                   options.lock_timeout);
+  }
+  std::unique_ptr<PairMatcher> matcher;
+  if (!options.retrieval_only) {
+    matcher = std::make_unique<PairMatcher>(
+        sift_options, options.matching, options.block_size, &database,
+        &ScopedInterruptHandler::Interrupted, scheduler.get(), job_maker.get());
+  }
+  std::vector<MatchingStageFigures> stages;
+  bool complete = true;
+  std::optional<LearnedGateFigures> learned;
+  if (LearnsGate(options) && retriever.Gate() && retriever.Gate()->Active()) {
+    if (matcher) {
+      colmap::PrintHeading1(colmap::StringPrintf(
+          "First round: the pairs within %.2f local spacings, to learn the "
+          "gate",
+          options.footprint.core_spacings));
+      complete = MatchStage("First round", ToImageIds(pairs, source),
+                            min_num_inliers, matcher.get(), &stages);
+    }
+    if (complete) {
+      learned.emplace();
+      pairs = LearnGate(options, source, database, min_num_inliers, pairs,
+                        &retriever, &*learned);
+    }
+  }
+  ReportPriors(options, retriever.PriorSummary());
   PrintRetrievalSummary(retriever, pairs);
-  if (!options.match_list_path.empty()) {
+  if (complete && !options.match_list_path.empty()) {
     WriteMatchList(options.match_list_path, pairs, source);
   }
   MatcherSummary summary =
       RetrievalFigures(source, retriever, had_codebook, pairs, session);
-  summary.complete =
-      options.retrieval_only ||
-      MatchPairs(sift_options, options, ToImageIds(pairs, source),
-                 *manager.database_path, &database, scheduler.get(),
-                 &summary.stages);
+  summary.learned_gate = learned;
+  if (complete && matcher) {
+    complete = MatchPairs(options, ToImageIds(pairs, source), min_num_inliers,
+                          &database, matcher.get(), &stages);
+  }
+  summary.stages = std::move(stages);
+  summary.complete = complete;
   summary.seconds = timer.ElapsedSeconds();
   if (!options.summary_path.empty()) {
     WriteSummaryFile(options.summary_path, MatcherSummaryJson(summary));

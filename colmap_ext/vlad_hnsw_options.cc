@@ -17,7 +17,7 @@ bool VladHnswMatchingOptions::Check() const {
   CHECK_OPTION_GT(transitive_max_pairs_per_image, 0);
   CHECK_OPTION_GT(block_size, 0);
   CHECK_OPTION_GE(lock_timeout, 0);
-  return matching.Check() && retrieval.Check();
+  return matching.Check() && retrieval.Check() && footprint.Check();
 }
 
 namespace {
@@ -98,10 +98,23 @@ void AddPriorOptions(colmap::OptionManager* m, VladHnswMatchingOptions* o) {
                       "GPS priors gate the VLAD pairs: auto, on or off (paper)");
   m->AddDefaultOption("VladHnswMatching.prior_is_gps", &o->prior_is_gps,
                       "priors are latitude, longitude, height; 0: metres");
+  m->AddDefaultOption("VladHnswMatching.prior_gate", &o->prior_gate,
+                      "gate shape: learned (from verified pairs) or fixed");
   m->AddDefaultOption("VladHnswMatching.prior_gate_spacings", &p->gate_spacings,
-                      "gate radius in local spacings of the priors");
+                      "fixed gate radius in local spacings of the priors");
   m->AddDefaultOption("VladHnswMatching.prior_across_scale", &p->across_scale,
-                      "distances across an image's track count this much less");
+                      "fixed gate: distances across the track count this much less");
+  retrieval::FootprintOptions* f = &o->footprint;
+  m->AddDefaultOption("VladHnswMatching.prior_core_spacings", &f->core_spacings,
+                      "learned: first-round gate radius in local spacings");
+  m->AddDefaultOption("VladHnswMatching.prior_reach_margin", &f->reach_margin,
+                      "learned: gate reaches this times the fitted footprint");
+  m->AddDefaultOption("VladHnswMatching.prior_footprint_min_images",
+                      &f->min_images,
+                      "learned: fewest images with verified first-round pairs");
+  m->AddDefaultOption("VladHnswMatching.prior_footprint_min_samples",
+                      &f->min_samples,
+                      "learned: fewest verified first-round pair ends");
   m->AddDefaultOption("VladHnswMatching.prior_min_pairs", &p->min_pairs,
                       "adaptive: pairs kept per gated image at least");
   m->AddDefaultOption("VladHnswMatching.prior_min_pairs_share",
@@ -184,6 +197,9 @@ bool ParseModes(VladHnswMatchingOptions* options) {
                               {"on", PriorUse::kOn},
                               {"off", PriorUse::kOff}},
                              &options->retrieval.priors.use) &&
+         ParseMode<bool>("VladHnswMatching.prior_gate", options->prior_gate,
+                         {{"learned", true}, {"fixed", false}},
+                         &options->footprint.learn) &&
          ParseMode<DescriptorMatcherType>(
              "VladHnswMatching.descriptor_matcher", options->descriptor_matcher,
              {{"exact", DescriptorMatcherType::kExact},

@@ -5,6 +5,7 @@
 #include <string>
 
 #include "colmap_ext/block_matcher.h"
+#include "retrieval/footprint.h"
 #include "retrieval/pair_retriever.h"
 #include "util/option_manager.h"
 
@@ -25,6 +26,13 @@ struct VladHnswMatchingOptions {
   // The priors are WGS84 latitude, longitude, height (feature_extractor's
   // EXIF GPS); 0: already metres in a local frame.
   bool prior_is_gps = true;
+  // The prior gate's shape with adaptive selection: learned (from the
+  // verified pairs of a first, narrow gate; retrieval/footprint.h) or fixed
+  // (prior_gate_spacings and prior_across_scale, which are also the
+  // fallback when too few first-round pairs verify).
+  std::string prior_gate = "learned";
+  // How the learned gate is fitted; its `learn` comes from prior_gate.
+  retrieval::FootprintOptions footprint;
   // Codebook file: read when it exists (a later flight of the same survey
   // reuses it), otherwise trained and written there. Empty: train, no file.
   std::string codebook_path;

@@ -66,9 +66,19 @@ void PairRetriever::SetPositionPriors(std::vector<PositionPrior> priors) {
         std::to_string(source_->NumImages()) + " images");
   }
   gate_.reset();
-  if (!priors.empty() && options_.priors.use != PriorUse::kOff) {
-    gate_ = std::make_unique<PriorGate>(options_.priors, priors);
+  priors_ = std::move(priors);
+  if (!priors_.empty() && options_.priors.use != PriorUse::kOff) {
+    gate_ = std::make_unique<PriorGate>(options_.priors, priors_);
   }
+}
+
+ImageIndexPairs PairRetriever::Reselect(const PriorOptions& priors) {
+  if (neighbors_.empty()) {
+    throw std::logic_error("PairRetriever::Reselect before Run");
+  }
+  options_.priors = priors;
+  SetPositionPriors(std::move(priors_));
+  return SelectPairs();
 }
 
 ImageIndexPairs PairRetriever::Run() {
@@ -82,6 +92,7 @@ ImageIndexPairs PairRetriever::Run() {
   }
   ComputeGlobalDescriptors();
   BuildIndex();
+  SearchNeighbors();
   return SelectPairs();
 }
 
@@ -298,14 +309,20 @@ std::vector<int> PairRetriever::ChooseNeighbors(
   return ids;
 }
 
+void PairRetriever::SearchNeighbors() {
+  colmap::Timer timer;
+  timer.Start();
+  neighbors_ = index_->SearchAll(options_.selection.num_neighbors);
+  if (options_.query_expansion > 0) {
+    neighbors_ = ExpandQueries(neighbors_);
+  }
+  timings_.search_seconds = timer.ElapsedSeconds();
+}
+
 ImageIndexPairs PairRetriever::SelectPairs() {
   colmap::Timer timer;
   timer.Start();
-  std::vector<std::vector<Neighbor>> neighbors =
-      index_->SearchAll(options_.selection.num_neighbors);
-  if (options_.query_expansion > 0) {
-    neighbors = ExpandQueries(neighbors);
-  }
+  const std::vector<std::vector<Neighbor>>& neighbors = neighbors_;
   std::set<std::pair<int, int>> pairs;
   num_kept_.assign(neighbors.size(), 0);
   for (size_t query = 0; query < neighbors.size(); ++query) {
@@ -327,7 +344,7 @@ ImageIndexPairs PairRetriever::SelectPairs() {
     curve.kept = num_kept_[query];
     curves_.push_back(std::move(curve));
   }
-  timings_.search_seconds = timer.ElapsedSeconds();
+  timings_.search_seconds += timer.ElapsedSeconds();
   return ImageIndexPairs(pairs.begin(), pairs.end());
 }
 

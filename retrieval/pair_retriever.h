@@ -90,6 +90,12 @@ class PairRetriever {
   // The whole retrieval, its stages in order. Throws std::invalid_argument
   // for unusable input.
   ImageIndexPairs Run();
+  // After Run(): the pairs again from the same ranked neighbours, through a
+  // prior gate built anew with `priors` (the learned gate of
+  // retrieval/footprint.h); PriorSummary() and NumPairsPerImage() follow.
+  ImageIndexPairs Reselect(const PriorOptions& priors);
+  // The prior gate (after SetPositionPriors); nullptr as PriorSummary().
+  const PriorGate* Gate() const { return gate_.get(); }
 
   // Index and PCA options after resolving kAuto / -1 for this survey.
   GlobalIndexOptions EffectiveIndexOptions() const;
@@ -119,6 +125,7 @@ class PairRetriever {
   void TrainCodebook();
   void ComputeGlobalDescriptors();
   void BuildIndex();
+  void SearchNeighbors();
   ImageIndexPairs SelectPairs();
   // The neighbours of `query` that become pairs, from its ranked
   // `neighbors`: the selection (paper), through the prior gate if any.
@@ -141,7 +148,10 @@ class PairRetriever {
   Codebook codebook_;
   FloatMatrix descriptors_;
   std::unique_ptr<GlobalIndex> index_;
+  std::vector<PositionPrior> priors_;
   std::unique_ptr<PriorGate> gate_;
+  // Each image's ranked neighbours (SearchNeighbors), kept for Reselect.
+  std::vector<std::vector<Neighbor>> neighbors_;
   std::vector<int> num_kept_;
   std::vector<SimilarityCurve> curves_;
   RetrievalTimings timings_;

@@ -91,10 +91,13 @@ PriorGate::PriorGate(const PriorOptions& options,
       usable_(priors.size(), 0),
       rig_(priors.size(), 0),
       on_line_(priors.size(), 0),
+      spacing_(priors.size(), 0.0),
       radius_(priors.size(), 0.0),
       track_(priors.size(), Eigen::Vector2d::UnitX()) {
   CHECK(options.Check());
   summary_.num_images = static_cast<int>(priors.size());
+  summary_.gate_spacings = options.gate_spacings;
+  summary_.across_scale = options.across_scale;
   for (size_t i = 0; i < priors.size(); ++i) {
     const PositionPrior& p = priors[i];
     // COLMAP stores a missing prior as NULL, which reads back as NaN.
@@ -200,6 +203,7 @@ void PriorGate::ComputeRadii(const PriorOptions& options) {
       }
     }
     const double scale = local.empty() ? summary_.median_spacing : Median(local);
+    spacing_[ids[a]] = scale;
     radius_[ids[a]] = options.gate_spacings * scale;
     std::vector<Eigen::Vector2d> nearest{xy_[ids[a]]};
     std::vector<Eigen::Vector2d> steps;  // to the two nearest other positions
@@ -218,14 +222,17 @@ bool PriorGate::Gated(const int image) const {
   return Active() && usable_[image] && !rig_[image];
 }
 
-double PriorGate::FootprintDistance(const int from, const int to) const {
+Eigen::Vector2d PriorGate::TrackOffset(const int from, const int to) const {
   const Eigen::Vector2d d = xy_[to] - xy_[from];
-  // Scale 1 is the plain distance exactly (no rounding through the track).
-  if (options_.across_scale == 1) return d.norm();
   const Eigen::Vector2d& t = track_[from];
-  const double along = d.dot(t);
-  const double across = (t.x() * d.y() - t.y() * d.x()) / options_.across_scale;
-  return std::hypot(along, across);
+  return {d.dot(t), t.x() * d.y() - t.y() * d.x()};
+}
+
+double PriorGate::FootprintDistance(const int from, const int to) const {
+  // Scale 1 is the plain distance exactly (no rounding through the track).
+  if (options_.across_scale == 1) return (xy_[to] - xy_[from]).norm();
+  const Eigen::Vector2d offset = TrackOffset(from, to);
+  return std::hypot(offset.x(), offset.y() / options_.across_scale);
 }
 
 bool PriorGate::Passes(const int query, const Neighbor& neighbor) const {

@@ -92,6 +92,8 @@ struct PriorGateSummary {
   // Gated, with the nearest priors along one line (line_min_pairs_share).
   int num_on_line = 0;
   double median_spacing = 0;  // m, of the usable priors' spacings
+  double gate_spacings = 0;   // the gate's options (PriorOptions)
+  double across_scale = 1;
   bool active = false;  // the gate is used (PriorUse and num_usable decide)
 };
 
@@ -112,10 +114,17 @@ class PriorGate {
   bool Gated(int image) const;
   // The gate radius around image `image` (m); 0 when it has no usable prior.
   double Radius(int image) const { return radius_[image]; }
+  // The image's local spacing (m): the median over it and its
+  // spacing_neighbors nearest of the distance to the second nearest prior at
+  // another position; 0 when it has no usable prior.
+  double Spacing(int image) const { return spacing_[image]; }
   // Unit direction of the image's track: through its two nearest priors at
   // other positions when they lie on either side of it, else towards the
   // nearest ((1, 0) when it has none).
   const Eigen::Vector2d& Track(int image) const { return track_[image]; }
+  // `to`'s prior from `from`'s (m, planar): its components along and
+  // across Track(from).
+  Eigen::Vector2d TrackOffset(int from, int to) const;
   // The planar distance from `from`'s prior to `to`'s, its component across
   // Track(from) divided by options.across_scale.
   double FootprintDistance(int from, int to) const;
@@ -148,6 +157,7 @@ class PriorGate {
   std::vector<char> usable_;
   std::vector<char> rig_;
   std::vector<char> on_line_;
+  std::vector<double> spacing_;
   std::vector<double> radius_;
   std::vector<Eigen::Vector2d> track_;
   PriorGateSummary summary_;
