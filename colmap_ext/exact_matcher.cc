@@ -7,6 +7,7 @@
 #include <unordered_set>
 
 #include "feature/utils.h"
+#include "util/random.h"
 
 namespace colmap_ext {
 
@@ -91,6 +92,12 @@ void ExactMatcher::MatchAndVerify(const bool verify_only, MatchedPair* pair) {
   }
   const size_t min_num_inliers = static_cast<size_t>(options_.min_num_inliers);
   if (pair->matches.size() < min_num_inliers) return;
+  // RANSAC draws from this thread's generator: seeded by the pair, its
+  // geometry is the same on any thread, rank or rerun, whatever the thread
+  // verified before (COLMAP's verifier threads continue one sequence).
+  const colmap::image_pair_t pair_id =
+      colmap::Database::ImagePairToPairId(pair->image_id1, pair->image_id2);
+  colmap::SetPRNGSeed(static_cast<unsigned>(pair_id ^ (pair_id >> 32)));
   if (options_.multiple_models) {
     pair->geometry.EstimateMultiple(features1->camera, features1->points,
                                     features2->camera, features2->points,

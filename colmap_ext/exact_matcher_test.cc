@@ -11,9 +11,6 @@
 namespace colmap_ext {
 namespace {
 
-// In the order ExactMatcher sorts them, so that on one thread RANSAC draws
-// the same samples as COLMAP's verifier thread (a per-thread generator with a
-// fixed seed): the geometries can then be compared exactly.
 const retrieval::ImageIdPairs kPairs = {{1, 2}, {1, 3}, {2, 3}};
 
 struct Stored {
@@ -74,8 +71,9 @@ class ExactMatcherOption : public ::testing::TestWithParam<OptionCase> {};
 
 // Under each setting our matcher stores COLMAP's exact (brute-force)
 // matches and the geometry COLMAP's verifier finds for them (same kind, same
-// relative pose or none, the same inliers; on two threads RANSAC's samples
-// differ, and inlier counts are within 10 %); and the
+// relative pose or none; RANSAC's samples differ, as ours are seeded by the
+// pair, and inlier counts are within 20 %: 79 against 95 with planar_scene,
+// whose homography RANSAC varies most on this noisy database); and the
 // setting changes what is stored (matches, geometry kind, relative pose,
 // inlier count by > 3 %) where the case says so: a test that fails if an
 // option is dropped.
@@ -95,12 +93,8 @@ TEST_P(ExactMatcherOption, StoresWhatColmapStores) {
     EXPECT_EQ(ours[k].matches, ours[k].brute_force);
     EXPECT_EQ(colmap[k].matches, ours[k].brute_force);
     EXPECT_EQ(ours[k].config, colmap[k].config);
-    if (options.num_threads == 1) {
-      EXPECT_EQ(ours[k].inliers, colmap[k].inliers);
-    } else {
-      const double n = colmap[k].inliers.size();
-      EXPECT_NEAR(ours[k].inliers.size(), n, 0.1 * n + 1);
-    }
+    const double n = colmap[k].inliers.size();
+    EXPECT_NEAR(ours[k].inliers.size(), n, 0.2 * n + 1);
     EXPECT_EQ(ours[k].qvec.isApprox(Eigen::Vector4d(1, 0, 0, 0)),
               colmap[k].qvec.isApprox(Eigen::Vector4d(1, 0, 0, 0)));
     changed |= ours[k].matches != defaults[k].matches ||
@@ -129,6 +123,32 @@ INSTANTIATE_TEST_SUITE_P(
         OptionCase{"multiple_models", [](auto* o) { o->multiple_models = true; }, true},
         OptionCase{"threads", [](auto* o) { o->num_threads = 2; }, false}),
     [](const auto& info) { return info.param.name; });
+
+// A pair's geometry does not depend on which pairs were verified before it
+// or on how many threads: a rerun, or an MPI rank, stores what one process
+// stores (the learned prior gate reads these inliers; retrieval/footprint.h).
+TEST(ExactMatcher, VerificationIsAFunctionOfThePair) {
+  const auto stored = [](const std::string& name, const int num_threads,
+                         const std::vector<retrieval::ImageIdPairs>& calls) {
+    const std::string path = test::MakeNoisyDatabase(name);
+    colmap::Database db(path);
+    colmap::SiftMatchingOptions options = test::CpuMatchingOptions();
+    options.num_threads = num_threads;
+    const auto matcher = MakeBlockMatcher(options, BlockMatcherOptions(), &db);
+    for (const auto& pairs : calls) matcher->MatchInOneTransaction(pairs);
+    std::vector<std::set<std::pair<uint32_t, uint32_t>>> inliers;
+    for (const auto& [a, b] : kPairs) {
+      inliers.push_back(AsSet(db.ReadTwoViewGeometry(a, b).inlier_matches));
+    }
+    return inliers;
+  };
+  const auto together = stored("exact_together", 1, {kPairs});
+  const auto apart = stored("exact_apart", 2, {{{2, 3}}, {{1, 3}}, {{1, 2}}});
+  const auto reversed = stored("exact_reversed", 2, {{{2, 3}, {1, 3}, {1, 2}}});
+  ASSERT_FALSE(together[0].empty());
+  EXPECT_EQ(apart, together);
+  EXPECT_EQ(reversed, together);
+}
 
 // A pair with matches but no geometry (a run killed between the two writes of
 // an older tool) is verified from its stored matches, as COLMAP does.

@@ -115,6 +115,37 @@ TEST(VladHnswMatchingOptions, PriorOptionsAreRegisteredAndChecked) {
   EXPECT_FALSE(options.Check());
 }
 
+TEST(VladHnswMatchingOptions, LearnedGateOptionsAreRegisteredParsedAndChecked) {
+  colmap::OptionManager manager;
+  VladHnswMatchingOptions options;
+  AddVladHnswMatchingOptions(&manager, &options);
+  EXPECT_TRUE(options.footprint.learn);
+  const char* argv[] = {"colmap", "--VladHnswMatching.prior_gate", "fixed",
+                        "--VladHnswMatching.prior_core_spacings", "1.5",
+                        "--VladHnswMatching.prior_reach_margin", "1.2",
+                        "--VladHnswMatching.prior_footprint_min_images", "3",
+                        "--VladHnswMatching.prior_footprint_min_samples", "9"};
+  manager.Parse(11, const_cast<char**>(argv));
+  ASSERT_TRUE(ParseModes(&options));
+  EXPECT_FALSE(options.footprint.learn);
+  EXPECT_EQ(options.footprint.core_spacings, 1.5);
+  EXPECT_EQ(options.footprint.reach_margin, 1.2);
+  EXPECT_EQ(options.footprint.min_images, 3);
+  EXPECT_EQ(options.footprint.min_samples, 9);
+  EXPECT_TRUE(options.Check());
+  options.prior_gate = "learned";
+  ASSERT_TRUE(ParseModes(&options));
+  EXPECT_TRUE(options.footprint.learn);
+  options.prior_gate = "learnt";
+  ::testing::internal::CaptureStderr();
+  EXPECT_FALSE(ParseModes(&options));
+  EXPECT_NE(::testing::internal::GetCapturedStderr().find(
+                "--VladHnswMatching.prior_gate 'learnt' is not one of: learned, fixed"),
+            std::string::npos);
+  options.footprint.reach_margin = 0.5;
+  EXPECT_FALSE(options.Check());
+}
+
 TEST(VladHnswMatchingOptions, CommandLineOutOfRangeFailsCheck) {
   colmap::OptionManager manager;
   VladHnswMatchingOptions options;

@@ -39,10 +39,15 @@ metrics="python3 $root/tools/pair_metrics.py"
 source "$root/tools/common.sh"
 mkdir -p "$work"
 
-fresh() { rm -f "$work/$1.db"*; cp "$features" "$work/$1.db"; }
-retrieve() {  # retrieve NAME OPTIONS...: our pairs, retrieval only
+fresh() { rm -f "$work/$1.db"*; cp "${2:-$features}" "$work/$1.db"; }
+# retrieve NAME OPTIONS...: our pairs, retrieval only. On a copy of the
+# exhaustive database: the learned gate (VladHnswMatching.prior_gate, the
+# default) reads its first round's verifications from it, as a full run
+# reads them after matching that round (retrieval/footprint.h); the other
+# rows do not read them.
+retrieve() {
   local name=$1; shift
-  fresh "$name"
+  fresh "$name" "$exhaustive"
   timed "$name" "$ours" vlad_hnsw_matcher --database_path "$work/$name.db" \
     --VladHnswMatching.retrieval_only 1 --VladHnswMatching.match_list_path "$work/$name.pairs" "$@"
 }

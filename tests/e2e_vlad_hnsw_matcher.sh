@@ -54,10 +54,20 @@ check "priors raise the strong-partner recall over the paper's method ($paper_st
   python3 -c "import sys; sys.exit(0 if $strong10 > $paper_strong10 and $precision >= $paper_precision - 0.02 else 1)"
 check "the summary counts the retrieved pairs ($(json_value "$work/vlad.json" 'd["retrieval"]["pairs"]'))" \
   test "$(json_value "$work/vlad.json" 'd["retrieval"]["pairs"]')" -eq "$num_retrieved"
-check "... and says every one was matched now and the run is complete" \
-  test "$(json_value "$work/vlad.json" 'd["stages"][0]["matched_now"] == '"$num_retrieved"' and d["complete"]')" = true
+check "... and says every one was matched now, in the first round or after it, and the run is complete" \
+  test "$(json_value "$work/vlad.json" 'sum(x["matched_now"] for x in d["stages"]) == '"$num_retrieved"' and d["complete"]')" = true
 check "... and as many verified pairs as the database holds" \
-  test "$(json_value "$work/vlad.json" 'd["stages"][0]["verified"]')" -eq "$(wc -l <"$work/vlad.pairs")"
+  test "$(stage_value "$work/vlad.json" matching verified)" -eq "$(wc -l <"$work/vlad.pairs")"
+# The learned gate (retrieval/footprint.h): the first round's pairs, within
+# 2 local spacings, all verify, and they fit a footprint; its gate keeps
+# them and chooses the rest.
+first_round=$(stage_value "$work/vlad.json" "first round" pairs)
+check "the first round's $first_round pairs all verified" \
+  test "$(stage_value "$work/vlad.json" "first round" verified)" -eq "$first_round"
+check "... and the gate was learned from them, reaching beyond the first round" \
+  test "$(json_value "$work/vlad.json" 'd["retrieval"]["learned_gate"]["fitted"] and d["retrieval"]["priors"]["gate_spacings"] > 2')" = true
+check "... and its pairs are among the retrieved ones" \
+  test "$(stage_value "$work/vlad.json" matching already_matched)" -eq "$first_round"
 check "fewer pairs matched than exhaustive" \
   test "$num_retrieved" -lt $((num_images * (num_images - 1) / 2))
 read -r _ precision recall <<<"$(python3 "$(dirname "$0")/../tools/pair_metrics.py" score \
@@ -82,9 +92,9 @@ check "with 2 expansion rounds >= 90 % of exhaustive's verified pairs ($num_comm
   test $((100 * num_common_expanded)) -ge $((90 * num_exhaustive))
 check "the summary has the matching stage and both expansion rounds" \
   test "$(json_value "$work/expanded.json" '[x["name"] for x in d["stages"]]')" = \
-       "['matching', 'expansion 1', 'expansion 2']"
+       "['first round', 'matching', 'expansion 1', 'expansion 2']"
 check "... and the rounds matched new pairs" \
-  test "$(json_value "$work/expanded.json" 'd["stages"][1]["matched_now"] > 0')" = true
+  test "$(stage_value "$work/expanded.json" "expansion 1" matched_now)" -gt 0
 
 # Our exact matching against COLMAP's own matcher (matches_importer, FLANN)
 # on the same pairs: the pairs COLMAP verifies we verify, with as many
@@ -107,9 +117,23 @@ before=$(sha "$work/db.db")
 "$COLMAP" vlad_hnsw_matcher --database_path "$work/db.db" \
   --VladHnswMatching.summary_path "$work/vlad2.json" >"$work/vlad2.log" 2>&1
 check "second run skips every pair" \
-  test "$(json_value "$work/vlad2.json" '(d["stages"][0]["already_matched"], d["stages"][0]["matched_now"])')" = \
-       "($num_retrieved, 0)"
+  test "$(json_value "$work/vlad2.json" '[(x["already_matched"], x["matched_now"]) for x in d["stages"]]')" = \
+       "[($first_round, 0), ($num_retrieved, 0)]"
 check "second run leaves the database byte-identical" test "$before" = "$(sha "$work/db.db")"
+
+# retrieval_only learns the gate from the first-round verifications the
+# database holds: on the matched database it lists the pairs the run
+# matched; on features alone it cannot learn, says so, and uses the fixed
+# gate.
+"$COLMAP" vlad_hnsw_matcher --database_path "$work/db.db" --VladHnswMatching.retrieval_only 1 \
+  --VladHnswMatching.match_list_path "$work/again.txt" >"$work/again.log" 2>&1
+check "retrieval_only on the matched database lists the pairs the run matched" \
+  cmp -s "$work/pairs.txt" "$work/again.txt"
+"$COLMAP" vlad_hnsw_matcher --database_path "$work/features.db" --VladHnswMatching.retrieval_only 1 \
+  --VladHnswMatching.match_list_path "$work/fixed.txt" >"$work/fixed.log" 2>&1
+check "... on features alone it warns that the gate could not be learned, 0 of $first_round verified" \
+  grep -q "the gate could not be learned: 0 of $first_round first-round pairs verified" "$work/fixed.log"
+check "... and lists the pairs of the fixed gate" test "$(wc -l <"$work/fixed.txt")" -gt "$first_round"
 
 mkdir -p "$work/sparse"
 "$COLMAP" mapper --database_path "$work/db.db" --image_path "$work/survey/images" \

@@ -40,6 +40,12 @@ v = eval(sys.argv[2])
 print(str(v).lower() if isinstance(v, bool) else v)' "$1" "$2" 2>/dev/null || echo -
 }
 
+# stage_value SUMMARY_JSON STAGE KEY: KEY of the matcher's stage STAGE
+# ("first round", "matching", "expansion 1", ...), or "-" without it.
+stage_value() {
+  json_value "$1" "[x for x in d['stages'] if x['name'] == '$2'][0]['$3']"
+}
+
 # Prints the closing line ctest-independent runners read, and sets the exit code.
 finish() {
   echo "$num_passed passed, $num_failed failed"

@@ -23,9 +23,9 @@ mpi "$COLMAP" vlad_hnsw_matcher --database_path "$work/mpi.db" "${match_args[@]}
   --VladHnswMatching.summary_path "$work/mpi.json" >"$work/mpi.log" 2>&1
 grep -E '^(MPI|Matching):' "$work/mpi.log" || true
 check "the MPI matcher says it runs on 3 ranks" test "$(json_value "$work/mpi.json" 'd["ranks"]')" -eq 3
-blocks=$(json_value "$work/mpi.json" 'd["stages"][0]["blocks_per_rank"]')
+blocks=$(stage_value "$work/mpi.json" matching blocks_per_rank)
 check "blocks were matched on all 3 ranks ($blocks)" \
-  test "$(json_value "$work/mpi.json" 'len([n for n in d["stages"][0]["blocks_per_rank"] if n > 0])')" -eq 3
+  test "$(python3 -c "print(len([n for n in $blocks if n > 0]))" 2>/dev/null)" = 3
 check "the same pairs are matched as in one process" \
   test "$(matched_pairs "$work/single.db" | sha256sum)" = "$(matched_pairs "$work/mpi.db" | sha256sum)"
 verified_pairs "$work/single.db" >"$work/single.pairs"
@@ -47,9 +47,9 @@ mpi "$COLMAP" vlad_hnsw_matcher --database_path "$work/expanded.db" "${match_arg
   --VladHnswMatching.summary_path "$work/expanded.json" >"$work/expanded.log" 2>&1
 grep -E '^(Matching|Expansion 1):' "$work/expanded.log" || true
 check "under MPI the retrieved pairs are all skipped" \
-  test "$(json_value "$work/expanded.json" 'd["stages"][0]["matched_now"]')" -eq 0
+  test "$(json_value "$work/expanded.json" 'sum(x["matched_now"] for x in d["stages"][:2])')" -eq 0
 check "... and an expansion round is matched on the ranks" \
-  test "$(json_value "$work/expanded.json" 'd["stages"][1]["already_matched"] == 0 and d["stages"][1]["matched_now"] > 0 and len([n for n in d["stages"][1]["blocks_per_rank"] if n > 0]) > 1')" = true
+  test "$(json_value "$work/expanded.json" 'd["stages"][2]["name"] == "expansion 1" and d["stages"][2]["already_matched"] == 0 and d["stages"][2]["matched_now"] > 0 and len([n for n in d["stages"][2]["blocks_per_rank"] if n > 0]) > 1')" = true
 check "... into a consistent database" db_consistent "$work/expanded.db"
 
 # Killed (mpirun and its ranks, kill -9) after its second block: a rerun
@@ -68,9 +68,9 @@ check "the killed run's database is consistent ($committed pairs committed)" \
   db_consistent "$work/killed.db"
 mpi "$COLMAP" vlad_hnsw_matcher --database_path "$work/killed.db" "${match_args[@]}" \
   --VladHnswMatching.summary_path "$work/resumed.json" >"$work/resumed.log" 2>&1
-grep '^Matching:' "$work/resumed.log" || true
+grep -E '^(First round|Matching):' "$work/resumed.log" || true
 check "the rerun skips the $committed committed pairs" \
-  test "$(json_value "$work/resumed.json" 'd["stages"][0]["already_matched"]')" -eq "$committed"
+  test "$(stage_value "$work/resumed.json" "first round" already_matched)" -eq "$committed"
 check "... and then holds the same pairs as one process" \
   test "$(matched_pairs "$work/single.db" | sha256sum)" = "$(matched_pairs "$work/killed.db" | sha256sum)"
 

@@ -20,7 +20,7 @@ check "the matcher wrote report.html and summary.json" \
   test -s "$mreport/report.html" -a -s "$mreport/summary.json"
 logged=$(grep -oP '^Matching: .* \K[0-9]+(?= verified)' "$work/vlad.log" || echo -)
 check "matcher summary: verified pairs as logged ($logged)" \
-  test "$(json_value "$mreport/summary.json" 'd["stages"][0]["verified"]')" = "$logged"
+  test "$(stage_value "$mreport/summary.json" matching verified)" = "$logged"
 check "matcher summary: a similarity curve per sampled image, with its cut" \
   test "$(json_value "$mreport/summary.json" 'len(d["retrieval"]["similarity_curves"]) == 4 and all(c["cut"] > 0 and len(c["scores"]) > 0 for c in d["retrieval"]["similarity_curves"])')" = true
 
