@@ -220,6 +220,33 @@ TEST(PairRetriever, PriorsVetoPairsTheyPlaceFarApart) {
                std::invalid_argument);
 }
 
+// Reselect chooses again from the same ranked neighbours through a gate
+// built anew: a wider gate keeps every pair of the narrow one and more, the
+// narrow gate again gives the first pairs exactly, and the descriptors are
+// not read again.
+TEST(PairRetriever, ReselectThroughAnotherGateReusesTheRanking) {
+  std::vector<PositionPrior> priors;
+  for (int i = 0; i < 30; ++i) priors.emplace_back(Eigen::Vector3d(20.0 * i, 0, 100));
+  StripSource source(30, 40, 200, 11);
+  PairRetrieverOptions options = SmallOptions();
+  options.priors.gate_spacings = 1;
+  PairRetriever retriever(options, &source);
+  EXPECT_THROW(retriever.Reselect(options.priors), std::logic_error);
+  retriever.SetPositionPriors(priors);
+  const ImageIndexPairs narrow = retriever.Run();
+  const int reads = source.reads_;
+  PriorOptions wide = options.priors;
+  wide.gate_spacings = 3;
+  const ImageIndexPairs wider = retriever.Reselect(wide);
+  EXPECT_EQ(source.reads_, reads);
+  EXPECT_DOUBLE_EQ(retriever.PriorSummary()->gate_spacings, 3);
+  EXPECT_GT(wider.size(), narrow.size());
+  EXPECT_TRUE(std::includes(wider.begin(), wider.end(), narrow.begin(), narrow.end()));
+  // 3 local spacings of 20 m: at most three stations apart.
+  for (const auto& [a, b] : wider) EXPECT_LE(std::abs(a - b), 3);
+  EXPECT_EQ(retriever.Reselect(options.priors), narrow);
+}
+
 TEST(PairRetriever, StopCallbackInterrupts) {
   StripSource source(20, 40, 200, 5);
   int polls = 0;
