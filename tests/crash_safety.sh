@@ -3,8 +3,8 @@
 # retrieved pairs are matched and 3 times in its expansion round (timed from
 # the log line that starts each), parallel_mapper 5 times. After each kill
 # the database is consistent and the rerun completes; the matcher's final
-# pairs are those an uninterrupted run matches (see below for COLMAP's own
-# run-to-run noise), and parallel_mapper's output holds only complete models,
+# pairs are exactly those an uninterrupted run matches, and parallel_mapper's
+# output holds only complete models,
 # then after the rerun the full model.
 source "$(dirname "$0")/lib.sh"
 work=$(mktemp -d)
@@ -41,14 +41,12 @@ echo "reference: $(wc -l <"$work/ref.pairs") pairs matched, matching took ${span
 check "the reference run expanded" \
   test "$(json_value "$work/ref.json" 'd["stages"][1]["matched_now"] > 0')" = true
 
-# COLMAP's CPU matcher is not deterministic from run to run (FLANN's
-# randomised trees and RANSAC share the global rand()), so inlier counts, and
-# with them the ranking of expansion candidates, vary a little between two
-# uninterrupted runs. What a resumed run must get exactly: the retrieved pairs
-# (retrieval is deterministic), the expansion round that the committed
-# verifications call for (a further run matches nothing more), and no pair
-# beyond those; against the uninterrupted reference it may differ by that
-# noise only.
+# What a resumed run must get: the retrieved pairs (retrieval is
+# deterministic), the expansion round that the committed verifications call
+# for (a further run matches nothing more), no pair beyond those, and so the
+# pairs of the uninterrupted reference exactly: our matcher seeds RANSAC by
+# the pair, so inlier counts, which rank the expansion candidates, do not
+# depend on the run (colmap_ext/exact_matcher.cc).
 expected_retrieved=$(wc -l <"$work/ref_list.txt")
 survived=0 tried=0 in_expansion=0
 # kill_trial N DELAY START: one kill, DELAY seconds after the log line START,
@@ -84,7 +82,7 @@ kill_trial() {
   differ=$(LC_ALL=C comm -3 "$work/ref.pairs" <(matched_pairs "$work/k.db") | wc -l)
   echo "kill $n after $d s: $kept pairs kept; rerun matched the rest, $expanded expansion pairs;" \
        "$differ pair(s) differ from the uninterrupted run"
-  [[ $differ -le $(( num_matched / 20 + 2 )) ]] \
+  [[ $differ -eq 0 ]] \
     || { fail "kill $n: $differ pairs differ from the uninterrupted run"; return 1; }
 }
 # 7 kills while the retrieved pairs are matched, timed from the first block;
