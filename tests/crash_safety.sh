@@ -103,6 +103,42 @@ echo "vlad_hnsw_matcher kills survived: $survived / $tried ($in_expansion in the
 check "every matcher kill survived ($survived / $tried)" test "$survived" -eq "$tried"
 check "kills hit the expansion round ($in_expansion)" test "$in_expansion" -ge 3
 
+# The learned prior gate (the defaults: adaptive selection, GPS priors):
+# killed in its first round, the rerun finishes that round, fits the same
+# gate from the committed inliers and matches exactly the pairs of an
+# uninterrupted run.
+learned=(--VladHnswMatching.block_size 4)
+cp "$base" "$work/lref.db"
+"$COLMAP" vlad_hnsw_matcher --database_path "$work/lref.db" "${learned[@]}" \
+  --VladHnswMatching.match_list_path "$work/lref_list.txt" \
+  --VladHnswMatching.summary_path "$work/lref.json" >"$work/lref.log" 2>&1
+matched_pairs "$work/lref.db" >"$work/lref.pairs"
+first_round=$(stage_value "$work/lref.json" "first round" pairs)
+check "the learned-gate reference fitted its gate from $first_round first-round pairs" \
+  test "$(json_value "$work/lref.json" 'd["retrieval"]["learned_gate"]["fitted"]')" = true
+in_first=0 learned_ok=0
+for d in $(delays 12 4 0 0.3); do
+  cp "$base" "$work/l.db"; rm -f "$work/l.db-wal" "$work/l.db-shm"
+  "$COLMAP" vlad_hnsw_matcher --database_path "$work/l.db" "${learned[@]}" >"$work/l.log" 2>&1 &
+  pid=$!
+  wait_for_line "First round: the pairs" "$work/l.log"
+  sleep "$d"
+  kill -9 "$pid" 2>/dev/null || true
+  wait "$pid" 2>/dev/null || true
+  grep -q "Learned gate" "$work/l.log" || in_first=$((in_first + 1))
+  kept=$(sqlite3 "$work/l.db" 'SELECT COUNT(*) FROM matches;')
+  "$COLMAP" vlad_hnsw_matcher --database_path "$work/l.db" "${learned[@]}" \
+    --VladHnswMatching.match_list_path "$work/l_list.txt" >"$work/l2.log" 2>&1
+  if db_consistent "$work/l.db" && cmp -s "$work/lref_list.txt" "$work/l_list.txt" &&
+     cmp -s "$work/lref.pairs" <(matched_pairs "$work/l.db"); then
+    learned_ok=$((learned_ok + 1))
+  fi
+  echo "learned gate, kill after $d s: $kept pairs kept, $(grep -c 'Learned gate' "$work/l.log") fits before the kill"
+done
+check "after every kill the learned gate chose and matched the reference's pairs ($learned_ok / 4)" \
+  test "$learned_ok" -eq 4
+check "... and kills landed in the first round ($in_first)" test "$in_first" -ge 1
+
 # parallel_mapper: killed at random moments, then the same command again,
 # which must reuse the clusters the killed run had finished (its workspace).
 pm_args=(--database_path "$work/ref.db" --image_path "$work/survey/images"
