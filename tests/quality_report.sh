@@ -23,6 +23,9 @@ check "matcher summary: verified pairs as logged ($logged)" \
   test "$(stage_value "$mreport/summary.json" matching verified)" = "$logged"
 check "matcher summary: a similarity curve per sampled image, with its cut" \
   test "$(json_value "$mreport/summary.json" 'len(d["retrieval"]["similarity_curves"]) == 4 and all(c["cut"] > 0 and len(c["scores"]) > 0 for c in d["retrieval"]["similarity_curves"])')" = true
+gate=$(grep -oP 'Learned gate: .*: gate \K[0-9.]+(?= spacings)' "$work/vlad.log" || echo -)
+check "matcher report: the learned prior gate as logged ($gate spacings)" \
+  grep -q "learned from .* first-round pairs: footprint .*<td>$gate</td>" "$mreport/report.html"
 
 "$COLMAP" parallel_mapper --database_path "$work/db.db" --image_path "$work/survey/images" \
   --output_path "$work/sparse" --ParallelMapping.max_cluster_size 8 \

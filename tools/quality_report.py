@@ -394,6 +394,25 @@ def similarity_curves(summary):
             "Eq. 3) and the adaptive cut (red).</p><div class=\"plots\">" + "".join(svgs) + "</div>")
 
 
+def prior_gate_table(summary):
+    """The position-prior gate the run used, and how the learned one came
+    about (run_summary.cc: retrieval.priors, retrieval.learned_gate)."""
+    retrieval = summary.get("retrieval", {})
+    priors, learned = retrieval.get("priors"), retrieval.get("learned_gate")
+    if not priors or not priors.get("gated"):
+        return ""
+    how = "fixed"
+    if learned:
+        how = (f"learned from {learned['first_round_verified']} of {learned['first_round_pairs']} "
+               f"first-round pairs: footprint {learned['footprint_along']:.2f} x "
+               f"{learned['footprint_across']:.2f} spacings" if learned["fitted"] else
+               f"fixed: not learned ({learned['first_round_verified']} of "
+               f"{learned['first_round_pairs']} first-round pairs verified)")
+    return table(["prior gate", "gate (local spacings)", "across the track", "median spacing (m)"],
+                 [[how, f"{priors['gate_spacings']:.2f}", f"{priors['across_scale']:.2f}",
+                   f"{priors['median_spacing']:.2f}"]])
+
+
 def matcher_page(database, summary):
     images, features, geometries = read_database(database)
     stages = summary.get("stages", [])
@@ -418,7 +437,7 @@ def matcher_page(database, summary):
     inliers = [n for n in geometries.values() if n >= 15]
     return page("vlad_hnsw_matcher quality report", [
         ("Overview", overview + table(["matching stage", "pairs", "already matched", "matched now",
-                                        "verified"], match_rows)),
+                                        "verified"], match_rows) + prior_gate_table(summary)),
         ("Features and pairs", '<div class="plots">' +
          histogram("features per image", feats, "features") +
          histogram("matched pairs per image", [per_image[i] for i in sorted(images)], "pairs") + "</div>"),
