@@ -1,12 +1,15 @@
 // Not a test: the cost of the position-prior gate at survey scale, per
 // image (building the gate: spacings by exact planar k-NN; choosing each
-// image's pairs from 300 ranked neighbours).
+// image's pairs from 300 ranked neighbours), and of learning it
+// (retrieval/footprint.h: the samples of every pair within 2 spacings, the
+// fit, and the gate built again).
 //   build/retrieval/prior_gate_bench [NUM_IMAGES]
 #include <chrono>
 #include <cstdlib>
 #include <iostream>
 #include <random>
 
+#include "retrieval/footprint.h"
 #include "retrieval/position_priors.h"
 
 int main(int argc, char** argv) {
@@ -43,5 +46,36 @@ int main(int argc, char** argv) {
             << choose << " s; " << 1000 * (build + choose) / n
             << " ms per image (" << pairs << " neighbours kept; median spacing "
             << gate.Summary().median_spacing << " m)" << std::endl;
+
+  // The learned gate: a first round of every pair within 2 spacings, with
+  // the inliers of footprints 4.5 x 6 spacings of 17 m.
+  std::vector<IndexedInliers> verified;
+  for (int i = 0; i < n; ++i) {
+    for (const int j : {i + 1, i + 2, i + columns, i + columns + 1}) {
+      if (j >= n || !gate.Usable(i) || !gate.Usable(j)) continue;
+      const Eigen::Vector2d d =
+          (priors[j]->head<2>() - priors[i]->head<2>()).cwiseAbs() / 17.0;
+      const double share = std::max(0.0, 1 - d.x() / 4.5) * std::max(0.0, 1 - d.y() / 6);
+      if (share > 0.05) verified.push_back({i, j, static_cast<int>(2000 * share)});
+    }
+  }
+  const auto t3 = std::chrono::steady_clock::now();
+  const auto samples = FootprintSamples(gate, verified);
+  const auto footprint = FitFootprint(samples, FootprintOptions());
+  const auto t4 = std::chrono::steady_clock::now();
+  if (!footprint) {
+    std::cerr << "no footprint fitted" << std::endl;
+    return 1;
+  }
+  const PriorGate learned(LearnedGate(PriorOptions(), *footprint, FootprintOptions()),
+                          priors);
+  for (int i = 0; i < n; ++i) pairs += learned.Choose(i, ranked[i], 20).size();
+  const auto t5 = std::chrono::steady_clock::now();
+  const double fit = std::chrono::duration<double>(t4 - t3).count();
+  const double again = std::chrono::duration<double>(t5 - t4).count();
+  std::cout << "learned gate: " << samples.size() << " samples fitted in " << fit
+            << " s (footprint " << footprint->along << " x " << footprint->across
+            << " spacings), gate built and pairs chosen again in " << again
+            << " s; " << 1000 * (fit + again) / n << " ms per image" << std::endl;
   return 0;
 }
