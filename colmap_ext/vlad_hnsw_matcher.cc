@@ -451,6 +451,32 @@ retrieval::ImageIndexPairs LearnGate(const VladHnswMatchingOptions& options,
   return retrieval::ImageIndexPairs(pairs.begin(), pairs.end());
 }
 
+// The first round of a learned gate: matches the narrow gate's `pairs`
+// (unless `matcher` is null: retrieval only), then replaces them by the
+// learned gate's (LearnGate), described in `learned`. False when
+// interrupted (the pairs are then the first round's).
+bool FirstRound(const VladHnswMatchingOptions& options,
+                const DatabaseFeatureSource& source,
+                const colmap::Database& database, const int min_num_inliers,
+                PairMatcher* matcher, retrieval::PairRetriever* retriever,
+                retrieval::ImageIndexPairs* pairs,
+                std::optional<LearnedGateFigures>* learned,
+                std::vector<MatchingStageFigures>* stages) {
+  if (matcher) {
+    colmap::PrintHeading1(colmap::StringPrintf(
+        "First round: the pairs within %.2f local spacings, to learn the gate",
+        options.footprint.core_spacings));
+    if (!MatchStage("First round", ToImageIds(*pairs, source), min_num_inliers,
+                    matcher, stages)) {
+      return false;
+    }
+  }
+  learned->emplace();
+  *pairs = LearnGate(options, source, database, min_num_inliers, *pairs,
+                     retriever, &**learned);
+  return true;
+}
+
 MatcherSummary RetrievalFigures(const DatabaseFeatureSource& source,
                                 const retrieval::PairRetriever& retriever,
                                 const bool codebook_read,
@@ -552,22 +578,11 @@ int Run(const MpiSession& session, const colmap::OptionManager& manager,
         &ScopedInterruptHandler::Interrupted, scheduler.get(), job_maker.get());
   }
   std::vector<MatchingStageFigures> stages;
-  bool complete = true;
   std::optional<LearnedGateFigures> learned;
+  bool complete = true;
   if (LearnsGate(options) && retriever.Gate() && retriever.Gate()->Active()) {
-    if (matcher) {
-      colmap::PrintHeading1(colmap::StringPrintf(
-          "First round: the pairs within %.2f local spacings, to learn the "
-          "gate",
-          options.footprint.core_spacings));
-      complete = MatchStage("First round", ToImageIds(pairs, source),
-                            min_num_inliers, matcher.get(), &stages);
-    }
-    if (complete) {
-      learned.emplace();
-      pairs = LearnGate(options, source, database, min_num_inliers, pairs,
-                        &retriever, &*learned);
-    }
+    complete = FirstRound(options, source, database, min_num_inliers,
+                          matcher.get(), &retriever, &pairs, &learned, &stages);
   }
   ReportPriors(options, retriever.PriorSummary());
   PrintRetrievalSummary(retriever, pairs);
