@@ -118,17 +118,25 @@ void ReportPriors(const VladHnswMatchingOptions& options,
               << std::endl;
     return;
   }
-  std::cout << colmap::StringPrintf(
-                   "Priors: %d of %d images gated by their position prior "
-                   "(median spacing %.2f m, gate %.2f local spacings, across "
-                   "the track %.2f times wider, at least %d pairs each or "
-                   "%.0f %% of those within the gate)",
-                   summary->num_usable - summary->num_rig, summary->num_images,
-                   summary->median_spacing, summary->gate_spacings,
-                   summary->across_scale,
-                   options.retrieval.priors.min_pairs,
-                   100 * options.retrieval.priors.min_pairs_share)
-            << std::endl;
+  if (summary->num_usable == summary->num_rig) {
+    std::cout << colmap::StringPrintf(
+                     "Priors: none of the %d images is gated (median spacing "
+                     "%.2f m)",
+                     summary->num_images, summary->median_spacing)
+              << std::endl;
+  } else {
+    std::cout << colmap::StringPrintf(
+                     "Priors: %d of %d images gated by their position prior "
+                     "(median spacing %.2f m, gate %.2f local spacings, across "
+                     "the track %.2f times wider, at least %d pairs each or "
+                     "%.0f %% of those within the gate)",
+                     summary->num_usable - summary->num_rig,
+                     summary->num_images, summary->median_spacing,
+                     summary->gate_spacings, summary->across_scale,
+                     options.retrieval.priors.min_pairs,
+                     100 * options.retrieval.priors.min_pairs_share)
+              << std::endl;
+  }
   if (summary->num_on_line > 0) {
     std::cout << colmap::StringPrintf(
                      "Priors: %d images lie on one line with their nearest "
@@ -580,7 +588,11 @@ int Run(const MpiSession& session, const colmap::OptionManager& manager,
   std::vector<MatchingStageFigures> stages;
   std::optional<LearnedGateFigures> learned;
   bool complete = true;
-  if (LearnsGate(options) && retriever.Gate() && retriever.Gate()->Active()) {
+  // Only gated images learn and use the gate: without any (a survey of rig
+  // cameras only), no first round.
+  const retrieval::PriorGateSummary* gated = retriever.PriorSummary();
+  if (LearnsGate(options) && gated && gated->active &&
+      gated->num_usable > gated->num_rig) {
     complete = FirstRound(options, source, database, min_num_inliers,
                           matcher.get(), &retriever, &pairs, &learned, &stages);
   }
