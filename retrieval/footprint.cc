@@ -98,9 +98,12 @@ std::optional<Footprint> FitFootprint(const std::vector<FootprintSample>& sample
   }
   if (max_along <= 0) return std::nullopt;
   // Start beyond every sample: the verified pairs lie inside the footprint.
+  const auto within_bounds = [](const double inverse_reach) {
+    return std::clamp(inverse_reach, 1 / kMaxReach, 1 / kMinReach);
+  };
   double s0 = 1;
-  double u = 1 / (1.5 * max_along);
-  double v = 1 / (1.5 * std::max(max_across, max_along));
+  double u = within_bounds(1 / (1.5 * max_along));
+  double v = within_bounds(1 / (1.5 * std::max(max_across, max_along)));
   ceres::Problem problem;
   for (const FootprintSample& s : samples) {
     problem.AddResidualBlock(

@@ -97,6 +97,15 @@ TEST(FitFootprint, SharesThatDoNotFallWithDistanceGiveNone) {
   EXPECT_FALSE(FitFootprint(samples, FootprintOptions()).has_value());
 }
 
+TEST(FitFootprint, SamplesAllVeryNearStartInsideTheBoundsAndGiveNone) {
+  std::vector<FootprintSample> samples;
+  for (int k = 0; k < 30; ++k) {
+    samples.push_back({k % 10, 0.01 * (k % 3 + 1), 0.0, 1 - 0.1 * (k % 3)});
+  }
+  // The fit is asked for a reach below half a spacing: none, not a failure.
+  EXPECT_FALSE(FitFootprint(samples, FootprintOptions()).has_value());
+}
+
 TEST(FootprintSamples, OffsetsInLocalSpacingsAndSharesOfEachImagesBest) {
   const auto priors = Grid(3, 1, 10, 0);  // three stations 10 m apart
   const PriorGate gate(PriorOptions(), priors);
