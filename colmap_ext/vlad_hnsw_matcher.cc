@@ -377,25 +377,23 @@ retrieval::PairRetrieverOptions FirstRoundOptions(
 }
 
 // The inliers of the first round's pairs that verified (>= min_num_inliers)
-// in the database; `figures` counts them.
+// in the database, in the pairs' order; `figures` counts them.
 std::vector<retrieval::IndexedInliers> FirstRoundInliers(
     const colmap::Database& database, const DatabaseFeatureSource& source,
     const retrieval::ImageIndexPairs& first, const int min_num_inliers,
     LearnedGateFigures* figures) {
-  std::unordered_map<uint32_t, int> index_of;
-  for (int i = 0; i < source.NumImages(); ++i) {
-    index_of[source.Image(i).ImageId()] = i;
-  }
-  std::set<std::pair<int, int>> wanted(first.begin(), first.end());
-  std::vector<retrieval::IndexedInliers> verified;
+  std::unordered_map<colmap::image_pair_t, int> inliers;
   for (const auto& p : ReadVerifiedPairs(database, min_num_inliers)) {
-    const auto a = index_of.find(p.image_id1);
-    const auto b = index_of.find(p.image_id2);
-    if (a == index_of.end() || b == index_of.end()) continue;
-    const int first_index = std::min(a->second, b->second);
-    const int second_index = std::max(a->second, b->second);
-    if (wanted.count({first_index, second_index})) {
-      verified.push_back({first_index, second_index, p.num_inliers});
+    inliers[colmap::Database::ImagePairToPairId(p.image_id1, p.image_id2)] =
+        p.num_inliers;
+  }
+  const ImageIdPairs ids = ToImageIds(first, source);
+  std::vector<retrieval::IndexedInliers> verified;
+  for (size_t k = 0; k < first.size(); ++k) {
+    const auto it = inliers.find(
+        colmap::Database::ImagePairToPairId(ids[k].first, ids[k].second));
+    if (it != inliers.end()) {
+      verified.push_back({first[k].first, first[k].second, it->second});
     }
   }
   figures->first_round_pairs = first.size();
@@ -455,7 +453,9 @@ retrieval::ImageIndexPairs LearnGate(const VladHnswMatchingOptions& options,
               << std::endl;
   }
   std::set<std::pair<int, int>> pairs(first.begin(), first.end());
-  for (const auto& p : retriever->Reselect(gate)) pairs.insert(p);
+  for (const auto& p : retriever->Reselect(gate.gate_spacings, gate.across_scale)) {
+    pairs.insert(p);
+  }
   return retrieval::ImageIndexPairs(pairs.begin(), pairs.end());
 }
 

@@ -66,18 +66,19 @@ void PairRetriever::SetPositionPriors(std::vector<PositionPrior> priors) {
         std::to_string(source_->NumImages()) + " images");
   }
   gate_.reset();
-  priors_ = std::move(priors);
-  if (!priors_.empty() && options_.priors.use != PriorUse::kOff) {
-    gate_ = std::make_unique<PriorGate>(options_.priors, priors_);
+  if (!priors.empty() && options_.priors.use != PriorUse::kOff) {
+    gate_ = std::make_unique<PriorGate>(options_.priors, priors);
   }
 }
 
-ImageIndexPairs PairRetriever::Reselect(const PriorOptions& priors) {
+ImageIndexPairs PairRetriever::Reselect(const double gate_spacings,
+                                        const double across_scale) {
   if (neighbors_.empty()) {
     throw std::logic_error("PairRetriever::Reselect before Run");
   }
-  options_.priors = priors;
-  SetPositionPriors(std::move(priors_));
+  options_.priors.gate_spacings = gate_spacings;
+  options_.priors.across_scale = across_scale;
+  if (gate_) gate_->SetShape(gate_spacings, across_scale);
   return SelectPairs();
 }
 

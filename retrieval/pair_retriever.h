@@ -90,10 +90,10 @@ class PairRetriever {
   // The whole retrieval, its stages in order. Throws std::invalid_argument
   // for unusable input.
   ImageIndexPairs Run();
-  // After Run(): the pairs again from the same ranked neighbours, through a
-  // prior gate built anew with `priors` (the learned gate of
+  // After Run(): the pairs again from the same ranked neighbours, through
+  // the prior gate reshaped (PriorGate::SetShape: the learned gate of
   // retrieval/footprint.h); PriorSummary() and NumPairsPerImage() follow.
-  ImageIndexPairs Reselect(const PriorOptions& priors);
+  ImageIndexPairs Reselect(double gate_spacings, double across_scale);
   // The prior gate (after SetPositionPriors); nullptr as PriorSummary().
   const PriorGate* Gate() const { return gate_.get(); }
 
@@ -148,7 +148,6 @@ class PairRetriever {
   Codebook codebook_;
   FloatMatrix descriptors_;
   std::unique_ptr<GlobalIndex> index_;
-  std::vector<PositionPrior> priors_;
   std::unique_ptr<PriorGate> gate_;
   // Each image's ranked neighbours (SearchNeighbors), kept for Reselect.
   std::vector<std::vector<Neighbor>> neighbors_;

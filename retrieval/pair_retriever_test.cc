@@ -220,8 +220,8 @@ TEST(PairRetriever, PriorsVetoPairsTheyPlaceFarApart) {
                std::invalid_argument);
 }
 
-// Reselect chooses again from the same ranked neighbours through a gate
-// built anew: a wider gate keeps every pair of the narrow one and more, the
+// Reselect chooses again from the same ranked neighbours through the gate
+// reshaped: a wider gate keeps every pair of the narrow one and more, the
 // narrow gate again gives the first pairs exactly, and the descriptors are
 // not read again.
 TEST(PairRetriever, ReselectThroughAnotherGateReusesTheRanking) {
@@ -231,20 +231,18 @@ TEST(PairRetriever, ReselectThroughAnotherGateReusesTheRanking) {
   PairRetrieverOptions options = SmallOptions();
   options.priors.gate_spacings = 1;
   PairRetriever retriever(options, &source);
-  EXPECT_THROW(retriever.Reselect(options.priors), std::logic_error);
+  EXPECT_THROW(retriever.Reselect(3, 1), std::logic_error);
   retriever.SetPositionPriors(priors);
   const ImageIndexPairs narrow = retriever.Run();
   const int reads = source.reads_;
-  PriorOptions wide = options.priors;
-  wide.gate_spacings = 3;
-  const ImageIndexPairs wider = retriever.Reselect(wide);
+  const ImageIndexPairs wider = retriever.Reselect(3, 1);
   EXPECT_EQ(source.reads_, reads);
   EXPECT_DOUBLE_EQ(retriever.PriorSummary()->gate_spacings, 3);
   EXPECT_GT(wider.size(), narrow.size());
   EXPECT_TRUE(std::includes(wider.begin(), wider.end(), narrow.begin(), narrow.end()));
   // 3 local spacings of 20 m: at most three stations apart.
   for (const auto& [a, b] : wider) EXPECT_LE(std::abs(a - b), 3);
-  EXPECT_EQ(retriever.Reselect(options.priors), narrow);
+  EXPECT_EQ(retriever.Reselect(1, 1), narrow);
 }
 
 TEST(PairRetriever, StopCallbackInterrupts) {

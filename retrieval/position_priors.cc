@@ -92,7 +92,6 @@ PriorGate::PriorGate(const PriorOptions& options,
       rig_(priors.size(), 0),
       on_line_(priors.size(), 0),
       spacing_(priors.size(), 0.0),
-      radius_(priors.size(), 0.0),
       track_(priors.size(), Eigen::Vector2d::UnitX()) {
   CHECK(options.Check());
   summary_.num_images = static_cast<int>(priors.size());
@@ -204,7 +203,6 @@ void PriorGate::ComputeRadii(const PriorOptions& options) {
     }
     const double scale = local.empty() ? summary_.median_spacing : Median(local);
     spacing_[ids[a]] = scale;
-    radius_[ids[a]] = options.gate_spacings * scale;
     std::vector<Eigen::Vector2d> nearest{xy_[ids[a]]};
     std::vector<Eigen::Vector2d> steps;  // to the two nearest other positions
     for (const Neighbor& n : near[a]) {
@@ -216,6 +214,15 @@ void PriorGate::ComputeRadii(const PriorOptions& options) {
     track_[ids[a]] = TrackDirection(steps);
     on_line_[ids[a]] = AlongOneLine(nearest) ? 1 : 0;
   }
+}
+
+void PriorGate::SetShape(const double gate_spacings, const double across_scale) {
+  CHECK_GT(gate_spacings, 0);
+  CHECK_GE(across_scale, 1);
+  options_.gate_spacings = gate_spacings;
+  options_.across_scale = across_scale;
+  summary_.gate_spacings = gate_spacings;
+  summary_.across_scale = across_scale;
 }
 
 bool PriorGate::Gated(const int image) const {
@@ -237,7 +244,7 @@ double PriorGate::FootprintDistance(const int from, const int to) const {
 
 bool PriorGate::Passes(const int query, const Neighbor& neighbor) const {
   return usable_[neighbor.id] &&
-         FootprintDistance(query, neighbor.id) <= radius_[query];
+         FootprintDistance(query, neighbor.id) <= Radius(query);
 }
 
 std::vector<Neighbor> PriorGate::Filter(

@@ -112,8 +112,15 @@ class PriorGate {
   bool OnLine(int image) const { return on_line_[image] != 0; }
   // Whether the gate chooses this image's pairs: active, usable, no rig.
   bool Gated(int image) const;
-  // The gate radius around image `image` (m); 0 when it has no usable prior.
-  double Radius(int image) const { return radius_[image]; }
+  // The gate radius around image `image` (m): gate_spacings x Spacing(); 0
+  // when it has no usable prior.
+  double Radius(int image) const {
+    return options_.gate_spacings * spacing_[image];
+  }
+  // Another shape for the same layout (the learned gate of
+  // retrieval/footprint.h): gate_spacings (> 0) and across_scale (>= 1)
+  // replace the options'; spacings, tracks and usable priors stay.
+  void SetShape(double gate_spacings, double across_scale);
   // The image's local spacing (m): the median over it and its
   // spacing_neighbors nearest of the distance to the second nearest prior at
   // another position; 0 when it has no usable prior.
@@ -158,7 +165,6 @@ class PriorGate {
   std::vector<char> rig_;
   std::vector<char> on_line_;
   std::vector<double> spacing_;
-  std::vector<double> radius_;
   std::vector<Eigen::Vector2d> track_;
   PriorGateSummary summary_;
 };

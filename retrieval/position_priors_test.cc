@@ -95,6 +95,29 @@ TEST(PriorGate, AcrossTheTrackTheGateReachesAcrossScaleTimesFarther) {
   EXPECT_EQ(Ids(wide.Filter(query, AllBut(query, 60))), expected);
 }
 
+// A gate reshaped (the learned gate) is the gate built with that shape:
+// the same radii, distances and choices, the summary says the new shape.
+TEST(PriorGate, SetShapeGivesTheGateBuiltWithThatShape) {
+  const auto priors = Grid(12, 5, 10, 20);
+  PriorOptions options;
+  options.gate_spacings = 3;
+  PriorGate reshaped(options, priors);
+  options.gate_spacings = 2.5;
+  options.across_scale = 2;
+  const PriorGate built(options, priors);
+  reshaped.SetShape(2.5, 2);
+  EXPECT_DOUBLE_EQ(reshaped.Summary().gate_spacings, 2.5);
+  EXPECT_DOUBLE_EQ(reshaped.Summary().across_scale, 2);
+  for (const int query : {0, 13, 25, 59}) {
+    EXPECT_DOUBLE_EQ(reshaped.Radius(query), built.Radius(query));
+    EXPECT_DOUBLE_EQ(reshaped.FootprintDistance(query, 30),
+                     built.FootprintDistance(query, 30));
+    const auto ranked = AllBut(query, 60);
+    EXPECT_EQ(Ids(reshaped.Filter(query, ranked)), Ids(built.Filter(query, ranked)));
+    EXPECT_EQ(reshaped.Choose(query, ranked, 6), built.Choose(query, ranked, 6));
+  }
+}
+
 TEST(PriorGate, TrackRunsThroughBothNeighboursInsideAStripToTheNearestAtItsEnd) {
   // A strip along x whose middle fix is 2 m off the line (GPS noise), and a
   // second strip 30 m away.

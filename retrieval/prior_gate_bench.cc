@@ -2,7 +2,7 @@
 // image (building the gate: spacings by exact planar k-NN; choosing each
 // image's pairs from 300 ranked neighbours), and of learning it
 // (retrieval/footprint.h: the samples of every pair within 2 spacings, the
-// fit, and the gate built again).
+// fit, and the gate reshaped).
 //   build/retrieval/prior_gate_bench [NUM_IMAGES]
 #include <chrono>
 #include <cstdlib>
@@ -35,7 +35,7 @@ int main(int argc, char** argv) {
     std::shuffle(ranked[i].begin(), ranked[i].end(), rng);
   }
   const auto t0 = std::chrono::steady_clock::now();
-  const PriorGate gate(PriorOptions(), priors);
+  PriorGate gate(PriorOptions(), priors);
   const auto t1 = std::chrono::steady_clock::now();
   size_t pairs = 0;
   for (int i = 0; i < n; ++i) pairs += gate.Choose(i, ranked[i], 20).size();
@@ -67,15 +67,16 @@ int main(int argc, char** argv) {
     std::cerr << "no footprint fitted" << std::endl;
     return 1;
   }
-  const PriorGate learned(LearnedGate(PriorOptions(), *footprint, FootprintOptions()),
-                          priors);
-  for (int i = 0; i < n; ++i) pairs += learned.Choose(i, ranked[i], 20).size();
+  const PriorOptions learned =
+      LearnedGate(PriorOptions(), *footprint, FootprintOptions());
+  gate.SetShape(learned.gate_spacings, learned.across_scale);
+  for (int i = 0; i < n; ++i) pairs += gate.Choose(i, ranked[i], 20).size();
   const auto t5 = std::chrono::steady_clock::now();
   const double fit = std::chrono::duration<double>(t4 - t3).count();
   const double again = std::chrono::duration<double>(t5 - t4).count();
   std::cout << "learned gate: " << samples.size() << " samples fitted in " << fit
             << " s (footprint " << footprint->along << " x " << footprint->across
-            << " spacings), gate built and pairs chosen again in " << again
+            << " spacings), gate reshaped and pairs chosen again in " << again
             << " s; " << 1000 * (fit + again) / n << " ms per image" << std::endl;
   return 0;
 }
