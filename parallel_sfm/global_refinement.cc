@@ -175,12 +175,13 @@ void AddStep(const std::string& name,
 // One bundle adjustment of all cameras on freshly selected tie points,
 // counted in `summary` (TieAdjustment is ordered from best to worst).
 void AdjustAndStep(const GlobalRefinementOptions& options,
+                   const TiePointOptions& tie_options,
                    const colmap::IncrementalMapperOptions& mapper_options,
                    const colmap::Timer& timer,
                    colmap::Reconstruction* reconstruction,
                    RefinementSummary* summary) {
   UpdatePointErrors(reconstruction);
-  const auto tie_points = SelectTiePoints(*reconstruction, options.tie_points);
+  const auto tie_points = SelectTiePoints(*reconstruction, tie_options);
   summary->num_tie_points = tie_points.size();
   const TieAdjustmentResult result = AdjustOnTiePoints(
       RefinementBundleOptions(options, mapper_options), tie_points,
@@ -325,8 +326,19 @@ RefinementSummary RefineGlobally(
   ReestimatePointsCounted(mapper_options, reconstruction, &summary);
   UpdatePointErrors(reconstruction);
   AddStep("points re-estimated", *reconstruction, timer, &summary);
-  // 2. The cameras of all clusters adjusted together on tie points.
-  AdjustAndStep(options, mapper_options, timer, reconstruction, &summary);
+  // 2. The cameras of all clusters adjusted together on tie points. Their
+  // reprojection errors do not tell good points from bad yet: a camera that
+  // several clusters share (one camera for all images, as COLMAP's reader
+  // makes for one drone) keeps the intrinsics of one cluster, so the points
+  // of the others reproject badly (brighton, 2 clusters: 12 px mean) until
+  // this BA has adjusted it. An error limit here left the other clusters
+  // out of the BA and their points to the filter (7,433 -> 4,585 points);
+  // every point passed its cluster mapper's filters, and the Cauchy loss
+  // copes with the rest.
+  TiePointOptions first_tie_options = options.tie_points;
+  first_tie_options.max_reproj_error = std::numeric_limits<double>::infinity();
+  AdjustAndStep(options, first_tie_options, mapper_options, timer,
+                reconstruction, &summary);
   // 3. Points that fit the adjusted cameras, tracks across the borders.
   ReestimateAndFilter(mapper_options, reconstruction, &summary);
   AddStep("points re-estimated, filtered", *reconstruction, timer, &summary);
@@ -341,8 +353,10 @@ RefinementSummary RefineGlobally(
                     &summary);
   } else {
     // 4. The cameras adjusted again on tie points chosen now, with the
-    // tracks across the borders (which step 2 did not have) among them.
-    AdjustAndStep(options, mapper_options, timer, reconstruction, &summary);
+    // tracks across the borders (which step 2 did not have) among them,
+    // now within TiePointOptions::max_reproj_error.
+    AdjustAndStep(options, options.tie_points, mapper_options, timer,
+                  reconstruction, &summary);
     ReestimateAndFilter(mapper_options, reconstruction, &summary);
   }
   mapper.FilterImages(mapper_options.Mapper());

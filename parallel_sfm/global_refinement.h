@@ -4,8 +4,10 @@
 //     re-estimated with the merged cameras, nothing dropped: the clusters
 //     calibrated their own intrinsics and overlap poses, so until the
 //     cameras are adjusted together a filter would drop good points.
-//  2. Tie points are selected (tie_points.h) and all cameras and intrinsics
-//     are bundle-adjusted on them (COLMAP's BundleAdjuster).
+//  2. Tie points are selected (tie_points.h; without its error limit, as
+//     the clusters' intrinsics of a shared camera still disagree) and all
+//     cameras and intrinsics are bundle-adjusted on them (COLMAP's
+//     BundleAdjuster).
 //  3. Every point is re-estimated with the adjusted cameras and filtered as
 //     COLMAP's mapper does; COLMAP's track completion, merging and
 //     re-triangulation create the tracks across the cluster borders; points

@@ -2,6 +2,14 @@
 
 #include <gtest/gtest.h>
 
+#include <unistd.h>
+
+#include <cstdio>
+#include <limits>
+#include <map>
+
+#include "base/database.h"
+#include "optim/bundle_adjustment.h"
 #include "parallel_sfm/synthetic_scene_test_util.h"
 
 namespace colmap_ext {
@@ -57,6 +65,116 @@ TEST(AdjustOnTiePoints, SkipsWithoutTiePoints) {
       colmap::IncrementalMapperOptions().GlobalBundleAdjustment(), {}, &model);
   EXPECT_EQ(result.outcome, TieAdjustment::kSkipped);
   EXPECT_EQ(model.Image(5).ProjectionCenter(), before);
+}
+
+// A database holding `model`'s cameras, images, keypoints and, for every
+// pair of images that share points, those correspondences as verified
+// matches: what RefineGlobally's triangulation reads.
+void WriteDatabase(const colmap::Reconstruction& model, const std::string& path) {
+  colmap::Database database(path);
+  for (const auto& [camera_id, camera] : model.Cameras()) {
+    database.WriteCamera(camera, /*use_camera_id=*/true);
+  }
+  for (const auto& [image_id, image] : model.Images()) {
+    database.WriteImage(image, /*use_image_id=*/true);
+    colmap::FeatureKeypoints keypoints;
+    for (const colmap::Point2D& point : image.Points2D()) {
+      keypoints.emplace_back(point.X(), point.Y());
+    }
+    database.WriteKeypoints(image_id, keypoints);
+  }
+  std::map<std::pair<colmap::image_t, colmap::image_t>, colmap::FeatureMatches> pairs;
+  for (const auto& [id, point] : model.Points3D()) {
+    const auto& elements = point.Track().Elements();
+    for (size_t i = 0; i < elements.size(); ++i) {
+      for (size_t j = i + 1; j < elements.size(); ++j) {
+        auto a = elements[i], b = elements[j];
+        if (a.image_id > b.image_id) std::swap(a, b);
+        pairs[{a.image_id, b.image_id}].emplace_back(a.point2D_idx, b.point2D_idx);
+      }
+    }
+  }
+  for (const auto& [pair, matches] : pairs) {
+    colmap::TwoViewGeometry geometry;
+    geometry.config = colmap::TwoViewGeometry::CALIBRATED;
+    geometry.inlier_matches = matches;
+    database.WriteTwoViewGeometry(pair.first, pair.second, geometry);
+  }
+}
+
+// The poses of `images` (0-based) as a cluster's mapper would leave them had
+// it estimated the shared camera's radial distortion as `k`: the scene's
+// model of these images bundle-adjusted with the camera held at k (gauge:
+// the first pose and one coordinate of the second's position).
+std::map<colmap::image_t, colmap::Image> ClusterPoses(
+    const testing::SyntheticScene& scene, const std::set<int>& images, double k) {
+  colmap::Reconstruction cluster = scene.Model(images);
+  cluster.Camera(1).InitializeWithName("SIMPLE_RADIAL", 500, 640, 480);
+  cluster.Camera(1).Params(3) = k;
+  colmap::BundleAdjustmentConfig config;
+  for (const colmap::image_t id : cluster.RegImageIds()) config.AddImage(id);
+  config.SetConstantCamera(1);
+  config.SetConstantPose(cluster.RegImageIds()[0]);
+  config.SetConstantTvec(cluster.RegImageIds()[1], {0});
+  colmap::BundleAdjuster adjuster(colmap::BundleAdjustmentOptions(), config);
+  EXPECT_TRUE(adjuster.Solve(&cluster));
+  std::map<colmap::image_t, colmap::Image> poses;
+  for (const colmap::image_t id : cluster.RegImageIds()) poses[id] = cluster.Image(id);
+  return poses;
+}
+
+// A camera that several clusters share keeps one cluster's intrinsics in the
+// merged model (COLMAP's reader makes one camera for one drone's images),
+// so until the refinement adjusts it the points reproject badly in the
+// images of the other clusters (brighton, 2 clusters: 12 px mean) while
+// those of the first fit. Here, as on brighton (clusters of 13 of 18
+// images), the clusters overlap widely: cluster A (columns 0-4 of a 3 x 6
+// block) has the true camera; cluster B (columns 1-5) estimated the
+// distortion as 0.1 and posed its images for that; the merged model has
+// A's camera and poses and B's poses of column 5 (15 px mean error). The
+// refinement must bring B's images back and keep every point. With the
+// tie points chosen within 2 px (as before 2026-12-20) it adjusted the
+// cameras on A's points and filtered 1,491 of 4,863 points away.
+TEST(RefineGlobally, KeepsThePointsOfTheClusterWhoseCameraTheMergeDropped) {
+  const int rows = 3, cols = 6;
+  const testing::SyntheticScene scene(rows, cols, 5000, 7);
+  std::set<int> all, b;
+  for (int i = 0; i < scene.NumImages(); ++i) {
+    all.insert(i);
+    if (i % cols >= 1) b.insert(i);
+  }
+  colmap::Reconstruction model = scene.Model(all);
+  // The true camera as COLMAP's mapper models it (k = 0: the scene's
+  // pinhole projections exactly).
+  model.Camera(1).InitializeWithName("SIMPLE_RADIAL", 500, 640, 480);
+  char path[] = "/tmp/refine_shared_camera_XXXXXX";
+  const int fd = mkstemp(path);
+  ASSERT_GE(fd, 0);
+  close(fd);
+  std::remove(path);
+  WriteDatabase(model, path);
+  colmap::DatabaseCache cache;
+  cache.Load(colmap::Database(path), 15, false, {});
+  std::remove(path);
+
+  // The merged model: B's own poses of the images only B has.
+  for (const auto& [id, image] : ClusterPoses(scene, b, 0.1)) {
+    if ((id - 1) % cols < 5) continue;  // A's images: A's poses
+    model.Image(id).SetQvec(image.Qvec());
+    model.Image(id).SetTvec(image.Tvec());
+  }
+  model.FilterAllPoints3D(std::numeric_limits<double>::max(), 0.0);  // errors
+  size_t far_off = 0;
+  for (const auto& [id, point] : model.Points3D()) far_off += point.Error() > 4;
+  const size_t num_points = model.NumPoints3D();
+  ASSERT_GT(far_off, num_points / 5) << "the test needs points beyond the limits";
+
+  const RefinementSummary summary = RefineGlobally(
+      GlobalRefinementOptions(), colmap::IncrementalMapperOptions(), cache, &model);
+  EXPECT_NEAR(model.Camera(1).Params(3), 0, 1e-3);
+  EXPECT_LT(summary.reproj_error_after, 0.05);
+  EXPECT_GE(model.NumPoints3D(), num_points);
+  EXPECT_EQ(summary.points_dropped_reprojection, 0);
 }
 
 }  // namespace

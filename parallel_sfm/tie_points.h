@@ -12,7 +12,9 @@ namespace colmap_ext {
 namespace parallel_sfm {
 
 struct TiePointOptions {
-  // Points whose mean reprojection error exceeds this (px) are not used, > 0.
+  // Points whose mean reprojection error exceeds this (px) are not used, > 0
+  // (the refinement's first selection, before the clusters' cameras are
+  // adjusted together, takes none of this limit: global_refinement.h).
   double max_reproj_error = 2.0;
   // Minimum track length (images observing the point), >= 2.
   int min_track_length = 3;
