@@ -1,5 +1,6 @@
 #include "colmap_ext/vlad_hnsw_matcher.h"
 
+#include <algorithm>
 #include <cctype>
 #include <filesystem>
 #include <iostream>
@@ -293,17 +294,35 @@ size_t NumMatchedNow(const std::vector<MatchingStageFigures>& stages) {
   return num_matched;
 }
 
+// The keypoints of image b in the verified inlier matches of (b, a),
+// ascending (retrieval::InlierKeypoints).
+std::vector<uint32_t> InlierKeypoints(const colmap::Database& database,
+                                      const uint32_t b, const uint32_t a) {
+  std::vector<uint32_t> keypoints;
+  for (const colmap::FeatureMatch& match :
+       database.ReadTwoViewGeometry(b, a).inlier_matches) {
+    keypoints.push_back(match.point2D_idx1);
+  }
+  std::sort(keypoints.begin(), keypoints.end());
+  return keypoints;
+}
+
 ImageIdPairs ExpansionPairs(const VladHnswMatchingOptions& options,
                             const int min_num_inliers, const int round,
                             const colmap::Database& database,
                             const ChosenPairs& chosen) {
   const ImageIdPairs pairs = retrieval::TransitivePairs(
-      chosen.Verified(database, min_num_inliers),
-      options.transitive_max_pairs_per_image,
-      [&chosen](uint32_t a, uint32_t b) { return chosen.Contains(a, b); });
+      chosen.Verified(database, min_num_inliers), options.transitive,
+      [&chosen](uint32_t a, uint32_t b) { return chosen.Contains(a, b); },
+      [&database](uint32_t b, uint32_t a) { return InlierKeypoints(database, b, a); });
   colmap::PrintHeading1(colmap::StringPrintf(
-      "Match-graph expansion [%d/%d]: %zu pairs closing verified triangles",
-      round, options.transitive_iterations, pairs.size()));
+      "Match-graph expansion [%d/%d]: %zu pairs closing verified triangles%s",
+      round, options.transitive_iterations, pairs.size(),
+      options.transitive.min_chained_matches > 0
+          ? colmap::StringPrintf(" with >= %d chained matches",
+                                 options.transitive.min_chained_matches)
+                .c_str()
+          : ""));
   return pairs;
 }
 

@@ -14,10 +14,10 @@ bool VladHnswMatchingOptions::Check() const {
   CHECK_OPTION(!retrieval_only || transitive_iterations == 0);
   // The report shows the matching; a retrieval-only run has none.
   CHECK_OPTION(!retrieval_only || report_path.empty());
-  CHECK_OPTION_GT(transitive_max_pairs_per_image, 0);
   CHECK_OPTION_GT(block_size, 0);
   CHECK_OPTION_GE(lock_timeout, 0);
-  return matching.Check() && retrieval.Check() && footprint.Check();
+  return matching.Check() && retrieval.Check() && footprint.Check() &&
+         transitive.Check();
 }
 
 namespace {
@@ -162,8 +162,13 @@ void AddVladHnswMatchingOptions(colmap::OptionManager* manager,
                             "rounds matching pairs that close verified "
                             "triangles; 0 off (paper)");
   manager->AddDefaultOption("VladHnswMatching.transitive_max_pairs_per_image",
-                            &options->transitive_max_pairs_per_image,
+                            &options->transitive.max_pairs_per_image,
                             "expansion pairs kept per image and round");
+  manager->AddDefaultOption("VladHnswMatching.transitive_min_chained_matches",
+                            &options->transitive.min_chained_matches,
+                            "expansion pairs need this many keypoints of a "
+                            "common neighbour inliers with both; 0 triangles "
+                            "alone");
   manager->AddDefaultOption("VladHnswMatching.descriptor_matcher",
                             &options->descriptor_matcher,
                             "exact (BLAS, ours) or colmap (COLMAP's FLANN)");

@@ -7,6 +7,7 @@
 #include "colmap_ext/block_matcher.h"
 #include "retrieval/footprint.h"
 #include "retrieval/pair_retriever.h"
+#include "retrieval/transitive_pairs.h"
 #include "util/option_manager.h"
 
 namespace colmap_ext {
@@ -49,12 +50,15 @@ struct VladHnswMatchingOptions {
   // Retrieve and write match_list_path only; leave the database untouched.
   bool retrieval_only = false;
   // Rounds of match-graph expansion after matching the retrieved pairs: each
-  // matches pairs A-C that close verified A-B, B-C (retrieval/
-  // transitive_pairs.h), >= 0. Not in the paper, which stops at retrieval
-  // (0); 1 raises recall on copr from 0.47 to 0.80 (docs/benchmarks.md).
+  // matches pairs A-C that close verified A-B, B-C and are chained by their
+  // inlier matches (retrieval/transitive_pairs.h), >= 0. Not in the paper,
+  // which stops at retrieval (0); 1 raises strong-partner recall@10 on copr
+  // from 0.68 to 0.93 at precision 0.94 (docs/benchmarks.md).
   int transitive_iterations = 0;
-  // Expansion candidates kept per image and round, best supported first, > 0.
-  int transitive_max_pairs_per_image = 8;
+  // Per round, candidates kept per image and the chained matches a
+  // candidate needs (transitive_max_pairs_per_image 8,
+  // transitive_min_chained_matches 15: the inliers a pair needs to verify).
+  retrieval::TransitiveOptions transitive;
   // Descriptor matching of the pairs: exact (ours: exact nearest neighbours,
   // ~8x faster than COLMAP's on copr; docs/benchmarks.md) or colmap
   // (COLMAP 3.8's FLANN matcher). Verification is COLMAP's in both.

@@ -165,8 +165,26 @@ TEST(VladHnswMatchingOptions, TransitiveExpansionRanges) {
   options.match_list_path = "pairs.txt";
   EXPECT_FALSE(options.Check());  // expansion needs matching
   options.retrieval_only = false;
-  options.transitive_max_pairs_per_image = 0;
+  options.transitive.max_pairs_per_image = 0;
   EXPECT_FALSE(options.Check());
+  options.transitive.max_pairs_per_image = 8;
+  options.transitive.min_chained_matches = -1;
+  EXPECT_FALSE(options.Check());
+  options.transitive.min_chained_matches = 0;  // the triangles alone
+  EXPECT_TRUE(options.Check());
+}
+
+TEST(VladHnswMatchingOptions, TransitiveOptionsAreRegistered) {
+  colmap::OptionManager manager;
+  VladHnswMatchingOptions options;
+  AddVladHnswMatchingOptions(&manager, &options);
+  EXPECT_EQ(options.transitive.max_pairs_per_image, 8);
+  EXPECT_EQ(options.transitive.min_chained_matches, 15);
+  const char* argv[] = {"colmap", "--VladHnswMatching.transitive_max_pairs_per_image", "5",
+                        "--VladHnswMatching.transitive_min_chained_matches", "30"};
+  manager.Parse(5, const_cast<char**>(argv));
+  EXPECT_EQ(options.transitive.max_pairs_per_image, 5);
+  EXPECT_EQ(options.transitive.min_chained_matches, 30);
 }
 
 }  // namespace

@@ -1,8 +1,13 @@
 // Match-graph expansion after retrieval: pairs that close a triangle of
 // verified pairs (A-B and B-C verified, A-C not tried yet), as COLMAP's
 // transitive_matcher chooses them, ranked and capped per image so that a
-// large survey does not get all neighbours of neighbours. Not part of the
-// paper: an option that trades matching time for recall (docs/benchmarks.md).
+// large survey does not get all neighbours of neighbours. By default a
+// candidate must also be chained by the verified matches: keypoints of B
+// that are inliers of both A-B and B-C are the same scene points seen from
+// A and C, so their count predicts whether A-C verifies (copr: all 101
+// candidates with >= 15 verified; of those of the triangles alone, 64 %).
+// Not part of the paper: an option that trades matching time for recall
+// (docs/benchmarks.md, docs/design.md).
 #pragma once
 
 #include <cstdint>
@@ -21,15 +26,34 @@ struct VerifiedPair {
 
 using ImageIdPairs = std::vector<std::pair<uint32_t, uint32_t>>;
 
+// The keypoints (indices) of image `b` among the verified inlier matches of
+// the pair (b, a), sorted ascending.
+using InlierKeypoints =
+    std::function<std::vector<uint32_t>(uint32_t b, uint32_t a)>;
+
+struct TransitiveOptions {
+  // Candidates kept per image and round, best first, > 0.
+  int max_pairs_per_image = 8;
+  // A candidate (a, c) needs at least this many chained matches, summed
+  // over its common neighbours b: keypoints of b that are verified inliers
+  // with both a and c (>= 0; 0: the triangles alone, ranked by how many
+  // neighbours they share, as before 2026-12-20).
+  int min_chained_matches = 15;
+
+  [[nodiscard]] bool Check() const;
+};
+
 // Candidates (a, c), a < c, with a common verified neighbour b, that are not
 // verified themselves and for which `tried(a, c)` is false. A candidate's
-// rank: its number of common verified neighbours, then the sum over them of
-// min(inliers(a, b), inliers(b, c)). Every image keeps its best
-// `max_pairs_per_image` candidates (> 0); a pair is kept when either of its
-// images keeps it. Sorted by (a, c).
+// rank: its chained matches (when options.min_chained_matches > 0, which
+// needs `inlier_keypoints`), then its number of common verified neighbours,
+// then the sum over them of min(inliers(a, b), inliers(b, c)). Every image
+// keeps its best options.max_pairs_per_image candidates; a pair is kept when
+// either of its images keeps it. Sorted by (a, c).
 ImageIdPairs TransitivePairs(const std::vector<VerifiedPair>& verified,
-                             int max_pairs_per_image,
-                             const std::function<bool(uint32_t, uint32_t)>& tried);
+                             const TransitiveOptions& options,
+                             const std::function<bool(uint32_t, uint32_t)>& tried,
+                             const InlierKeypoints& inlier_keypoints = nullptr);
 
 }  // namespace retrieval
 }  // namespace colmap_ext
