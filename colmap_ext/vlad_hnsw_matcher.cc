@@ -617,6 +617,12 @@ int Run(const MpiSession& session, const colmap::OptionManager& manager,
   }
   ReportPriors(options, retriever.PriorSummary());
   PrintRetrievalSummary(retriever, pairs);
+  if (options.retrieval_only && options.transitive_iterations > 0) {
+    std::cout << "retrieval_only: the match list holds the retrieved pairs; the "
+              << options.transitive_iterations
+              << " match-graph expansion rounds need matching and are not run"
+              << std::endl;
+  }
   if (complete && !options.match_list_path.empty()) {
     WriteMatchList(options.match_list_path, pairs, source);
   }

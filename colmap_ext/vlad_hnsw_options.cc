@@ -10,8 +10,6 @@ using colmap::__CheckOptionOpImpl;
 bool VladHnswMatchingOptions::Check() const {
   CHECK_OPTION(!retrieval_only || !match_list_path.empty());
   CHECK_OPTION_GE(transitive_iterations, 0);
-  // Expansion matches; a retrieval-only run cannot expand.
-  CHECK_OPTION(!retrieval_only || transitive_iterations == 0);
   // The report shows the matching; a retrieval-only run has none.
   CHECK_OPTION(!retrieval_only || report_path.empty());
   CHECK_OPTION_GT(block_size, 0);
@@ -160,7 +158,7 @@ void AddVladHnswMatchingOptions(colmap::OptionManager* manager,
   manager->AddDefaultOption("VladHnswMatching.transitive_iterations",
                             &options->transitive_iterations,
                             "rounds matching pairs that close verified "
-                            "triangles; 0 off (paper)");
+                            "triangles; 0 off (paper); not with retrieval_only");
   manager->AddDefaultOption("VladHnswMatching.transitive_max_pairs_per_image",
                             &options->transitive.max_pairs_per_image,
                             "expansion pairs kept per image and round");

@@ -27,11 +27,13 @@ struct VladHnswMatchingOptions {
   // The priors are WGS84 latitude, longitude, height (feature_extractor's
   // EXIF GPS); 0: already metres in a local frame.
   bool prior_is_gps = true;
-  // The prior gate's shape with adaptive selection: learned (from the
-  // verified pairs of a first, narrow gate; retrieval/footprint.h) or fixed
-  // (prior_gate_spacings and prior_across_scale, which are also the
-  // fallback when too few first-round pairs verify).
-  std::string prior_gate = "learned";
+  // The prior gate's shape with adaptive selection: fixed
+  // (prior_gate_spacings and prior_across_scale; with the expansion rounds
+  // of the defaults, the best: docs/design.md) or learned (from the
+  // verified pairs of a first, narrow gate, retrieval/footprint.h: the
+  // better gate without expansion; the fixed gate is its fallback when too
+  // few first-round pairs verify).
+  std::string prior_gate = "fixed";
   // How the learned gate is fitted; its `learn` comes from prior_gate.
   retrieval::FootprintOptions footprint;
   // Codebook file: read when it exists (a later flight of the same survey
@@ -52,9 +54,10 @@ struct VladHnswMatchingOptions {
   // Rounds of match-graph expansion after matching the retrieved pairs: each
   // matches pairs A-C that close verified A-B, B-C and are chained by their
   // inlier matches (retrieval/transitive_pairs.h), >= 0. Not in the paper,
-  // which stops at retrieval (0); 1 raises strong-partner recall@10 on copr
-  // from 0.68 to 0.93 at precision 0.94 (docs/benchmarks.md).
-  int transitive_iterations = 0;
+  // which stops at retrieval (0). 2: on every survey measured with GPS
+  // (and the oblique rig) precision >= 0.95 at strong-partner recall@10
+  // 1.000; copr (no GPS) 0.93 at 0.97 (docs/benchmarks.md).
+  int transitive_iterations = 2;
   // Per round, candidates kept per image and the chained matches a
   // candidate needs (transitive_max_pairs_per_image 8,
   // transitive_min_chained_matches 15: the inliers a pair needs to verify).

@@ -22,7 +22,7 @@ TEST(VladHnswMatchingOptions, DefaultsAreThePapers) {
   EXPECT_EQ(r.index.type, retrieval::IndexType::kAuto);
   EXPECT_EQ(r.pca.dim, -1);
   EXPECT_EQ(r.selection.fixed_num_neighbors, 30);
-  EXPECT_EQ(options.transitive_iterations, 0);  // the paper stops at retrieval
+  EXPECT_EQ(options.transitive_iterations, 2);  // the paper stops at retrieval (0)
 }
 
 TEST(VladHnswMatchingOptions, RetrievalOnlyNeedsAMatchList) {
@@ -119,23 +119,25 @@ TEST(VladHnswMatchingOptions, LearnedGateOptionsAreRegisteredParsedAndChecked) {
   colmap::OptionManager manager;
   VladHnswMatchingOptions options;
   AddVladHnswMatchingOptions(&manager, &options);
-  EXPECT_TRUE(options.footprint.learn);
-  const char* argv[] = {"colmap", "--VladHnswMatching.prior_gate", "fixed",
+  EXPECT_FALSE(options.footprint.learn);  // fixed, with expansion rounds
+  EXPECT_EQ(options.prior_gate, "fixed");
+  EXPECT_EQ(options.retrieval.priors.gate_spacings, 2);
+  const char* argv[] = {"colmap", "--VladHnswMatching.prior_gate", "learned",
                         "--VladHnswMatching.prior_core_spacings", "1.5",
                         "--VladHnswMatching.prior_reach_margin", "1.2",
                         "--VladHnswMatching.prior_footprint_min_images", "3",
                         "--VladHnswMatching.prior_footprint_min_samples", "9"};
   manager.Parse(11, const_cast<char**>(argv));
   ASSERT_TRUE(ParseModes(&options));
-  EXPECT_FALSE(options.footprint.learn);
+  EXPECT_TRUE(options.footprint.learn);
   EXPECT_EQ(options.footprint.core_spacings, 1.5);
   EXPECT_EQ(options.footprint.reach_margin, 1.2);
   EXPECT_EQ(options.footprint.min_images, 3);
   EXPECT_EQ(options.footprint.min_samples, 9);
   EXPECT_TRUE(options.Check());
-  options.prior_gate = "learned";
+  options.prior_gate = "fixed";
   ASSERT_TRUE(ParseModes(&options));
-  EXPECT_TRUE(options.footprint.learn);
+  EXPECT_FALSE(options.footprint.learn);
   options.prior_gate = "learnt";
   ::testing::internal::CaptureStderr();
   EXPECT_FALSE(ParseModes(&options));
@@ -163,7 +165,7 @@ TEST(VladHnswMatchingOptions, TransitiveExpansionRanges) {
   EXPECT_TRUE(options.Check());
   options.retrieval_only = true;
   options.match_list_path = "pairs.txt";
-  EXPECT_FALSE(options.Check());  // expansion needs matching
+  EXPECT_TRUE(options.Check());  // the rounds are not run (they need matching)
   options.retrieval_only = false;
   options.transitive.max_pairs_per_image = 0;
   EXPECT_FALSE(options.Check());

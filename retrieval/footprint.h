@@ -20,8 +20,10 @@ namespace retrieval {
 
 struct FootprintOptions {
   // Learn the gate from the first round's verified pairs (true), or use the
-  // fixed PriorOptions::gate_spacings and across_scale (false).
-  bool learn = true;
+  // fixed PriorOptions::gate_spacings and across_scale (false: the default
+  // since the match-graph expansion chains the near pairs' matches to the
+  // rest, docs/design.md).
+  bool learn = false;
   // The first round's gate radius in local spacings (> 0): pairs this near
   // verify on every survey measured (65 % forward overlap and up), so
   // learning costs no failing pair.

@@ -27,8 +27,11 @@ struct PriorOptions {
   PriorUse use = PriorUse::kAuto;
   // Gate radius in local spacings (> 0): a neighbour is kept when its prior
   // lies within this many times the image's local spacing, measured as
-  // FootprintDistance (across_scale).
-  double gate_spacings = 5;
+  // FootprintDistance (across_scale). 2: the near pairs, nearly all of which
+  // verify (brighton 41 of 41, the generated surveys 162 of 162, 156 of
+  // 156); the match-graph expansion then reaches the rest through their
+  // verified matches (docs/design.md, Expansion by chained matches).
+  double gate_spacings = 2;
   // An image's ground is wider across its track than along it (the image's
   // width lies across the flight line): the part of a distance across the
   // image's track (PriorGate::Track) counts this many times less (>= 1;

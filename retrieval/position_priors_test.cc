@@ -162,6 +162,7 @@ TEST(PriorGate, AnImageAloneAtItsPositionIsGatedBesideARig) {
   auto priors = Rig(6);                                // ids 0..29
   priors.emplace_back(Eigen::Vector3d(7.5, 40, 100));  // id 30, single camera
   PriorOptions options;
+  options.gate_spacings = 5;  // wide enough to reach the rig's positions
   const PriorGate gate(options, priors);
   EXPECT_TRUE(gate.Gated(30));
   EXPECT_FALSE(gate.Gated(0));

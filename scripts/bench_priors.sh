@@ -14,7 +14,7 @@
 #   FEATURES_DB    features only; EXHAUSTIVE_DB: the same after exhaustive_matcher
 #   TRUTH_DIR      a text model of the true cameras (survey_simulator's truth/)
 # env: COLMAP_STOCK (/usr/bin/colmap), COLMAP_OURS (build/colmap), TOP_K (30),
-#      VOCAB_WORDS (65536), VARIANT_ARGS (our retrieval with these options
+#      VOCAB_WORDS (65536), VARIANT_ARGS (our whole matcher with these options
 #      as one more row, "ours_variant"), MAPPER (list of methods to map,
 #      default "exhaustive ours_priors ours_paper spatial vocab", and
 #      ours_variant with VARIANT_ARGS), FULL (0): 1 also
@@ -40,29 +40,36 @@ source "$root/tools/common.sh"
 mkdir -p "$work"
 
 fresh() { rm -f "$work/$1.db"*; cp "${2:-$features}" "$work/$1.db"; }
-# retrieve NAME OPTIONS...: our pairs, retrieval only. On a copy of the
-# exhaustive database: the learned gate (VladHnswMatching.prior_gate, the
-# default) reads its first round's verifications from it, as a full run
-# reads them after matching that round (retrieval/footprint.h); the other
-# rows do not read them.
+# retrieve NAME OPTIONS...: our pairs, retrieval only (no expansion: it
+# needs matching). On a copy of the exhaustive database: the learned gate
+# (VladHnswMatching.prior_gate learned) reads its first round's
+# verifications from it, as a full run reads them after matching that
+# round (retrieval/footprint.h); the other rows do not read them.
 retrieve() {
   local name=$1; shift
   fresh "$name" "$exhaustive"
   timed "$name" "$ours" vlad_hnsw_matcher --database_path "$work/$name.db" \
     --VladHnswMatching.retrieval_only 1 --VladHnswMatching.match_list_path "$work/$name.pairs" "$@"
 }
+# run_full NAME OPTIONS...: our whole matcher on a copy of the features
+# (retrieval, matching, the expansion rounds); its pairs are every pair it
+# matched.
+run_full() {
+  local name=$1; shift
+  fresh "$name"
+  timed "$name" "$ours" vlad_hnsw_matcher --database_path "$work/$name.db" "$@"
+  $metrics matched "$work/$name.db" >"$work/$name.pairs"
+}
 
 echo "[bench] ours" >&2
-retrieve ours_priors --VladHnswMatching.use_priors on
+run_full ours_priors --VladHnswMatching.use_priors on
 retrieve ours_paper --VladHnswMatching.use_priors off
 # shellcheck disable=SC2086  # the options are words
-[[ -n "${VARIANT_ARGS:-}" ]] && retrieve ours_variant $VARIANT_ARGS
+[[ -n "${VARIANT_ARGS:-}" ]] && run_full ours_variant $VARIANT_ARGS
 retrieve gps_vlad_top20 --VladHnswMatching.use_priors on --VladHnswMatching.selection fixed \
   --VladHnswMatching.fixed_num_neighbors 20
 full=${FULL:-0}
 if [[ $full == 1 ]]; then
-  fresh ours_full
-  timed ours_full "$ours" vlad_hnsw_matcher --database_path "$work/ours_full.db"
   echo "[bench] spatial_matcher (COLMAP defaults)" >&2
   fresh spatial
   timed spatial "$stock" spatial_matcher --database_path "$work/spatial.db" --SiftMatching.use_gpu 0
@@ -167,8 +174,9 @@ row "vocab_tree_retriever (top $top_k, $vocab_words words)" vocab vocab_retrieve
 row "spatial_matcher (COLMAP defaults)" spatial spatial
 row "GPS-gated VLAD top 20 (OpenSfM-like)" gps_vlad_top20 gps_vlad_top20
 row "ours, priors off (paper)" ours_paper ours_paper
-row "ours, priors on" ours_priors ours_priors
+row "ours, defaults (priors on, expansion)" ours_priors ours_priors
 [[ -n "${VARIANT_ARGS:-}" ]] && row "ours, $VARIANT_ARGS" ours_variant ours_variant
-echo "Times: choosing the pairs (vocab tree: retrieval, without building the tree: $(seconds vocab_builder) s);"
-echo "full runs with matching: ours $(seconds ours_full) s, vocab_tree_matcher $(seconds vocab_matcher) s, spatial_matcher $(seconds spatial) s (FULL=1)."
+echo "Times: choosing the pairs (vocab tree: retrieval, without building the tree: $(seconds vocab_builder) s;"
+echo "ours with priors: the whole matcher, matching and expansion included);"
+echo "full runs with matching: vocab_tree_matcher $(seconds vocab_matcher) s, spatial_matcher $(seconds spatial) s (FULL=1)."
 echo "Camera centres: RMS (m) after a similarity alignment, to the truth and to the exhaustive model."

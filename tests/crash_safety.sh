@@ -103,11 +103,12 @@ echo "vlad_hnsw_matcher kills survived: $survived / $tried ($in_expansion in the
 check "every matcher kill survived ($survived / $tried)" test "$survived" -eq "$tried"
 check "kills hit the expansion round ($in_expansion)" test "$in_expansion" -ge 3
 
-# The learned prior gate (the defaults: adaptive selection, GPS priors):
-# killed in its first round, the rerun finishes that round, fits the same
-# gate from the committed inliers and matches exactly the pairs of an
-# uninterrupted run.
-learned=(--VladHnswMatching.block_size 4)
+# The learned prior gate (adaptive selection, GPS priors, prior_gate
+# learned): killed in its first round, the rerun finishes that round, fits
+# the same gate from the committed inliers and matches exactly the pairs of
+# an uninterrupted run.
+learned=(--VladHnswMatching.block_size 4 --VladHnswMatching.prior_gate learned
+         --VladHnswMatching.transitive_iterations 0)
 cp "$base" "$work/lref.db"
 "$COLMAP" vlad_hnsw_matcher --database_path "$work/lref.db" "${learned[@]}" \
   --VladHnswMatching.match_list_path "$work/lref_list.txt" \

@@ -11,90 +11,99 @@ make_survey "$work" 4 10 3 --gps_noise 5
 num_images=$(sqlite3 "$work/db.db" "SELECT COUNT(*) FROM images;")
 cp "$work/db.db" "$work/exhaustive.db"
 cp "$work/db.db" "$work/features.db"
-cp "$work/db.db" "$work/expanded.db"
+cp "$work/db.db" "$work/learned.db"
 
 "$COLMAP" exhaustive_matcher --database_path "$work/exhaustive.db" \
   --SiftMatching.use_gpu 0 >"$work/exhaustive.log" 2>&1
+# The defaults: the near pairs within 2 local spacings of the GPS priors,
+# then two rounds of expansion chained by their verified matches.
 "$COLMAP" vlad_hnsw_matcher --database_path "$work/db.db" \
   --VladHnswMatching.match_list_path "$work/pairs.txt" \
   --VladHnswMatching.summary_path "$work/vlad.json" >"$work/vlad.log" 2>&1
-cat "$work/vlad.log" | grep -E '^(Retrieval|Elapsed|Matching):' || true
+cat "$work/vlad.log" | grep -E '^(Retrieval|Elapsed|Matching|Expansion [0-9]):' || true
 
 verified_pairs "$work/exhaustive.db" >"$work/exhaustive.pairs"
 verified_pairs "$work/db.db" >"$work/vlad.pairs"
+python3 "$(dirname "$0")/../tools/pair_metrics.py" matched "$work/db.db" >"$work/matched.txt"
 num_exhaustive=$(wc -l <"$work/exhaustive.pairs")
 num_common=$(LC_ALL=C comm -12 "$work/exhaustive.pairs" "$work/vlad.pairs" | wc -l)
 num_retrieved=$(wc -l <"$work/pairs.txt")
+num_matched=$(wc -l <"$work/matched.txt")
 echo "exhaustive verified pairs: $num_exhaustive, ours verified: $(wc -l <"$work/vlad.pairs")," \
-     "common: $num_common, retrieved: $num_retrieved"
+     "common: $num_common, retrieved: $num_retrieved, matched in all: $num_matched"
 check "exhaustive_matcher verifies pairs at all" test "$num_exhaustive" -gt "$num_images"
-# What our retrieval decides, against exhaustive matching as the truth: the
-# pairs it chose verify (precision), and they hold each image's strongest
+# What our matcher decides, against exhaustive matching as the truth: the
+# pairs it matched verify (precision), and they hold each image's strongest
 # partners (the K with the most verified inliers under exhaustive matching).
 read -r _ precision strong5 strong10 <<<"$(python3 "$(dirname "$0")/../tools/pair_metrics.py" strong \
-  "$work/pairs.txt" "$work/exhaustive.db" 5 10)"
-echo "retrieved pairs against exhaustive matching: precision $precision, strong-partner recall K=5 $strong5, K=10 $strong10"
-check "retrieved pairs verify under exhaustive matching: precision >= 0.95 ($precision)" \
+  "$work/matched.txt" "$work/exhaustive.db" 5 10)"
+echo "matched pairs against exhaustive matching: precision $precision, strong-partner recall K=5 $strong5, K=10 $strong10"
+check "matched pairs verify under exhaustive matching: precision >= 0.95 ($precision)" \
   python3 -c "import sys; sys.exit(0 if $precision >= 0.95 else 1)"
-check "each image's 10 strongest partners retrieved: recall >= 0.98 ($strong10)" \
+check "each image's 10 strongest partners matched: recall >= 0.98 ($strong10)" \
   python3 -c "import sys; sys.exit(0 if $strong10 >= 0.98 else 1)"
 check "the summary says every image was gated by its GPS prior" \
   test "$(json_value "$work/vlad.json" '(d["retrieval"]["priors"]["gated"], d["retrieval"]["priors"]["usable"])')" = \
        "(True, $num_images)"
-# The paper's method (priors off) on the same features: the priors must add
-# strong partners at no loss of precision.
+# The paper's method (priors off, no expansion) on the same features: ours
+# must hold more strong partners at no loss of precision.
 cp "$work/features.db" "$work/paper.db"
 "$COLMAP" vlad_hnsw_matcher --database_path "$work/paper.db" --VladHnswMatching.use_priors off \
+  --VladHnswMatching.transitive_iterations 0 \
   --VladHnswMatching.retrieval_only 1 --VladHnswMatching.match_list_path "$work/paper_pairs.txt" \
   >"$work/paper.log" 2>&1
 read -r _ paper_precision _ paper_strong10 <<<"$(python3 "$(dirname "$0")/../tools/pair_metrics.py" strong \
   "$work/paper_pairs.txt" "$work/exhaustive.db" 5 10)"
-echo "priors off (paper): precision $paper_precision, strong-partner recall K=10 $paper_strong10"
-check "priors raise the strong-partner recall over the paper's method ($paper_strong10 -> $strong10)" \
+echo "priors off, no expansion (paper): precision $paper_precision, strong-partner recall K=10 $paper_strong10"
+check "the defaults raise the strong-partner recall over the paper's method ($paper_strong10 -> $strong10)" \
   python3 -c "import sys; sys.exit(0 if $strong10 > $paper_strong10 and $precision >= $paper_precision - 0.02 else 1)"
 check "the summary counts the retrieved pairs ($(json_value "$work/vlad.json" 'd["retrieval"]["pairs"]'))" \
   test "$(json_value "$work/vlad.json" 'd["retrieval"]["pairs"]')" -eq "$num_retrieved"
-check "... and says every one was matched now, in the first round or after it, and the run is complete" \
-  test "$(json_value "$work/vlad.json" 'sum(x["matched_now"] for x in d["stages"]) == '"$num_retrieved"' and d["complete"]')" = true
+check "... and the stages: matching and both expansion rounds" \
+  test "$(json_value "$work/vlad.json" '[x["name"] for x in d["stages"]]')" = \
+       "['matching', 'expansion 1', 'expansion 2']"
+check "... each pair matched now, once, and the run is complete" \
+  test "$(json_value "$work/vlad.json" 'sum(x["matched_now"] for x in d["stages"]) == '"$num_matched"' and d["complete"]')" = true
 check "... and as many verified pairs as the database holds" \
-  test "$(stage_value "$work/vlad.json" matching verified)" -eq "$(wc -l <"$work/vlad.pairs")"
-# The learned gate (retrieval/footprint.h): the first round's pairs, within
-# 2 local spacings, all verify, and they fit a footprint; its gate keeps
-# them and chooses the rest.
-first_round=$(stage_value "$work/vlad.json" "first round" pairs)
-check "the first round's $first_round pairs all verified" \
-  test "$(stage_value "$work/vlad.json" "first round" verified)" -eq "$first_round"
-check "... and the gate was learned from them, reaching beyond the first round" \
-  test "$(json_value "$work/vlad.json" 'd["retrieval"]["learned_gate"]["fitted"] and d["retrieval"]["priors"]["gate_spacings"] > 2')" = true
-check "... and its pairs are among the retrieved ones" \
-  test "$(stage_value "$work/vlad.json" matching already_matched)" -eq "$first_round"
+  test "$(json_value "$work/vlad.json" 'sum(x["verified"] for x in d["stages"])')" -eq "$(wc -l <"$work/vlad.pairs")"
+exp_pairs=$(json_value "$work/vlad.json" 'sum(x["matched_now"] for x in d["stages"][1:])')
+exp_verified=$(json_value "$work/vlad.json" 'sum(x["verified"] for x in d["stages"][1:])')
+check "the expansion matched new pairs, >= 95 % of them verified ($exp_verified of $exp_pairs)" \
+  test "$exp_pairs" -gt 0 -a $((100 * exp_verified)) -ge $((95 * exp_pairs))
 check "fewer pairs matched than exhaustive" \
-  test "$num_retrieved" -lt $((num_images * (num_images - 1) / 2))
-read -r _ precision recall <<<"$(python3 "$(dirname "$0")/../tools/pair_metrics.py" score \
+  test "$num_matched" -lt $((num_images * (num_images - 1) / 2))
+# Against the simulator's footprint truth (>= 20 % overlap): the retrieved
+# near pairs all overlap, and the matched ones hold every overlapping pair
+# (the expansion also matches pairs of less overlap that verify).
+read -r _ r_precision _ <<<"$(python3 "$(dirname "$0")/../tools/pair_metrics.py" score \
   "$work/pairs.txt" "$work/survey/truth_pairs.txt")"
-echo "retrieved pairs against the simulator's footprint truth: precision $precision, recall $recall"
-check "precision >= 0.9 against the footprint-overlap truth ($precision)" \
-  python3 -c "import sys; sys.exit(0 if $precision >= 0.9 else 1)"
-check "recall >= 0.5 against the footprint-overlap truth ($recall)" \
-  python3 -c "import sys; sys.exit(0 if $recall >= 0.5 else 1)"
+read -r _ _ recall <<<"$(python3 "$(dirname "$0")/../tools/pair_metrics.py" score \
+  "$work/matched.txt" "$work/survey/truth_pairs.txt")"
+echo "against the simulator's footprint truth: retrieved precision $r_precision, matched recall $recall"
+check "retrieved pairs: precision >= 0.9 against the footprint-overlap truth ($r_precision)" \
+  python3 -c "import sys; sys.exit(0 if $r_precision >= 0.9 else 1)"
+check "matched pairs: recall >= 0.9 against the footprint-overlap truth ($recall)" \
+  python3 -c "import sys; sys.exit(0 if $recall >= 0.9 else 1)"
 check "match list has one 'name1 name2' line per pair" \
   bash -c "awk 'NF != 2 { exit 1 }' '$work/pairs.txt'"
 
-# Match-graph expansion (an option; the paper's method stops at retrieval):
-# two rounds must bring the verified pairs to >= 90 % of exhaustive's.
-"$COLMAP" vlad_hnsw_matcher --database_path "$work/expanded.db" \
-  --VladHnswMatching.transitive_iterations 2 \
-  --VladHnswMatching.summary_path "$work/expanded.json" >"$work/expanded.log" 2>&1
-grep -E '^(Matching|Expansion [0-9]):' "$work/expanded.log" || true
-verified_pairs "$work/expanded.db" >"$work/expanded.pairs"
-num_common_expanded=$(LC_ALL=C comm -12 "$work/exhaustive.pairs" "$work/expanded.pairs" | wc -l)
-check "with 2 expansion rounds >= 90 % of exhaustive's verified pairs ($num_common_expanded of $num_exhaustive)" \
-  test $((100 * num_common_expanded)) -ge $((90 * num_exhaustive))
-check "the summary has the matching stage and both expansion rounds" \
-  test "$(json_value "$work/expanded.json" '[x["name"] for x in d["stages"]]')" = \
-       "['first round', 'matching', 'expansion 1', 'expansion 2']"
-check "... and the rounds matched new pairs" \
-  test "$(stage_value "$work/expanded.json" "expansion 1" matched_now)" -gt 0
+# The learned gate (retrieval/footprint.h; the better gate without
+# expansion): the first round's pairs, within 2 local spacings, all verify,
+# and they fit a footprint; its gate keeps them and chooses the rest.
+"$COLMAP" vlad_hnsw_matcher --database_path "$work/learned.db" \
+  --VladHnswMatching.prior_gate learned --VladHnswMatching.transitive_iterations 0 \
+  --VladHnswMatching.match_list_path "$work/learned_pairs.txt" \
+  --VladHnswMatching.summary_path "$work/learned.json" >"$work/learned.log" 2>&1
+first_round=$(stage_value "$work/learned.json" "first round" pairs)
+check "learned gate: the first round's $first_round pairs all verified" \
+  test "$(stage_value "$work/learned.json" "first round" verified)" -eq "$first_round"
+check "... and the gate was learned from them, reaching beyond the first round" \
+  test "$(json_value "$work/learned.json" 'd["retrieval"]["learned_gate"]["fitted"] and d["retrieval"]["priors"]["gate_spacings"] > 2')" = true
+check "... and its pairs are among the retrieved ones" \
+  test "$(stage_value "$work/learned.json" matching already_matched)" -eq "$first_round"
+read -r _ l_precision _ l_strong10 <<<"$(python3 "$(dirname "$0")/../tools/pair_metrics.py" strong \
+  "$work/learned_pairs.txt" "$work/exhaustive.db" 5 10)"
+echo "learned gate, no expansion: $(wc -l <"$work/learned_pairs.txt") pairs, precision $l_precision, K=10 $l_strong10"
 
 # Our exact matching against COLMAP's own matcher (matches_importer, FLANN)
 # on the same pairs: the pairs COLMAP verifies we verify, with as many
@@ -117,23 +126,26 @@ before=$(sha "$work/db.db")
 "$COLMAP" vlad_hnsw_matcher --database_path "$work/db.db" \
   --VladHnswMatching.summary_path "$work/vlad2.json" >"$work/vlad2.log" 2>&1
 check "second run skips every pair" \
-  test "$(json_value "$work/vlad2.json" '[(x["already_matched"], x["matched_now"]) for x in d["stages"]]')" = \
-       "[($first_round, 0), ($num_retrieved, 0)]"
+  test "$(json_value "$work/vlad2.json" 'sum(x["matched_now"] for x in d["stages"]) == 0 and sum(x["already_matched"] for x in d["stages"]) == '"$num_matched")" = true
 check "second run leaves the database byte-identical" test "$before" = "$(sha "$work/db.db")"
 
 # retrieval_only learns the gate from the first-round verifications the
-# database holds: on the matched database it lists the pairs the run
+# database holds: on the learned run's database it lists the pairs that run
 # matched; on features alone it cannot learn, says so, and uses the fixed
-# gate.
-"$COLMAP" vlad_hnsw_matcher --database_path "$work/db.db" --VladHnswMatching.retrieval_only 1 \
+# gate (2 spacings: here the first round's own pairs).
+"$COLMAP" vlad_hnsw_matcher --database_path "$work/learned.db" --VladHnswMatching.retrieval_only 1 \
+  --VladHnswMatching.prior_gate learned \
   --VladHnswMatching.match_list_path "$work/again.txt" >"$work/again.log" 2>&1
-check "retrieval_only on the matched database lists the pairs the run matched" \
-  cmp -s "$work/pairs.txt" "$work/again.txt"
+check "retrieval_only on the learned run's database lists the pairs that run matched" \
+  cmp -s "$work/learned_pairs.txt" "$work/again.txt"
+check "... and says the expansion rounds are not run" \
+  grep -q "the 2 match-graph expansion rounds need matching and are not run" "$work/again.log"
 "$COLMAP" vlad_hnsw_matcher --database_path "$work/features.db" --VladHnswMatching.retrieval_only 1 \
+  --VladHnswMatching.prior_gate learned \
   --VladHnswMatching.match_list_path "$work/fixed.txt" >"$work/fixed.log" 2>&1
 check "... on features alone it warns that the gate could not be learned, 0 of $first_round verified" \
   grep -q "the gate could not be learned: 0 of $first_round first-round pairs verified" "$work/fixed.log"
-check "... and lists the pairs of the fixed gate" test "$(wc -l <"$work/fixed.txt")" -gt "$first_round"
+check "... and lists the pairs of the fixed gate, the defaults' retrieval" cmp -s "$work/fixed.txt" "$work/pairs.txt"
 
 mkdir -p "$work/sparse"
 "$COLMAP" mapper --database_path "$work/db.db" --image_path "$work/survey/images" \

@@ -39,18 +39,12 @@ check ">= 98 % of the verified pairs agree ($n_common of $n_max)" \
   test $((100 * n_common)) -ge $((98 * n_max))
 check "the MPI database is consistent" db_consistent "$work/mpi.db"
 
-# Expansion rounds go to the ranks too: on the matched database, one round
-# matches only its new pairs.
-cp "$work/mpi.db" "$work/expanded.db"
-mpi "$COLMAP" vlad_hnsw_matcher --database_path "$work/expanded.db" "${match_args[@]}" \
-  --VladHnswMatching.transitive_iterations 1 \
-  --VladHnswMatching.summary_path "$work/expanded.json" >"$work/expanded.log" 2>&1
-grep -E '^(Matching|Expansion 1):' "$work/expanded.log" || true
-check "under MPI the retrieved pairs are all skipped" \
-  test "$(json_value "$work/expanded.json" 'sum(x["matched_now"] for x in d["stages"][:2])')" -eq 0
-check "... and an expansion round is matched on the ranks" \
-  test "$(json_value "$work/expanded.json" 'd["stages"][2]["name"] == "expansion 1" and d["stages"][2]["already_matched"] == 0 and d["stages"][2]["matched_now"] > 0 and len([n for n in d["stages"][2]["blocks_per_rank"] if n > 0]) > 1')" = true
-check "... into a consistent database" db_consistent "$work/expanded.db"
+# The expansion rounds (two by default) go to the ranks too.
+check "under MPI the expansion rounds follow the matching" \
+  test "$(json_value "$work/mpi.json" '[x["name"] for x in d["stages"]]')" = \
+       "['matching', 'expansion 1', 'expansion 2']"
+check "... and the first is matched on the ranks" \
+  test "$(json_value "$work/mpi.json" 'd["stages"][1]["already_matched"] == 0 and d["stages"][1]["matched_now"] > 0 and len([n for n in d["stages"][1]["blocks_per_rank"] if n > 0]) > 1')" = true
 
 # Killed (mpirun and its ranks, kill -9) after its second block: a rerun
 # under MPI matches only the rest.
@@ -68,9 +62,9 @@ check "the killed run's database is consistent ($committed pairs committed)" \
   db_consistent "$work/killed.db"
 mpi "$COLMAP" vlad_hnsw_matcher --database_path "$work/killed.db" "${match_args[@]}" \
   --VladHnswMatching.summary_path "$work/resumed.json" >"$work/resumed.log" 2>&1
-grep -E '^(First round|Matching):' "$work/resumed.log" || true
+grep -E '^(Matching|Expansion [0-9]):' "$work/resumed.log" || true
 check "the rerun skips the $committed committed pairs" \
-  test "$(stage_value "$work/resumed.json" "first round" already_matched)" -eq "$committed"
+  test "$(json_value "$work/resumed.json" 'sum(x["already_matched"] for x in d["stages"])')" -eq "$committed"
 check "... and then holds the same pairs as one process" \
   test "$(matched_pairs "$work/single.db" | sha256sum)" = "$(matched_pairs "$work/killed.db" | sha256sum)"
 

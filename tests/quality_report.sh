@@ -23,9 +23,12 @@ check "matcher summary: verified pairs as logged ($logged)" \
   test "$(stage_value "$mreport/summary.json" matching verified)" = "$logged"
 check "matcher summary: a similarity curve per sampled image, with its cut" \
   test "$(json_value "$mreport/summary.json" 'len(d["retrieval"]["similarity_curves"]) == 4 and all(c["cut"] > 0 and len(c["scores"]) > 0 for c in d["retrieval"]["similarity_curves"])')" = true
-gate=$(grep -oP 'Learned gate: .*: gate \K[0-9.]+(?= spacings)' "$work/vlad.log" || echo -)
-check "matcher report: the learned prior gate as logged ($gate spacings)" \
-  grep -q "learned from .* first-round pairs: footprint .*<td>$gate</td>" "$mreport/report.html"
+gate=$(grep -oP '^Priors: .*, gate \K[0-9.]+(?= local spacings)' "$work/vlad.log" || echo -)
+check "matcher report: the prior gate as logged ($gate spacings)" \
+  grep -q "<td>fixed</td><td>$gate</td>" "$mreport/report.html"
+expanded=$(grep -oP '^Expansion 1: \K[0-9]+(?= pairs)' "$work/vlad.log" || echo -)
+check "matcher report: the expansion rounds as logged ($expanded pairs in the first)" \
+  grep -q "<td>expansion 1</td><td>$expanded</td>" "$mreport/report.html"
 
 "$COLMAP" parallel_mapper --database_path "$work/db.db" --image_path "$work/survey/images" \
   --output_path "$work/sparse" --ParallelMapping.max_cluster_size 8 \

@@ -17,3 +17,7 @@ add_test(NAME gcp_check_test
 # hand-made strip.
 add_test(NAME prefix_study_test
   COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/prefix_study_test.py)
+# expansion_study.py (match-graph expansion rules simulated on an exhaustive
+# database) on a hand-made one.
+add_test(NAME expansion_study_test
+  COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/expansion_study_test.py)
