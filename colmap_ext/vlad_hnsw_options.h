@@ -60,7 +60,7 @@ struct VladHnswMatchingOptions {
   int transitive_iterations = 2;
   // Per round, candidates kept per image and the chained matches a
   // candidate needs (transitive_max_pairs_per_image 8,
-  // transitive_min_chained_matches 15: the inliers a pair needs to verify).
+  // transitive_min_chained_matches 30: twice the inliers a pair needs).
   retrieval::TransitiveOptions transitive;
   // Descriptor matching of the pairs: exact (ours: exact nearest neighbours,
   // ~8x faster than COLMAP's on copr; docs/benchmarks.md) or colmap

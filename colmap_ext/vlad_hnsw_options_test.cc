@@ -181,12 +181,12 @@ TEST(VladHnswMatchingOptions, TransitiveOptionsAreRegistered) {
   VladHnswMatchingOptions options;
   AddVladHnswMatchingOptions(&manager, &options);
   EXPECT_EQ(options.transitive.max_pairs_per_image, 8);
-  EXPECT_EQ(options.transitive.min_chained_matches, 15);
+  EXPECT_EQ(options.transitive.min_chained_matches, 30);
   const char* argv[] = {"colmap", "--VladHnswMatching.transitive_max_pairs_per_image", "5",
-                        "--VladHnswMatching.transitive_min_chained_matches", "30"};
+                        "--VladHnswMatching.transitive_min_chained_matches", "15"};
   manager.Parse(5, const_cast<char**>(argv));
   EXPECT_EQ(options.transitive.max_pairs_per_image, 5);
-  EXPECT_EQ(options.transitive.min_chained_matches, 30);
+  EXPECT_EQ(options.transitive.min_chained_matches, 15);
 }
 
 }  // namespace
