@@ -66,8 +66,10 @@ run_full ours_priors --VladHnswMatching.use_priors on
 retrieve ours_paper --VladHnswMatching.use_priors off
 # shellcheck disable=SC2086  # the options are words
 [[ -n "${VARIANT_ARGS:-}" ]] && run_full ours_variant $VARIANT_ARGS
+# OpenSfM-like: the VLAD top 20 among the GPS neighbours within 5 local
+# spacings (the fixed gate's default before 2026-12-20).
 retrieve gps_vlad_top20 --VladHnswMatching.use_priors on --VladHnswMatching.selection fixed \
-  --VladHnswMatching.fixed_num_neighbors 20
+  --VladHnswMatching.fixed_num_neighbors 20 --VladHnswMatching.prior_gate_spacings 5
 full=${FULL:-0}
 if [[ $full == 1 ]]; then
   echo "[bench] spatial_matcher (COLMAP defaults)" >&2
