@@ -63,18 +63,21 @@ stage parallel_mapper "$colmap" parallel_mapper --database_path "$db" --image_pa
   --ParallelMapping.image_overlap "${OVERLAP:-20}"
 
 num_images=$(sqlite3 "$db" "SELECT COUNT(*) FROM images;")
-num_pairs=$(wc -l <"$work/pairs.txt")
+num_retrieved=$(wc -l <"$work/pairs.txt")
+python3 "$root/tools/pair_metrics.py" matched "$db" >"$work/matched_pairs.txt"
+num_matched=$(wc -l <"$work/matched_pairs.txt")
 verified=$(sqlite3 "$db" "SELECT COUNT(*) FROM two_view_geometries WHERE rows >= 15;")
 model=$(largest_model "$colmap" "$work/sparse")
 echo
 echo "== Report ($work) =="
 echo "images:                 $num_images"
+pairs_line="$num_matched ($num_retrieved retrieved, the rest by expansion), $verified verified"
 if [[ -n "$truth" ]]; then
   read -r _ precision recall <<<"$(python3 "$root/tools/pair_metrics.py" score \
-    "$work/pairs.txt" "$truth/truth_pairs.txt")"
-  echo "retrieved pairs:        $num_pairs ($verified verified), precision $precision, recall $recall against footprint overlap"
+    "$work/matched_pairs.txt" "$truth/truth_pairs.txt")"
+  echo "matched pairs:          $pairs_line; precision $precision, recall $recall against footprint overlap"
 else
-  echo "retrieved pairs:        $num_pairs ($verified verified)"
+  echo "matched pairs:          $pairs_line"
 fi
 if [[ -z "$model" ]]; then
   echo "model:                  none reconstructed; see $work/parallel_mapper.log"
