@@ -12,8 +12,11 @@ trap 'rm -rf "$work"' EXIT
 
 make_survey "$work" 4 9 11 --forward_overlap 0.9 --side_overlap 0.8
 # The densest pairs the priors give (no share cap on their floor): the test
-# is about mapping a dense graph.
+# is about mapping a dense graph (17 verified partners per image). Without
+# the expansion rounds: with them nearly every pair is matched, and stock
+# mapper alone took over 9 minutes on it (2026-12-20).
 "$COLMAP" vlad_hnsw_matcher --database_path "$work/db.db" \
+  --VladHnswMatching.prior_gate_spacings 5 --VladHnswMatching.transitive_iterations 0 \
   --VladHnswMatching.prior_min_pairs_share 1 >"$work/vlad.log" 2>&1
 num_images=$(sqlite3 "$work/db.db" "SELECT COUNT(*) FROM images;")
 partners=$(sqlite3 "$work/db.db" "SELECT printf('%.1f', 2.0 * COUNT(*) / $num_images)
