@@ -24,20 +24,6 @@ bool Converged(const colmap::BundleAdjuster& adjuster) {
   return termination == ceres::CONVERGENCE || termination == ceres::USER_SUCCESS;
 }
 
-// All of `reg_image_ids` (at least 2) in a BA with the gauge of COLMAP's
-// global BA: the first pose and one coordinate of the second camera's
-// position fixed.
-colmap::BundleAdjustmentConfig GlobalConfig(
-    const std::vector<colmap::image_t>& reg_image_ids) {
-  colmap::BundleAdjustmentConfig config;
-  for (const colmap::image_t image_id : reg_image_ids) {
-    config.AddImage(image_id);
-  }
-  config.SetConstantPose(reg_image_ids[0]);
-  config.SetConstantTvec(reg_image_ids[1], {0});
-  return config;
-}
-
 // Every point re-estimated with all cameras held fixed; false when Ceres
 // did not converge.
 bool ReestimatePoints(const colmap::IncrementalMapperOptions& mapper_options,
@@ -218,7 +204,7 @@ void RefineAllPoints(const GlobalRefinementOptions& options,
       RefinementBundleOptions(options, mapper_options);
   RepeatWhileChanging(
       mapper_options, *reconstruction, [&]() -> std::optional<size_t> {
-        colmap::BundleAdjuster adjuster(ba_options, GlobalConfig(reg));
+        colmap::BundleAdjuster adjuster(ba_options, GlobalBundleAdjustmentConfig(reg));
         ++summary->all_points_rounds;
         if (!adjuster.Solve(reconstruction)) {
           result.outcome = TieAdjustment::kFailed;
@@ -235,6 +221,17 @@ void RefineAllPoints(const GlobalRefinementOptions& options,
 }
 
 }  // namespace
+
+colmap::BundleAdjustmentConfig GlobalBundleAdjustmentConfig(
+    const std::vector<colmap::image_t>& reg_image_ids) {
+  colmap::BundleAdjustmentConfig config;
+  for (const colmap::image_t image_id : reg_image_ids) {
+    config.AddImage(image_id);
+  }
+  config.SetConstantPose(reg_image_ids[0]);
+  config.SetConstantTvec(reg_image_ids[1], {0});
+  return config;
+}
 
 bool GlobalRefinementOptions::Check() const {
   CHECK_OPTION_GE(cauchy_scale, 0.0);
@@ -281,7 +278,7 @@ TieAdjustmentResult AdjustOnTiePoints(
   }
   const std::vector<colmap::image_t>& reg = subset.RegImageIds();
   if (reg.size() < 2 || subset.NumPoints3D() == 0) return result;
-  colmap::BundleAdjuster adjuster(ba_options, GlobalConfig(reg));
+  colmap::BundleAdjuster adjuster(ba_options, GlobalBundleAdjustmentConfig(reg));
   if (!adjuster.Solve(&subset)) return result;
   result.iterations = static_cast<int>(adjuster.Summary().iterations.size());
   if (adjuster.Summary().termination_type == ceres::FAILURE) {

@@ -29,6 +29,7 @@
 #include "base/database_cache.h"
 #include "base/reconstruction.h"
 #include "controllers/incremental_mapper.h"
+#include "optim/bundle_adjustment.h"
 #include "parallel_sfm/tie_points.h"
 
 namespace colmap_ext {
@@ -114,6 +115,12 @@ struct RefinementSummary {
   std::vector<RefinementStep> steps;
   double seconds = 0;
 };
+
+// All of `reg_image_ids` (at least 2) in a BA with the gauge of COLMAP's
+// global BA: the first pose and one coordinate of the second camera's
+// position fixed.
+colmap::BundleAdjustmentConfig GlobalBundleAdjustmentConfig(
+    const std::vector<colmap::image_t>& reg_image_ids);
 
 // COLMAP's global BA options (Mapper.ba_global_*) with the refinement's
 // Cauchy loss and function tolerance.

@@ -2,14 +2,11 @@
 
 #include <gtest/gtest.h>
 
-#include <unistd.h>
-
 #include <cstdio>
 #include <limits>
 #include <map>
 
 #include "base/database.h"
-#include "optim/bundle_adjustment.h"
 #include "parallel_sfm/synthetic_scene_test_util.h"
 
 namespace colmap_ext {
@@ -104,18 +101,16 @@ void WriteDatabase(const colmap::Reconstruction& model, const std::string& path)
 
 // The poses of `images` (0-based) as a cluster's mapper would leave them had
 // it estimated the shared camera's radial distortion as `k`: the scene's
-// model of these images bundle-adjusted with the camera held at k (gauge:
-// the first pose and one coordinate of the second's position).
+// model of these images bundle-adjusted with the camera held at k, in the
+// gauge of COLMAP's global BA.
 std::map<colmap::image_t, colmap::Image> ClusterPoses(
     const testing::SyntheticScene& scene, const std::set<int>& images, double k) {
   colmap::Reconstruction cluster = scene.Model(images);
   cluster.Camera(1).InitializeWithName("SIMPLE_RADIAL", 500, 640, 480);
   cluster.Camera(1).Params(3) = k;
-  colmap::BundleAdjustmentConfig config;
-  for (const colmap::image_t id : cluster.RegImageIds()) config.AddImage(id);
+  colmap::BundleAdjustmentConfig config =
+      GlobalBundleAdjustmentConfig(cluster.RegImageIds());
   config.SetConstantCamera(1);
-  config.SetConstantPose(cluster.RegImageIds()[0]);
-  config.SetConstantTvec(cluster.RegImageIds()[1], {0});
   colmap::BundleAdjuster adjuster(colmap::BundleAdjustmentOptions(), config);
   EXPECT_TRUE(adjuster.Solve(&cluster));
   std::map<colmap::image_t, colmap::Image> poses;
@@ -147,15 +142,12 @@ TEST(RefineGlobally, KeepsThePointsOfTheClusterWhoseCameraTheMergeDropped) {
   // The true camera as COLMAP's mapper models it (k = 0: the scene's
   // pinhole projections exactly).
   model.Camera(1).InitializeWithName("SIMPLE_RADIAL", 500, 640, 480);
-  char path[] = "/tmp/refine_shared_camera_XXXXXX";
-  const int fd = mkstemp(path);
-  ASSERT_GE(fd, 0);
-  close(fd);
-  std::remove(path);
+  const std::string path = ::testing::TempDir() + "/refine_shared_camera.db";
+  std::remove(path.c_str());
   WriteDatabase(model, path);
   colmap::DatabaseCache cache;
   cache.Load(colmap::Database(path), 15, false, {});
-  std::remove(path);
+  std::remove(path.c_str());
 
   // The merged model: B's own poses of the images only B has.
   for (const auto& [id, image] : ClusterPoses(scene, b, 0.1)) {
