@@ -77,22 +77,7 @@ if [[ $full == 1 ]]; then
   timed spatial "$stock" spatial_matcher --database_path "$work/spatial.db" --SiftMatching.use_gpu 0
   $metrics matched "$work/spatial.db" >"$work/spatial.pairs"
 else
-  python3 - "$features" >"$work/spatial.pairs" <<'PY'
-import math, sqlite3, sys
-con = sqlite3.connect(f"file:{sys.argv[1]}?mode=ro", uri=True)
-rows = [r for r in con.execute("SELECT name, prior_tx, prior_ty FROM images")
-        if r[1] is not None and r[2] is not None]
-lat0 = sorted(r[1] for r in rows)[len(rows) // 2]
-pos = {n: (lon * 111320 * math.cos(math.radians(lat0)), lat * 110540) for n, lat, lon in rows}
-pairs = set()
-for a in pos:
-    near = sorted((math.dist(pos[a], pos[b]), b) for b in pos if b != a)
-    for d, b in near[:50]:
-        if d <= 100:
-            pairs.add(tuple(sorted((a, b))))
-for a, b in sorted(pairs):
-    print(a, b)
-PY
+  $metrics spatial "$features" >"$work/spatial.pairs"
 fi
 echo "[bench] vocab tree (top $top_k)" >&2
 fresh vocab

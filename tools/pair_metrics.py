@@ -15,6 +15,10 @@
                                            share of the union of each image's K
                                            partners with the most inliers
                                            (default K = 5 10)
+  pair_metrics.py spatial DB [K [MAX_M]]   COLMAP 3.8 spatial_matcher's rule on
+                                           the position priors: each image's K
+                                           (50) nearest within MAX_M (100) m,
+                                           ignore_z, "name1 name2"
   pair_metrics.py agree REF_DB DB          how DB's verifications agree with
                                            REF_DB's on the same pairs: "verified
                                            in REF_DB, in DB, share of REF_DB's
@@ -22,6 +26,7 @@
                                            ratio DB/REF_DB over the pairs both
                                            verify, median of that ratio"
 """
+import math
 import re
 import sqlite3
 import sys
@@ -115,11 +120,36 @@ def retriever(log, top_k=None):
     return pairs
 
 
+def spatial(db, k=50, max_distance=100.0):
+    """Pairs of spatial_matcher's rule: each image's k nearest position
+    priors within max_distance metres (ignore_z; latitude / longitude
+    projected with a local equirectangular scale)."""
+    con = sqlite3.connect(f"file:{db}?mode=ro", uri=True)
+    rows = [r for r in con.execute("SELECT name, prior_tx, prior_ty FROM images")
+            if r[1] is not None and r[2] is not None]
+    con.close()
+    if not rows:
+        return set()
+    lat0 = sorted(r[1] for r in rows)[len(rows) // 2]
+    pos = {n: (lon * 111320 * math.cos(math.radians(lat0)), lat * 110540)
+           for n, lat, lon in rows}
+    pairs = set()
+    for a in pos:
+        near = sorted((math.dist(pos[a], pos[b]), b) for b in pos if b != a)
+        for d, b in near[:k]:
+            if d <= max_distance:
+                pairs.add(canonical(a, b))
+    return pairs
+
+
 def main(argv):
     if len(argv) >= 2 and argv[0] == "truth":
         pairs = truth(argv[1], int(argv[2]) if len(argv) > 2 else 15)
     elif len(argv) == 2 and argv[0] == "matched":
         pairs = pairs_of_table(argv[1], "matches", 0)
+    elif len(argv) >= 2 and argv[0] == "spatial":
+        pairs = spatial(argv[1], int(argv[2]) if len(argv) > 2 else 50,
+                        float(argv[3]) if len(argv) > 3 else 100.0)
     elif len(argv) >= 2 and argv[0] == "retriever":
         pairs = retriever(argv[1], int(argv[2]) if len(argv) > 2 else None)
     elif len(argv) == 3 and argv[0] == "score":
