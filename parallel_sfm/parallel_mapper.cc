@@ -219,7 +219,17 @@ std::vector<ClusterModels> ParallelMapper::MapOrReuseClusters(
   std::vector<ClusterModels> mapped =
       parallel_sfm::MapEachCluster(options_.mapping, mapper_options_, image_path_,
                                 database_path_, names, stop_, done);
-  for (size_t k = 0; k < todo.size(); ++k) results[todo[k]] = std::move(mapped[k]);
+  for (size_t k = 0; k < todo.size(); ++k) {
+    // The merge takes each cluster as the store gives it back, as a resumed
+    // run, a batch job's merge stage and an MPI run do: a model read from
+    // disk iterates its points in another order than the one built in
+    // memory, and the merge and refinement (Sim3 samples, tie-point ties,
+    // BA sums) would then make a different model (brighton: 7,433 points
+    // uninterrupted, 7,429 resumed). One run, resumed or not, one model.
+    std::optional<ClusterModels> stored =
+        store_ ? store_->LoadCluster(todo[k]) : std::nullopt;
+    results[todo[k]] = stored ? std::move(*stored) : std::move(mapped[k]);
+  }
   return results;
 }
 

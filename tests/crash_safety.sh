@@ -141,7 +141,8 @@ check "after every kill the learned gate chose and matched the reference's pairs
 check "... and kills landed in the first round ($in_first)" test "$in_first" -ge 1
 
 # parallel_mapper: killed at random moments, then the same command again,
-# which must reuse the clusters the killed run had finished (its workspace).
+# which must reuse the clusters the killed run had finished (its workspace)
+# and write the uninterrupted run's model, byte for byte.
 pm_args=(--database_path "$work/ref.db" --image_path "$work/survey/images"
          --ParallelMapping.max_cluster_size 6 --ParallelMapping.image_overlap 3
          --Mapper.min_model_size 5)
@@ -176,6 +177,7 @@ for d in $(delays 11 5 0 "$pm_span"); do
   registered=$("$COLMAP" model_analyzer --path "$work/pm/0" 2>&1 | grep -oP 'Registered images: \K[0-9]+' || echo 0)
   [[ $registered -eq $num_images ]] || { ok=0; fail "kill $tried: $registered of $num_images registered after the rerun"; }
   [[ ! -e $work/pm/.colmap_ext-staging ]] || { ok=0; fail "kill $tried: staging folder left after the rerun"; }
+  same_model "$work/pm/0" "$work/pm_ref/0" || { ok=0; fail "kill $tried: the rerun's model differs from the uninterrupted run's"; }
   echo "parallel_mapper kill $tried after ${d} s: left $state; rerun reused $reused," \
        "registered $registered of $num_images"
   total_reused=$((total_reused + reused))
@@ -219,6 +221,7 @@ check "stage merge reuses every cluster" \
   test "$(json_value "$staged/summary.json" 'len([c for c in d["clusters"] if c["reused"]])')" -eq "$n"
 registered=$("$COLMAP" model_analyzer --path "$staged/0" 2>&1 | grep -oP 'Registered images: \K[0-9]+' || echo 0)
 check "stage by stage: every image registered ($registered of $num_images)" test "$registered" -eq "$num_images"
+check "stage by stage: the uninterrupted run's model, byte for byte" same_model "$staged/0" "$work/pm_ref/0"
 status=0
 pm "$work/nopartition" --ParallelMapping.stage cluster --ParallelMapping.cluster_index 0 \
   >"$work/st_bad.log" 2>&1 || status=$?

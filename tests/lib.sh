@@ -75,6 +75,15 @@ verified_pairs() {
 
 sha() { sha256sum "$1" | cut -d' ' -f1; }
 
+# same_model A B: the two binary models are byte-identical (cameras, images,
+# points).
+same_model() {
+  local f
+  for f in cameras images points3D; do
+    cmp -s "$1/$f.bin" "$2/$f.bin" || return 1
+  done
+}
+
 
 # db_consistent DB: PRAGMA integrity_check is ok, every pair with matches has
 # a two-view geometry and the other way round, and no pair is stored twice.

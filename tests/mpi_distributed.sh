@@ -116,6 +116,7 @@ mapped=$(json_value "$work/resumed/summary.json" 'len([c for c in d["clusters"] 
 check "the rerun reused the $finished finished cluster(s) ($reused)" test "$reused" -eq "$finished"
 check "... and mapped only the others ($mapped)" test "$mapped" -ge 1
 model_checks "MPI, resumed" "$work/resumed/0"
+check "... the uninterrupted MPI run's model, byte for byte" same_model "$work/resumed/0" "$work/sparse/0"
 
 # Changed inputs under the workspace: refused; --overwrite 1 recomputes.
 status=0
