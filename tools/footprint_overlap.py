@@ -12,61 +12,49 @@ footprint, as the simulator's truth pairs define it (truth: >= 0.2). Prints
 
 for the pairs in PAIRS ("name1 name2" lines) against every pair of overlap
 >= 0.2 (precision: the share of PAIRS among them; the quartiles of the
-overlap of the truth pairs missed, "-" if none), then, for each K, the recall of the union of each image's K pairs of
-largest overlap: the strong-partner recall of docs/benchmarks.md with the
-footprint in place of the verified inliers. The viewing-angle limit of the
+overlap of the truth pairs missed, "-" if none), then, for each K, the
+recall of the union of each image's K pairs of largest overlap: the
+strong-partner recall of docs/benchmarks.md with the footprint in place of
+the verified inliers. The viewing-angle limit of the
 simulator's truth (50 degrees) is not applied: it matters only for oblique
 rigs, and this script is for nadir surveys.
 """
 import math
+import os
 import sys
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from gcp_check import normalized, read_cameras, read_images  # noqa: E402
+from pair_metrics import read_pairs, strong_scores  # noqa: E402
 
 MIN_OVERLAP = 0.2
 
 
-def data_lines(path):
-    with open(path) as f:
-        return [l.split() for l in f if l.strip() and not l.startswith("#")]
-
-
 def footprints(model):
-    cams = {}
-    for p in data_lines(model + "/cameras.txt"):
-        w, h, f = float(p[2]), float(p[3]), float(p[4])
-        cx, cy = (float(p[5]), float(p[6])) if len(p) > 6 else (w / 2, h / 2)
-        cams[p[0]] = (w, h, f, cx, cy)
+    """name -> the image's corners cast onto z = 0 (counter-clockwise)."""
+    cameras = read_cameras(model + "/cameras.txt")
     out = {}
-    # Image lines have 10 fields ending in the name; POINTS2D lines come in
-    # threes (and are blank for an image without points).
-    for p in data_lines(model + "/images.txt"):
-        if len(p) != 10:
-            continue
-        qw, qx, qy, qz = map(float, p[1:5])
-        t = list(map(float, p[5:8]))
-        r = [[1 - 2 * (qy * qy + qz * qz), 2 * (qx * qy - qz * qw), 2 * (qx * qz + qy * qw)],
-             [2 * (qx * qy + qz * qw), 1 - 2 * (qx * qx + qz * qz), 2 * (qy * qz - qx * qw)],
-             [2 * (qx * qz - qy * qw), 2 * (qy * qz + qx * qw), 1 - 2 * (qx * qx + qy * qy)]]
-        c = [-sum(r[i][k] * t[i] for i in range(3)) for k in range(3)]
-        w, h, f, cx, cy = cams[p[8]]
+    for name, (r, c, camera_id) in read_images(model + "/images.txt").items():
+        camera_model, params, (w, h) = cameras[camera_id]
         poly = []
         for u, v in ((0, 0), (w, 0), (w, h), (0, h)):
-            d_cam = ((u - cx) / f, (v - cy) / f, 1.0)
-            d = [sum(r[i][k] * d_cam[i] for i in range(3)) for k in range(3)]
+            x, y = normalized(camera_model, params, u, v)
+            d = [r[0][j] * x + r[1][j] * y + r[2][j] for j in range(3)]  # R^T (x, y, 1)
             if d[2] >= 0:
-                poly = None
                 break
             s = -c[2] / d[2]
             poly.append((c[0] + s * d[0], c[1] + s * d[1]))
-        if poly:
+        if len(poly) == 4:
             if area(poly) < 0:
                 poly.reverse()
-            out[p[9]] = poly
+            out[name] = poly
     return out
 
 
 def area(poly):
-    return 0.5 * sum(poly[i][0] * poly[i - 1][1] - poly[i - 1][0] * poly[i][1]
-                     for i in range(len(poly))) * -1
+    """Signed (shoelace): positive when counter-clockwise."""
+    return 0.5 * sum(poly[i - 1][0] * poly[i][1] - poly[i][0] * poly[i - 1][1]
+                     for i in range(len(poly)))
 
 
 def clip(subject, clipper):
@@ -120,34 +108,24 @@ def truth_overlaps(fp):
 
 def score(ov, chosen, ks):
     """(precision, recall, [missed overlap quartiles], [strong-partner
-    recall per K]) of the pairs `chosen` against the truth `ov`."""
+    recall per K]) of the pairs `chosen` against the truth `ov`: the
+    strong-partner scores of pair_metrics.py with the overlap in place of
+    the inliers."""
     missed = sorted(o for pair, o in ov.items() if pair not in chosen)
-    found = len(ov) - len(missed)
     quart = [missed[int(q * (len(missed) - 1))] if missed else None for q in (0.25, 0.5, 0.75)]
-    partners = {}
-    for (a, b), o in ov.items():
-        partners.setdefault(a, []).append((o, b))
-        partners.setdefault(b, []).append((o, a))
-    recalls = []
-    for k in ks:
-        strong = set()
-        for a, lst in partners.items():
-            for o, b in sorted(lst, reverse=True)[:k]:
-                strong.add(tuple(sorted((a, b))))
-        recalls.append(sum(1 for s in strong if s in chosen) / len(strong))
-    precision = found / len(chosen) if chosen else 0.0
-    return precision, found / len(ov), quart, recalls
+    precision, recalls = strong_scores(chosen, ov, ks, MIN_OVERLAP)
+    return precision, (len(ov) - len(missed)) / len(ov), quart, recalls
 
 
 def main(argv):
     if len(argv) < 3:
         sys.exit(__doc__)
     ks = [int(k) for k in argv[3:]] or [5, 10]
-    chosen = {tuple(sorted(p[:2])) for p in data_lines(argv[2])}
+    chosen = read_pairs(argv[2])
     ov = truth_overlaps(footprints(argv[1]))
     precision, recall, quart, recalls = score(ov, chosen, ks)
-    print(len(chosen), f"{precision:.3f}", f"{recall:.3f}", len(ov), *("-" if q is None else f"{q:.3f}" for q in quart),
-          *(f"{r:.3f}" for r in recalls))
+    print(len(chosen), f"{precision:.3f}", f"{recall:.3f}", len(ov),
+          *("-" if q is None else f"{q:.3f}" for q in quart), *(f"{r:.3f}" for r in recalls))
 
 
 if __name__ == "__main__":

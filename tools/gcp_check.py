@@ -39,18 +39,23 @@ def data_lines(path):
 
 
 def read_cameras(path):
+    """camera_id -> (model, params, (width, height))."""
     cameras = {}
     for line in data_lines(path):
         p = line.split()
-        cameras[int(p[0])] = (p[1], [float(v) for v in p[4:]])
+        cameras[int(p[0])] = (p[1], [float(v) for v in p[4:]], (int(p[2]), int(p[3])))
     return cameras
 
 
 def read_images(path):
     """name -> (rotation world-to-camera, centre, camera_id)."""
     images = {}
-    for line in data_lines(path)[::2]:
+    # Image lines have 10 fields; POINTS2D lines 3 per point, and they are
+    # blank (so not listed by data_lines) for an image without points.
+    for line in data_lines(path):
         p = line.split()
+        if len(p) != 10:
+            continue
         qw, qx, qy, qz, tx, ty, tz = map(float, p[1:8])
         r = quat_to_rot(qw, qx, qy, qz)
         t = (tx, ty, tz)
@@ -242,7 +247,7 @@ def check(model_dir, gcp_list):
         if len(p) < 7 or p[5] not in images:
             continue
         r, c, camera_id = images[p[5]]
-        model, params = cameras[camera_id]
+        model, params, _ = cameras[camera_id]
         x, y = normalized(model, params, float(p[3]), float(p[4]))
         d = [r[0][j] * x + r[1][j] * y + r[2][j] for j in range(3)]  # R^T (x, y, 1)
         norm = math.sqrt(sum(v * v for v in d))
