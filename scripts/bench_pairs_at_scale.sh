@@ -27,23 +27,16 @@ source "$root/tools/common.sh"
 mkdir -p "$work"
 require_features_only
 
-# run_full NAME OPTIONS...: our whole matcher on a copy of the features; its
-# pairs are every pair it matched.
+# run_full NAME OPTIONS...: our whole matcher; its pairs are every pair it
+# matched, NAME.verified those that verified.
 run_full() {
-  local name=$1; shift
-  echo "[bench] $name: vlad_hnsw_matcher $*" >&2
-  fresh_copy "$name"
-  timed "$name" "$ours" vlad_hnsw_matcher --database_path "$work/$name.db" "$@"
-  $metrics matched "$work/$name.db" >"$work/$name.pairs"
-  $metrics truth "$work/$name.db" >"$work/$name.verified"
+  echo "[bench] $1: vlad_hnsw_matcher ${*:2}" >&2
+  ours_matcher "$1" "$db" "${@:2}"
+  $metrics truth "$work/$1.db" >"$work/$1.verified"
 }
-# retrieve NAME OPTIONS...: our retrieval only.
 retrieve() {
-  local name=$1; shift
-  echo "[bench] $name: vlad_hnsw_matcher (retrieval only) $*" >&2
-  fresh_copy "$name"
-  timed "$name" "$ours" vlad_hnsw_matcher --database_path "$work/$name.db" \
-    --VladHnswMatching.retrieval_only 1 --VladHnswMatching.match_list_path "$work/$name.pairs" "$@"
+  echo "[bench] $1: vlad_hnsw_matcher (retrieval only) ${*:2}" >&2
+  ours_retrieval "$1" "$db" "${@:2}"
 }
 
 run_full defaults

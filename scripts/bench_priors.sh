@@ -39,27 +39,17 @@ metrics="python3 $root/tools/pair_metrics.py"
 source "$root/tools/common.sh"
 mkdir -p "$work"
 
-fresh() { rm -f "$work/$1.db"*; cp "${2:-$features}" "$work/$1.db"; }
+fresh() { fresh_copy "$1" "${2:-$features}"; }
 # retrieve NAME OPTIONS...: our pairs, retrieval only (no expansion: it
 # needs matching). On a copy of the exhaustive database: the learned gate
 # (VladHnswMatching.prior_gate learned) reads its first round's
 # verifications from it, as a full run reads them after matching that
 # round (retrieval/footprint.h); the other rows do not read them.
-retrieve() {
-  local name=$1; shift
-  fresh "$name" "$exhaustive"
-  timed "$name" "$ours" vlad_hnsw_matcher --database_path "$work/$name.db" \
-    --VladHnswMatching.retrieval_only 1 --VladHnswMatching.match_list_path "$work/$name.pairs" "$@"
-}
+retrieve() { ours_retrieval "$1" "$exhaustive" "${@:2}"; }
 # run_full NAME OPTIONS...: our whole matcher on a copy of the features
 # (retrieval, matching, the expansion rounds); its pairs are every pair it
 # matched.
-run_full() {
-  local name=$1; shift
-  fresh "$name"
-  timed "$name" "$ours" vlad_hnsw_matcher --database_path "$work/$name.db" "$@"
-  $metrics matched "$work/$name.db" >"$work/$name.pairs"
-}
+run_full() { ours_matcher "$1" "$features" "${@:2}"; }
 
 echo "[bench] ours" >&2
 run_full ours_priors --VladHnswMatching.use_priors on

@@ -50,5 +50,22 @@ timed() {
 # seconds NAME: the wall seconds of run NAME, "-" when it did not run.
 seconds() { if [[ -f "$work/$1.time" ]]; then cut -d' ' -f1 "$work/$1.time"; else echo -; fi; }
 peak_mib() { echo $(( $(cut -d' ' -f2 "$work/$1.time") / 1024 )); }
-# fresh_copy NAME: WORK/NAME.db, a new copy of $db.
-fresh_copy() { rm -f "$work/$1.db"*; cp "$db" "$work/$1.db"; }
+# fresh_copy NAME [SOURCE_DB]: WORK/NAME.db, a new copy of SOURCE_DB ($db).
+fresh_copy() { rm -f "$work/$1.db"*; cp "${2:-$db}" "$work/$1.db"; }
+# ours_matcher NAME SOURCE_DB OPTIONS...: our whole vlad_hnsw_matcher ($ours)
+# on a new copy of SOURCE_DB, timed; WORK/NAME.pairs: every pair it matched.
+ours_matcher() {
+  local name=$1 source=$2; shift 2
+  fresh_copy "$name" "$source"
+  timed "$name" "$ours" vlad_hnsw_matcher --database_path "$work/$name.db" "$@"
+  python3 "$(dirname "${BASH_SOURCE[0]}")/pair_metrics.py" matched "$work/$name.db" \
+    >"$work/$name.pairs"
+}
+# ours_retrieval NAME SOURCE_DB OPTIONS...: the same, retrieval only;
+# WORK/NAME.pairs: the pairs it would match.
+ours_retrieval() {
+  local name=$1 source=$2; shift 2
+  fresh_copy "$name" "$source"
+  timed "$name" "$ours" vlad_hnsw_matcher --database_path "$work/$name.db" \
+    --VladHnswMatching.retrieval_only 1 --VladHnswMatching.match_list_path "$work/$name.pairs" "$@"
+}

@@ -14,11 +14,7 @@ import math
 import re
 import sys
 
-
-def quat_to_rot(w, x, y, z):
-    return [[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]]
+from gcp_check import quat_to_rot  # the tools' one rotation
 
 
 def centers(images_txt):
