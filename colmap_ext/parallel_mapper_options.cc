@@ -76,11 +76,6 @@ void AddRefinementOptions(OptionRegistry* m,
       "ParallelMapping.global_ba_all_points", &r.all_points,
       "COLMAP's refinement on all points instead of the 2nd tie-point BA",
       kLater);
-  m->AddDefaultOption("ParallelMapping.all_points_max_reproj_error",
-                      &r.all_points_max_reproj_error,
-                      "all-points refinement: observation filter (px); 0: "
-                      "Mapper.filter_max_reproj_error",
-                      kLater);
   m->AddDefaultOption("ParallelMapping.ba_cauchy_scale", &r.cauchy_scale,
                       "final BAs: Cauchy loss scale (px); 0: squared", kLater);
   m->AddDefaultOption("ParallelMapping.ba_function_tolerance",

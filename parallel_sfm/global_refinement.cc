@@ -53,18 +53,15 @@ void UpdatePointErrors(colmap::Reconstruction* reconstruction) {
 
 // COLMAP's mapper filter (IncrementalMapper::FilterPoints: reprojection
 // error, then triangulation angle, over all points), each half counted;
-// returns the filtered observations. `max_reproj_error` > 0 replaces the
-// mapper's Mapper.filter_max_reproj_error.
+// returns the filtered observations.
 size_t FilterPoints(const colmap::IncrementalMapperOptions& mapper_options,
                     colmap::Reconstruction* reconstruction,
-                    RefinementSummary* summary,
-                    const double max_reproj_error = 0) {
+                    RefinementSummary* summary) {
   const colmap::IncrementalMapper::Options options = mapper_options.Mapper();
   const std::unordered_set<colmap::point3D_t> ids = reconstruction->Point3DIds();
   const size_t before = reconstruction->NumPoints3D();
-  size_t filtered = reconstruction->FilterPoints3D(
-      max_reproj_error > 0 ? max_reproj_error : options.filter_max_reproj_error,
-      0.0, ids);
+  size_t filtered =
+      reconstruction->FilterPoints3D(options.filter_max_reproj_error, 0.0, ids);
   const size_t after_error = reconstruction->NumPoints3D();
   filtered += reconstruction->FilterPoints3D(std::numeric_limits<double>::max(),
                                              options.filter_min_tri_angle, ids);
@@ -201,21 +198,10 @@ void RefineAllPoints(const GlobalRefinementOptions& options,
                      RefinementSummary* summary) {
   const std::vector<colmap::image_t>& reg = reconstruction->RegImageIds();
   if (reg.size() < 2 || reconstruction->NumPoints3D() == 0) return;
-  auto tri_options = mapper_options.Triangulation();
+  const auto tri_options = mapper_options.Triangulation();
   TieAdjustmentResult& result = summary->all_points_adjustment;
   const colmap::BundleAdjustmentOptions ba_options =
       RefinementBundleOptions(options, mapper_options);
-  const double max_error = options.all_points_max_reproj_error;
-  if (max_error > 0) {
-    // No observation above it enters the BA: the filter first, and track
-    // completion and merging within it.
-    tri_options.complete_max_reproj_error =
-        std::min(tri_options.complete_max_reproj_error, max_error);
-    tri_options.merge_max_reproj_error =
-        std::min(tri_options.merge_max_reproj_error, max_error);
-    UpdatePointErrors(reconstruction);
-    FilterPoints(mapper_options, reconstruction, summary, max_error);
-  }
   RepeatWhileChanging(
       mapper_options, *reconstruction, [&]() -> std::optional<size_t> {
         colmap::BundleAdjuster adjuster(ba_options, GlobalBundleAdjustmentConfig(reg));
@@ -230,7 +216,7 @@ void RefineAllPoints(const GlobalRefinementOptions& options,
                                              : TieAdjustment::kNotConverged;
         return mapper->CompleteTracks(tri_options) +
                mapper->MergeTracks(tri_options) +
-               FilterPoints(mapper_options, reconstruction, summary, max_error);
+               FilterPoints(mapper_options, reconstruction, summary);
       });
 }
 
@@ -250,7 +236,6 @@ colmap::BundleAdjustmentConfig GlobalBundleAdjustmentConfig(
 bool GlobalRefinementOptions::Check() const {
   CHECK_OPTION_GE(cauchy_scale, 0.0);
   CHECK_OPTION_GE(function_tolerance, 0.0);
-  CHECK_OPTION_GE(all_points_max_reproj_error, 0.0);
   return tie_points.Check();
 }
 

@@ -44,10 +44,6 @@ struct GlobalRefinementOptions {
   // px, for 84 s (44 %) more refinement, which takes the run to 0.83x
   // hierarchical_mapper's time (docs/benchmarks.md, 2026-12-19).
   bool all_points = false;
-  // The all-points refinement drops the observations above this
-  // reprojection error (px, >= 0) before its first BA and after each;
-  // 0: Mapper.filter_max_reproj_error, as COLMAP's mapper.
-  double all_points_max_reproj_error = 0;
   // The refinement's bundle adjustments (tie points, all points) put their
   // residuals under a Cauchy loss of this scale (px, >= 0; 0: squared, as
   // COLMAP's global BA). 1 px, because the few 1-4 px observations that

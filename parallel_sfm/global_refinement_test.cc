@@ -2,13 +2,11 @@
 
 #include <gtest/gtest.h>
 
-#include <cmath>
 #include <cstdio>
 #include <limits>
 #include <map>
 
 #include "base/database.h"
-#include "base/projection.h"
 #include "parallel_sfm/synthetic_scene_test_util.h"
 
 namespace colmap_ext {
@@ -169,60 +167,6 @@ TEST(RefineGlobally, KeepsThePointsOfTheClusterWhoseCameraTheMergeDropped) {
   EXPECT_LT(summary.reproj_error_after, 0.05);
   EXPECT_GE(model.NumPoints3D(), num_points);
   EXPECT_EQ(summary.points_dropped_reprojection, 0);
-}
-
-// Observations of 1-4 px pass COLMAP's 4 px filter and stay in its
-// all-points refinement; GlobalRefinementOptions::all_points_max_reproj_error
-// drops those above it. One observation of every tenth point of a 3 x 4
-// block moved by 4 px (the point re-estimated, 2-3 px): kept by default,
-// gone with a 1.5 px limit, and nearly all their points kept.
-TEST(RefineGlobally, AllPointsFilterDropsTheObservationsAboveItsLimit) {
-  const testing::SyntheticScene scene(3, 4, 3000, 11);
-  std::set<int> all;
-  for (int i = 0; i < scene.NumImages(); ++i) all.insert(i);
-  colmap::Reconstruction truth = scene.Model(all);
-  truth.Camera(1).InitializeWithName("SIMPLE_RADIAL", 500, 640, 480);
-  size_t moved = 0;
-  for (const colmap::point3D_t id : truth.Point3DIds()) {
-    const auto& element = truth.Point3D(id).Track().Element(0);
-    if (id % 10 != 0) continue;
-    colmap::Point2D& point = truth.Image(element.image_id).Point2D(element.point2D_idx);
-    point.SetXY(point.XY() + Eigen::Vector2d(4, 0));
-    ++moved;
-  }
-  const std::string path = ::testing::TempDir() + "/refine_filter.db";
-  std::remove(path.c_str());
-  WriteDatabase(truth, path);
-  colmap::DatabaseCache cache;
-  cache.Load(colmap::Database(path), 15, false, {});
-  std::remove(path.c_str());
-
-  // Observations above 1.5 px after a refinement with `max_error`.
-  const auto above_limit = [&](const double max_error, size_t* num_points) {
-    colmap::Reconstruction model = truth;
-    GlobalRefinementOptions options;
-    options.all_points = true;
-    options.cauchy_scale = 0;
-    options.all_points_max_reproj_error = max_error;
-    const RefinementSummary summary = RefineGlobally(
-        options, colmap::IncrementalMapperOptions(), cache, &model);
-    EXPECT_GT(summary.all_points_rounds, 0);
-    *num_points = model.NumPoints3D();
-    size_t count = 0;
-    for (const auto& [id, point] : model.Points3D()) {
-      for (const auto& element : point.Track().Elements()) {
-        const colmap::Image& image = model.Image(element.image_id);
-        count += std::sqrt(colmap::CalculateSquaredReprojectionError(
-                     image.Point2D(element.point2D_idx).XY(), point.XYZ(),
-                     image.Qvec(), image.Tvec(), model.Camera(image.CameraId()))) > 1.5;
-      }
-    }
-    return count;
-  };
-  size_t points_default = 0, points_limited = 0;
-  EXPECT_GT(above_limit(0, &points_default), moved / 2);
-  EXPECT_EQ(above_limit(1.5, &points_limited), 0);
-  EXPECT_GE(points_limited, points_default - points_default / 20);
 }
 
 }  // namespace
