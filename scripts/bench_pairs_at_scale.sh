@@ -34,6 +34,7 @@ run_full() {
   ours_matcher "$1" "$db" "${@:2}"
   $metrics truth "$work/$1.db" >"$work/$1.verified"
 }
+# retrieve NAME OPTIONS...: our retrieval only.
 retrieve() {
   echo "[bench] $1: vlad_hnsw_matcher (retrieval only) ${*:2}" >&2
   ours_retrieval "$1" "$db" "${@:2}"

@@ -39,7 +39,7 @@ metrics="python3 $root/tools/pair_metrics.py"
 source "$root/tools/common.sh"
 mkdir -p "$work"
 
-fresh() { fresh_copy "$1" "${2:-$features}"; }
+db=$features  # what the helpers of tools/common.sh copy (fresh_copy)
 # retrieve NAME OPTIONS...: our pairs, retrieval only (no expansion: it
 # needs matching). On a copy of the exhaustive database: the learned gate
 # (VladHnswMatching.prior_gate learned) reads its first round's
@@ -63,14 +63,14 @@ retrieve gps_vlad_top20 --VladHnswMatching.use_priors on --VladHnswMatching.sele
 full=${FULL:-0}
 if [[ $full == 1 ]]; then
   echo "[bench] spatial_matcher (COLMAP defaults)" >&2
-  fresh spatial
+  fresh_copy spatial
   timed spatial "$stock" spatial_matcher --database_path "$work/spatial.db" --SiftMatching.use_gpu 0
   $metrics matched "$work/spatial.db" >"$work/spatial.pairs"
 else
   $metrics spatial "$features" >"$work/spatial.pairs"
 fi
 echo "[bench] vocab tree (top $top_k)" >&2
-fresh vocab
+fresh_copy vocab
 timed vocab_builder "$stock" vocab_tree_builder --database_path "$work/vocab.db" \
   --vocab_tree_path "$work/tree.bin" --num_visual_words "$vocab_words"
 timed vocab_retriever "$stock" vocab_tree_retriever --database_path "$work/vocab.db" \
