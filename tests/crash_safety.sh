@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # kill -9 at seeded random moments: vlad_hnsw_matcher 7 times while the
-# retrieved pairs are matched and 3 times in its expansion round (timed from
-# the log line that starts each), parallel_mapper 5 times. After each kill
+# retrieved pairs are matched and 3 times in its expansion round (aimed at a
+# block of each, read from its output as it is written), parallel_mapper 5
+# times. After each kill
 # the database is consistent and the rerun completes; the matcher's final
 # pairs are exactly those an uninterrupted run matches, and parallel_mapper's
 # output holds only complete models,
@@ -19,27 +20,60 @@ args=(--VladHnswMatching.selection fixed --VladHnswMatching.fixed_num_neighbors 
       --VladHnswMatching.block_size 4)
 match() { "$COLMAP" vlad_hnsw_matcher --database_path "$1" "${args[@]}" "${@:2}"; }
 
-# delays SEED N MIN MAX: N seeded random delays in [MIN, MAX) seconds.
-delays() { python3 -c "import random; r = random.Random($1); print(' '.join('%.2f' % r.uniform($3, $4) for _ in range($2)))"; }
+# delays SEED N MIN MAX: N seeded random delays in [MIN, MAX) seconds;
+# ints SEED N MIN MAX: N seeded random integers in [MIN, MAX].
+delays() { python3 -c "import random; r = random.Random($1); print(' '.join('%.3f' % r.uniform($3, $4) for _ in range($2)))"; }
+ints() { python3 -c "import random; r = random.Random($1); print(' '.join(str(r.randint($3, $4)) for _ in range($2)))"; }
 now() { date +%s.%N; }
 
-# The uninterrupted reference run, timed from its first block to its end.
+# kill_in_block LOG START BLOCKS DELAY CMD...: runs CMD, its output to LOG,
+# and kill -9s it DELAY seconds after the BLOCKS-th "Matching block" line
+# that follows the first line containing START (after START itself when
+# BLOCKS is 0). Each such line is printed once its block is committed, so
+# the kill lands in block BLOCKS + 1 or just after it. The output is read
+# through a pipe as it is written: a delay timed from polling the log
+# arrived after the whole expansion round on a loaded CI machine.
+kill_in_block() {
+  local log=$1 start=$2 blocks=$3 delay=$4 fifo pid line seen=-1 killed=0
+  shift 4
+  fifo=$(mktemp -u "$work/fifo.XXXXXX")
+  mkfifo "$fifo"
+  "$@" >"$fifo" 2>&1 &
+  pid=$!  # the command itself: a simple command run with & is exec'ed
+  : >"$log"
+  while IFS= read -r line; do
+    printf '%s\n' "$line" >>"$log"
+    [[ $killed -eq 1 ]] && continue
+    if [[ $seen -lt 0 ]]; then
+      [[ $line == *"$start"* ]] && seen=0
+    elif [[ $line == "Matching block ["* ]]; then
+      seen=$((seen + 1))
+    fi
+    if [[ $seen -eq $blocks ]]; then
+      sleep "$delay"
+      kill -9 "$pid" 2>/dev/null || true
+      killed=1
+    fi
+  done <"$fifo"
+  wait "$pid" 2>/dev/null || true
+  rm -f "$fifo"
+}
+
+# The uninterrupted reference run.
 cp "$base" "$work/ref.db"
+t0=$(now)
 "$COLMAP" vlad_hnsw_matcher --database_path "$work/ref.db" "${args[@]}" \
   --VladHnswMatching.match_list_path "$work/ref_list.txt" \
-  --VladHnswMatching.summary_path "$work/ref.json" >"$work/ref.log" 2>&1 &
-pid=$!
-wait_for_line "Matching block \[1/" "$work/ref.log"
-t0=$(now)
-wait_for_line "Match-graph expansion" "$work/ref.log" 1200
-t1=$(now)
-wait "$pid"
-expansion_start=$(python3 -c "print($t1 - $t0)")
+  --VladHnswMatching.summary_path "$work/ref.json" >"$work/ref.log" 2>&1
 span=$(python3 -c "print($(now) - $t0)")
+# Its blocks in each round.
+first_blocks=$(sed -n '/^Matching and verifying/,/^Match-graph expansion/p' "$work/ref.log" | grep -c '^Matching block \[')
+expansion_blocks=$(sed -n '/^Match-graph expansion/,$p' "$work/ref.log" | grep -c '^Matching block \[')
 matched_pairs "$work/ref.db" >"$work/ref.pairs"
-echo "reference: $(wc -l <"$work/ref.pairs") pairs matched, matching took ${span} s"
+echo "reference: $(wc -l <"$work/ref.pairs") pairs matched in $first_blocks + $expansion_blocks blocks, ${span} s"
 check "the reference run expanded" \
   test "$(json_value "$work/ref.json" 'd["stages"][1]["matched_now"] > 0')" = true
+check "... in at least 5 blocks" test "$expansion_blocks" -ge 5
 
 # What a resumed run must get: the retrieved pairs (retrieval is
 # deterministic), the expansion round that the committed verifications call
@@ -49,19 +83,16 @@ check "the reference run expanded" \
 # depend on the run (colmap_ext/exact_matcher.cc).
 expected_retrieved=$(wc -l <"$work/ref_list.txt")
 survived=0 tried=0 in_expansion=0
-# kill_trial N DELAY START: one kill, DELAY seconds after the log line START,
-# and its checks; false on any failure. A kill counts as one in the
-# expansion round when the round had started and the run had not finished
-# (COLMAP's timer prints "Elapsed time" last).
+# kill_trial N BLOCKS DELAY START: one kill, DELAY seconds after block
+# BLOCKS of the round whose heading contains START (kill_in_block), and its
+# checks; false on any failure. A kill counts as one in the expansion round
+# when the round had started and the run had not finished (COLMAP's timer
+# prints "Elapsed time" last).
 kill_trial() {
-  local n=$1 d=$2 start=$3 pid kept expanded num_matched differ
+  local n=$1 b=$2 d=$3 start=$4 kept expanded num_matched differ
   cp "$base" "$work/k.db"; rm -f "$work/k.db-wal" "$work/k.db-shm"
-  "$COLMAP" vlad_hnsw_matcher --database_path "$work/k.db" "${args[@]}" >"$work/k.log" 2>&1 &
-  pid=$!  # colmap itself (a function run with & would be a subshell)
-  wait_for_line "$start" "$work/k.log"
-  sleep "$d"
-  kill -9 "$pid" 2>/dev/null || true
-  wait "$pid" 2>/dev/null || true
+  kill_in_block "$work/k.log" "$start" "$b" "$d" \
+    "$COLMAP" vlad_hnsw_matcher --database_path "$work/k.db" "${args[@]}"
   if grep -q "Match-graph expansion" "$work/k.log" && ! grep -q "Elapsed time" "$work/k.log"; then
     in_expansion=$((in_expansion + 1))
   fi
@@ -80,24 +111,29 @@ kill_trial() {
   [[ $(json_value "$work/k3.json" '[x["matched_now"] for x in d["stages"]]') == "[0, 0]" ]] \
     || { fail "kill $n: a further run still matched pairs"; return 1; }
   differ=$(LC_ALL=C comm -3 "$work/ref.pairs" <(matched_pairs "$work/k.db") | wc -l)
-  echo "kill $n after $d s: $kept pairs kept; rerun matched the rest, $expanded expansion pairs;" \
+  echo "kill $n, $d s after block $b of \"$start\": $kept pairs kept; rerun matched the rest, $expanded expansion pairs;" \
        "$differ pair(s) differ from the uninterrupted run"
   [[ $differ -eq 0 ]] \
     || { fail "kill $n: $differ pairs differ from the uninterrupted run"; return 1; }
 }
-# 7 kills while the retrieved pairs are matched, timed from the first block;
-# then kills timed from the start of the expansion round (within the first
-# half of its length in the reference run, which a loaded machine stretches)
-# until 3 have landed in it, at most 6 tries.
-for d in $(delays 7 7 0 "$expansion_start"); do
+# 7 kills while the retrieved pairs are matched, each after a seeded block
+# of that round (the last one may land between the rounds) and within about
+# one block's time; then kills in the expansion round, at least 3 blocks
+# before its end, until 3 have landed in it, at most 6 tries.
+delay_max=0.02
+set -- $(delays 7 7 0 "$delay_max")
+for b in $(ints 7 7 0 $((first_blocks - 1))); do
   tried=$((tried + 1))
-  if kill_trial "$tried" "$d" "Matching block \[1/"; then survived=$((survived + 1)); fi
+  if kill_trial "$tried" "$b" "$1" "Matching and verifying"; then survived=$((survived + 1)); fi
+  shift
 done
 in_expansion=0
-for d in $(delays 8 6 0 "$(python3 -c "print(($span - $expansion_start) / 2)")"); do
+set -- $(delays 8 6 0 "$delay_max")
+for b in $(ints 8 6 0 $((expansion_blocks - 4))); do
   [[ $in_expansion -ge 3 ]] && break
   tried=$((tried + 1))
-  if kill_trial "$tried" "$d" "Match-graph expansion"; then survived=$((survived + 1)); fi
+  if kill_trial "$tried" "$b" "$1" "Match-graph expansion"; then survived=$((survived + 1)); fi
+  shift
 done
 echo "vlad_hnsw_matcher kills survived: $survived / $tried ($in_expansion in the expansion round)"
 check "every matcher kill survived ($survived / $tried)" test "$survived" -eq "$tried"
@@ -117,15 +153,17 @@ matched_pairs "$work/lref.db" >"$work/lref.pairs"
 first_round=$(stage_value "$work/lref.json" "first round" pairs)
 check "the learned-gate reference fitted its gate from $first_round first-round pairs" \
   test "$(json_value "$work/lref.json" 'd["retrieval"]["learned_gate"]["fitted"]')" = true
+# Its blocks in the first round and in all.
+lfirst=$(sed -n '/^First round: the pairs/,/^Learned gate/p' "$work/lref.log" | grep -c '^Matching block \[')
+ltotal=$(grep -c '^Matching block \[' "$work/lref.log")
+# Two kills in the first round, at least 2 blocks before its end, and two
+# from its last block to the second round (kill_in_block).
 in_first=0 learned_ok=0
-for d in $(delays 12 4 0 0.3); do
+set -- $(delays 12 4 0 "$delay_max")
+for b in $(ints 12 2 0 $((lfirst - 3))) $(ints 13 2 $((lfirst - 1)) $((ltotal - 2))); do
   cp "$base" "$work/l.db"; rm -f "$work/l.db-wal" "$work/l.db-shm"
-  "$COLMAP" vlad_hnsw_matcher --database_path "$work/l.db" "${learned[@]}" >"$work/l.log" 2>&1 &
-  pid=$!
-  wait_for_line "First round: the pairs" "$work/l.log"
-  sleep "$d"
-  kill -9 "$pid" 2>/dev/null || true
-  wait "$pid" 2>/dev/null || true
+  kill_in_block "$work/l.log" "First round: the pairs" "$b" "$1" \
+    "$COLMAP" vlad_hnsw_matcher --database_path "$work/l.db" "${learned[@]}"
   grep -q "Learned gate" "$work/l.log" || in_first=$((in_first + 1))
   kept=$(sqlite3 "$work/l.db" 'SELECT COUNT(*) FROM matches;')
   "$COLMAP" vlad_hnsw_matcher --database_path "$work/l.db" "${learned[@]}" \
@@ -134,11 +172,13 @@ for d in $(delays 12 4 0 0.3); do
      cmp -s "$work/lref.pairs" <(matched_pairs "$work/l.db"); then
     learned_ok=$((learned_ok + 1))
   fi
-  echo "learned gate, kill after $d s: $kept pairs kept, $(grep -c 'Learned gate' "$work/l.log") fits before the kill"
+  echo "learned gate, kill $1 s after block $b of $lfirst + $((ltotal - lfirst)): $kept pairs kept," \
+       "$(grep -c 'Learned gate' "$work/l.log") fits before the kill"
+  shift
 done
 check "after every kill the learned gate chose and matched the reference's pairs ($learned_ok / 4)" \
   test "$learned_ok" -eq 4
-check "... and kills landed in the first round ($in_first)" test "$in_first" -ge 1
+check "... and two kills landed in the first round ($in_first)" test "$in_first" -ge 2
 
 # parallel_mapper: killed at random moments, then the same command again,
 # which must reuse the clusters the killed run had finished (its workspace)

@@ -19,6 +19,20 @@ check() {
   if "$@"; then pass "$name"; else fail "$name"; fi
 }
 
+# logged LOG CMD...: runs CMD with its output to LOG; if it fails, says so
+# with its exit status and the end of LOG (which the test's EXIT trap would
+# delete) and returns that status, which ends a test under set -e.
+logged() {
+  local log=$1 status=0
+  shift
+  "$@" >"$log" 2>&1 || status=$?
+  if [[ $status -ne 0 ]]; then
+    echo "FAILED (exit $status): ${*:1:3} ...; the end of its log:"
+    tail -n 40 "$log" | sed 's/^/  | /'
+  fi
+  return "$status"
+}
+
 # check_centres MODEL TRUTH COUNT MAX_RMS: camera centres of MODEL within
 # MAX_RMS metres RMS of the truth text model after a similarity alignment,
 # over all COUNT images; the RMS is left in centres_rms.

@@ -17,10 +17,9 @@ for name in single mpi killed; do cp "$work/db.db" "$work/$name.db"; done
 match_args=(--VladHnswMatching.block_size 20)
 
 # --- The matcher ---------------------------------------------------------
-"$COLMAP" vlad_hnsw_matcher --database_path "$work/single.db" "${match_args[@]}" \
-  >"$work/single.log" 2>&1
-mpi "$COLMAP" vlad_hnsw_matcher --database_path "$work/mpi.db" "${match_args[@]}" \
-  --VladHnswMatching.summary_path "$work/mpi.json" >"$work/mpi.log" 2>&1
+logged "$work/single.log" "$COLMAP" vlad_hnsw_matcher --database_path "$work/single.db" "${match_args[@]}"
+logged "$work/mpi.log" mpi "$COLMAP" vlad_hnsw_matcher --database_path "$work/mpi.db" "${match_args[@]}" \
+  --VladHnswMatching.summary_path "$work/mpi.json"
 grep -E '^(MPI|Matching):' "$work/mpi.log" || true
 check "the MPI matcher says it runs on 3 ranks" test "$(json_value "$work/mpi.json" 'd["ranks"]')" -eq 3
 blocks=$(stage_value "$work/mpi.json" matching blocks_per_rank)
@@ -60,8 +59,8 @@ check "no rank outlives a killed mpirun" no_process "database_path $work/killed.
 committed=$(sqlite3 "$work/killed.db" "SELECT COUNT(*) FROM matches;")
 check "the killed run's database is consistent ($committed pairs committed)" \
   db_consistent "$work/killed.db"
-mpi "$COLMAP" vlad_hnsw_matcher --database_path "$work/killed.db" "${match_args[@]}" \
-  --VladHnswMatching.summary_path "$work/resumed.json" >"$work/resumed.log" 2>&1
+logged "$work/resumed.log" mpi "$COLMAP" vlad_hnsw_matcher --database_path "$work/killed.db" "${match_args[@]}" \
+  --VladHnswMatching.summary_path "$work/resumed.json"
 grep -E '^(Matching|Expansion [0-9]):' "$work/resumed.log" || true
 check "the rerun skips the $committed committed pairs" \
   test "$(json_value "$work/resumed.json" 'sum(x["already_matched"] for x in d["stages"])')" -eq "$committed"
@@ -73,7 +72,7 @@ check "... and then holds the same pairs as one process" \
 before=$(sha "$work/mpi.db")
 pm_args=(--database_path "$work/mpi.db" --image_path "$work/survey/images"
          --ParallelMapping.max_cluster_size 12 --ParallelMapping.image_overlap 6)
-mpi "$COLMAP" parallel_mapper "${pm_args[@]}" --output_path "$work/sparse" >"$work/pm.log" 2>&1
+logged "$work/pm.log" mpi "$COLMAP" parallel_mapper "${pm_args[@]}" --output_path "$work/sparse"
 grep -E '^(MPI|Cluster [0-9]+ on rank)|^  Model' "$work/pm.log" || true
 ranks=$(json_value "$work/sparse/summary.json" 'len(set(c["rank"] for c in d["clusters"]))')
 check "clusters were mapped on all 3 ranks ($ranks)" test "$ranks" -eq 3
@@ -109,7 +108,7 @@ sleep 1
 finished=$(finished_clusters)
 check "the killed job left finished clusters ($finished) and no model" \
   bash -c "test $finished -ge 1 && ! test -d '$work/resumed/0'"
-mpi "$COLMAP" parallel_mapper "${pm_args[@]}" --output_path "$work/resumed" >"$work/pm_resumed.log" 2>&1
+logged "$work/pm_resumed.log" mpi "$COLMAP" parallel_mapper "${pm_args[@]}" --output_path "$work/resumed"
 grep -E '^Cluster [0-9]+ on rank' "$work/pm_resumed.log" || true
 reused=$(json_value "$work/resumed/summary.json" 'len([c for c in d["clusters"] if c["reused"]])')
 mapped=$(json_value "$work/resumed/summary.json" 'len([c for c in d["clusters"] if not c["reused"]])')
@@ -124,8 +123,8 @@ mpi "$COLMAP" parallel_mapper "${pm_args[@]}" --output_path "$work/resumed" \
   --ParallelMapping.init_num_trials 3 >"$work/pm_changed.log" 2>&1 || status=$?
 check "changed options under the workspace are refused under MPI" \
   bash -c "test $status -ne 0 && grep -q 'holds a run of other inputs' '$work/pm_changed.log'"
-mpi "$COLMAP" parallel_mapper "${pm_args[@]}" --output_path "$work/resumed" \
-  --ParallelMapping.init_num_trials 3 --overwrite 1 >"$work/pm_overwrite.log" 2>&1
+logged "$work/pm_overwrite.log" mpi "$COLMAP" parallel_mapper "${pm_args[@]}" --output_path "$work/resumed" \
+  --ParallelMapping.init_num_trials 3 --overwrite 1
 check "--overwrite 1 maps every cluster afresh under MPI" \
   test "$(json_value "$work/resumed/summary.json" 'len(d["clusters"]) > 0 and not any(c["reused"] for c in d["clusters"])')" = true
 status=0
