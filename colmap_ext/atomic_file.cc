@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <fstream>
 #include <stdexcept>
+#include <vector>
 
 namespace colmap_ext {
 namespace {
@@ -28,6 +29,22 @@ std::string ParentFolder(const std::string& path) {
 
 std::string TemporarySibling(const std::string& path) {
   return path + ".tmp-" + std::to_string(::getpid());
+}
+
+size_t RemoveTemporarySiblings(const std::string& folder) {
+  std::error_code error;
+  if (!fs::is_directory(folder, error)) return 0;
+  std::vector<fs::path> leftovers;
+  for (const auto& entry : fs::directory_iterator(folder)) {
+    const std::string name = entry.path().filename().string();
+    const size_t mark = name.rfind(".tmp-");
+    if (mark == std::string::npos || mark == 0 || mark + 5 == name.size()) continue;
+    if (name.find_first_not_of("0123456789", mark + 5) != std::string::npos) continue;
+    leftovers.push_back(entry.path());
+  }
+  for (const fs::path& path : leftovers) fs::remove_all(path);
+  if (!leftovers.empty()) SyncToDisk(folder);
+  return leftovers.size();
 }
 
 void SyncToDisk(const std::string& path) {

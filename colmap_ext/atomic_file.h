@@ -24,4 +24,10 @@ void SyncToDisk(const std::string& path);
 // A temporary name beside `path` that no other process uses: `path`.tmp-PID.
 std::string TemporarySibling(const std::string& path);
 
+// Removes the entries of `folder` named like a TemporarySibling (NAME.tmp-PID,
+// files or folders): what runs killed while writing there left half-written.
+// Call it only when no other process writes in `folder`. Returns how many it
+// removed (0 when `folder` does not exist).
+size_t RemoveTemporarySiblings(const std::string& folder);
+
 }  // namespace colmap_ext

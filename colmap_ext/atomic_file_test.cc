@@ -2,6 +2,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <set>
 #include <sstream>
 #include <stdexcept>
 
@@ -75,6 +76,25 @@ TEST(WriteFileAtomically, MissingFolderNamesThePath) {
     EXPECT_NE(std::string(e.what()).find("list.txt"), std::string::npos);
   }
   EXPECT_FALSE(fs::exists(path));
+}
+
+TEST(RemoveTemporarySiblings, RemovesOnlyHalfWrittenEntries) {
+  const fs::path dir = FreshFolder("atomic_leftovers");
+  for (const char* name : {"summary.json", "summary.json.tmp-12", "a.tmp-",
+                           "a.tmp-12x", ".tmp-5", "cluster_3"}) {
+    std::ofstream(dir / name) << "x";
+  }
+  fs::create_directories(dir / "cluster_2.tmp-4711" / "0");
+  std::ofstream(dir / "cluster_2.tmp-4711" / "0" / "cameras.bin") << "x";
+  EXPECT_EQ(RemoveTemporarySiblings(dir.string()), 2u);
+  std::set<std::string> left;
+  for (const auto& entry : fs::directory_iterator(dir)) {
+    left.insert(entry.path().filename().string());
+  }
+  EXPECT_EQ(left, (std::set<std::string>{"summary.json", "a.tmp-", "a.tmp-12x",
+                                         ".tmp-5", "cluster_3"}));
+  EXPECT_EQ(RemoveTemporarySiblings(dir.string()), 0u);
+  EXPECT_EQ(RemoveTemporarySiblings((dir / "missing").string()), 0u);
 }
 
 }  // namespace

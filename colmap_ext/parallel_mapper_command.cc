@@ -366,6 +366,18 @@ int Run(const MpiSession& session, const colmap::OptionManager& manager,
   std::cout << "Workspace: " << workspace.Path()
             << (workspace.HasEarlierRun() ? " (resuming an earlier run)" : "")
             << std::endl;
+  // A killed run leaves its half-written cluster folders and files under
+  // temporary names. Removed here, before any cluster is handed out, but not
+  // by stage cluster: a batch scheduler runs those jobs side by side.
+  if (options.stage != "cluster") {
+    const size_t removed = RemoveTemporarySiblings(workspace.Path()) +
+                           RemoveTemporarySiblings(options.output_path);
+    if (removed > 0) {
+      std::cout << "Workspace: removed " << removed
+                << " half-written file(s) or folder(s) left by a killed run"
+                << std::endl;
+    }
+  }
   if (options.stage == "partition") {
     const size_t n = mapper.RunPartitionStage(graph);
     std::cout << "Partition: " << n << " clusters in " << workspace.Path()

@@ -181,8 +181,9 @@ check "after every kill the learned gate chose and matched the reference's pairs
 check "... and two kills landed in the first round ($in_first)" test "$in_first" -ge 2
 
 # parallel_mapper: killed at random moments, then the same command again,
-# which must reuse the clusters the killed run had finished (its workspace)
-# and write the uninterrupted run's model, byte for byte.
+# which must reuse the clusters the killed run had finished (its workspace),
+# remove what it left half-written and write the uninterrupted run's model,
+# byte for byte.
 pm_args=(--database_path "$work/ref.db" --image_path "$work/survey/images"
          --ParallelMapping.max_cluster_size 6 --ParallelMapping.image_overlap 3
          --Mapper.min_model_size 5)
@@ -193,7 +194,7 @@ t0=$(now)
 pm "$work/pm_ref" >"$work/pm_ref.log" 2>&1
 pm_span=$(python3 -c "print($(now) - $t0)")
 echo "parallel_mapper uninterrupted: ${pm_span} s"
-survived=0 tried=0 total_reused=0
+survived=0 tried=0 total_reused=0 total_planted=0
 for d in $(delays 11 5 0 "$pm_span"); do
   tried=$((tried + 1))
   rm -rf "$work/pm"
@@ -211,7 +212,20 @@ for d in $(delays 11 5 0 "$pm_span"); do
     [[ -d $m ]] || continue
     "$COLMAP" model_analyzer --path "$m" >/dev/null 2>&1 || { ok=0; fail "kill $tried: $m is not a complete model"; }
   done
+  # What a kill while a cluster is saved leaves: its folder, half-written.
+  planted=0
+  if [[ -f $work/pm/workspace/manifest.txt ]]; then
+    mkdir -p "$work/pm/workspace/cluster_0.tmp-99999/0"
+    planted=1
+  fi
   pm "$work/pm" >"$work/pm2.log" 2>&1 || { ok=0; fail "kill $tried: rerun failed"; tail -3 "$work/pm2.log"; }
+  leftovers=$(find "$work/pm" -name '*.tmp-*' | wc -l)
+  [[ $leftovers -eq 0 ]] || { ok=0; fail "kill $tried: $leftovers half-written entries left after the rerun"; }
+  if [[ $planted -eq 1 ]]; then
+    grep -q "half-written file(s) or folder(s) left by a killed run" "$work/pm2.log" \
+      || { ok=0; fail "kill $tried: the rerun did not say it removed the half-written folder"; }
+    total_planted=$((total_planted + 1))
+  fi
   reused=$(json_value "$work/pm/summary.json" 'len([c for c in d["clusters"] if c["reused"]])')
   [[ $reused -eq $finished ]] || { ok=0; fail "kill $tried: $finished clusters were finished, $reused reused"; }
   registered=$("$COLMAP" model_analyzer --path "$work/pm/0" 2>&1 | grep -oP 'Registered images: \K[0-9]+' || echo 0)
@@ -226,6 +240,8 @@ done
 echo "parallel_mapper kills survived: $survived / $tried"
 check "every parallel_mapper kill survived ($survived / $tried)" test "$survived" -eq "$tried"
 check "reruns reused finished clusters ($total_reused)" test "$total_reused" -ge 1
+check "reruns removed the half-written cluster folders of killed runs ($total_planted)" \
+  test "$total_planted" -ge 1
 pm "$work/pm" >"$work/pm3.log" 2>&1
 check "a rerun of a finished run maps nothing again" \
   test "$(json_value "$work/pm/summary.json" 'all(c["reused"] for c in d["clusters"]) and d["partition_reused"]')" = true

@@ -53,8 +53,16 @@ job=$!
 check "the killed matcher committed two blocks" wait_for_line "^Matching block \[2/" "$work/killed.log"
 kill -9 -- "-$job"
 wait "$job" 2>/dev/null || true
-sleep 1  # the ranks die with mpirun (PR_SET_PDEATHSIG)
-no_process() { ! pgrep -f "$1" >/dev/null; }
+# no_process PATTERN: no process whose command line holds PATTERN, within
+# 10 s (the ranks die with mpirun, PR_SET_PDEATHSIG; a loaded machine may
+# take a moment to reap them).
+no_process() {
+  for _ in $(seq 100); do
+    pgrep -f "$1" >/dev/null || return 0
+    sleep 0.1
+  done
+  return 1
+}
 check "no rank outlives a killed mpirun" no_process "database_path $work/killed.db"
 committed=$(sqlite3 "$work/killed.db" "SELECT COUNT(*) FROM matches;")
 check "the killed run's database is consistent ($committed pairs committed)" \
@@ -104,7 +112,7 @@ for _ in $(seq 900); do
 done
 kill -9 -- "-$job"
 wait "$job" 2>/dev/null || true
-sleep 1
+check "no rank outlives the killed parallel_mapper" no_process "output_path $work/resumed"
 finished=$(finished_clusters)
 check "the killed job left finished clusters ($finished) and no model" \
   bash -c "test $finished -ge 1 && ! test -d '$work/resumed/0'"
