@@ -152,8 +152,12 @@ void CheckColmapDatabase(const std::string& path,
   content.keypoint_values = options.check_keypoint_values;
   content.match_indices = options.check_match_indices;
   CheckDatabaseContent(path, content, &db);
-  colmap::Database::SetConnectionSettings(
-      static_cast<int>(options.lock_timeout * 1000), /*durable=*/true);
+  UseColmapConnectionSettings(options.lock_timeout);
+}
+
+void UseColmapConnectionSettings(const double lock_timeout) {
+  colmap::Database::SetConnectionSettings(static_cast<int>(lock_timeout * 1000),
+                                          /*durable=*/true);
 }
 
 void CheckColmapDatabaseTimed(const std::string& path,

@@ -30,9 +30,16 @@ struct DatabaseCheckOptions {
 // the timeout, read-only although `access` is kWrite, or holds rows that
 // COLMAP's reader would abort on. Prints a WARNING for rows COLMAP ignores.
 // Then makes COLMAP's Database connections wait `lock_timeout` for locks and
-// sync the database durably (patches/0004).
+// sync the database durably (UseColmapConnectionSettings).
 void CheckColmapDatabase(const std::string& path,
                          const DatabaseCheckOptions& options);
+
+// Makes the COLMAP Database connections this process opens from now on wait
+// up to `lock_timeout` seconds for a lock another connection holds, and sync
+// durably (patches/0004). Stock COLMAP waits for none, and SQLITE3_CALL exits
+// the process on a locked database: every process that opens one calls this
+// first (CheckColmapDatabase does; an MPI rank that skips the check must).
+void UseColmapConnectionSettings(double lock_timeout);
 
 // CheckColmapDatabase, then "Database check: <seconds>s" on stdout.
 void CheckColmapDatabaseTimed(const std::string& path,

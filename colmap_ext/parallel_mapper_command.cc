@@ -306,6 +306,9 @@ int ServeMapping(const MpiSession& session, const colmap::OptionManager& manager
                  const OptionRegistry& registry,
                  const ParallelMapperCommandOptions& options) {
   ScopedInterruptHandler interrupt_handler;
+  // Rank 0 checks the database; the others read it too (the view graph, each
+  // cluster's matches) and must wait for locks as it does.
+  UseColmapConnectionSettings(options.lock_timeout);
   ClusterJobs jobs(manager, registry, options);
   ServeMpiJobs(session, [&jobs](const std::string& data) {
     try {

@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # Both commands under mpirun (3 ranks on this machine), against the same
 # commands in one process: the same pairs matched, the same verified pairs,
-# a database that passes integrity_check, one model with every image; a job
-# killed with kill -9 resumes where it stopped; changed inputs are refused.
+# a database that passes integrity_check, one model with every image, also
+# while another program holds the database's lock in bursts; a job killed
+# with kill -9 resumes where it stopped; changed inputs are refused.
 source "$(dirname "$0")/lib.sh"
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
@@ -96,6 +97,30 @@ model_checks() {  # model_checks LABEL MODEL
 }
 model_checks "MPI" "$work/sparse/0"
 check "parallel_mapper under MPI left the database byte-identical" test "$before" = "$(sha "$work/mpi.db")"
+
+# Another program (a COLMAP GUI, an sqlite3 shell) holding the database's
+# lock in bursts while the ranks read it: stock COLMAP's connections do not
+# wait, and its SQLITE3_CALL exits the process, so every rank, not only
+# rank 0, must wait as --ParallelMapping.lock_timeout says. Held 0.5 s, free
+# 0.03 s; rolled back, so the database stays as it was.
+python3 -c 'import sqlite3, time
+while True:
+    c = sqlite3.connect("'"$work/mpi.db"'", timeout=60, isolation_level=None)
+    c.execute("PRAGMA locking_mode=EXCLUSIVE")
+    c.execute("BEGIN EXCLUSIVE")
+    time.sleep(0.5)
+    c.execute("ROLLBACK")
+    c.close()
+    time.sleep(0.03)' &
+holder=$!
+status=0
+logged "$work/pm_locked.log" mpi "$COLMAP" parallel_mapper "${pm_args[@]}" \
+  --output_path "$work/locked" || status=$?
+kill "$holder"; wait "$holder" 2>/dev/null || true
+check "under MPI every rank waits for a lock held in bursts (exit $status)" test "$status" -eq 0
+check "... no SQLite error on any rank" bash -c "! grep -q 'SQLite error' '$work/pm_locked.log'"
+check "... and the model is the unlocked run's, byte for byte" same_model "$work/locked/0" "$work/sparse/0"
+check "... and the database is as it was" test "$before" = "$(sha "$work/mpi.db")"
 
 # Killed right after the first cluster model appears in the workspace.
 setsid mpirun --oversubscribe -np 3 "$COLMAP" parallel_mapper "${pm_args[@]}" \
