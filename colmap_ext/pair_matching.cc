@@ -50,7 +50,26 @@ ImageIdPairs MissingPairs(const ImageIdPairs& distinct,
   return missing;
 }
 
+// Seconds under 90, minutes under 90, hours beyond.
+std::string Duration(const double seconds) {
+  if (seconds < 90) return colmap::StringPrintf("%.0fs", seconds);
+  if (seconds < 90 * 60) return colmap::StringPrintf("%.1f min", seconds / 60);
+  return colmap::StringPrintf("%.1f h", seconds / 3600);
+}
+
 }  // namespace
+
+std::string MatchingProgress(const size_t done, const size_t total,
+                             const double elapsed_seconds) {
+  std::string text = Duration(elapsed_seconds) + " elapsed";
+  if (done > 0 && done < total) {
+    text += ", about " +
+            Duration(elapsed_seconds / static_cast<double>(done) *
+                     static_cast<double>(total - done)) +
+            " left";
+  }
+  return text;
+}
 
 // COLMAP ends a transaction with SQLITE3_EXEC, which only prints a failed
 // COMMIT (a full disk, an I/O error) and goes on: check that it held.
@@ -115,6 +134,8 @@ PairMatchingSummary PairMatcher::Match(const ImageIdPairs& pairs) {
 
 bool PairMatcher::MatchHere(const std::vector<ImageIdPairs>& blocks,
                             PairMatchingSummary* summary) {
+  colmap::Timer run_timer;
+  run_timer.Start();
   for (size_t b = 0; b < blocks.size(); ++b) {
     if (stop_ && stop_()) return false;
     colmap::Timer timer;
@@ -128,7 +149,8 @@ bool PairMatcher::MatchHere(const std::vector<ImageIdPairs>& blocks,
     summary->num_matched += blocks[b].size();
     summary->blocks_per_rank.resize(1);
     ++summary->blocks_per_rank[0];
-    std::cout << colmap::StringPrintf(" in %.3fs", timer.ElapsedSeconds())
+    std::cout << colmap::StringPrintf(" in %.3fs; ", timer.ElapsedSeconds())
+              << MatchingProgress(b + 1, blocks.size(), run_timer.ElapsedSeconds())
               << std::endl;
   }
   return true;
@@ -142,6 +164,8 @@ bool PairMatcher::MatchOnRanks(const std::vector<ImageIdPairs>& blocks,
     return job_maker_->Make(blocks[b], &held_[rank]);
   };
   size_t num_done = 0;
+  colmap::Timer run_timer;
+  run_timer.Start();
   const auto commit = [&](const int b, const std::string& result,
                           const int rank) {
     const MatchedBlock block = DecodeMatchedBlock(result);
@@ -158,9 +182,11 @@ bool PairMatcher::MatchOnRanks(const std::vector<ImageIdPairs>& blocks,
     auto& per_rank = summary->blocks_per_rank;
     if (per_rank.size() <= static_cast<size_t>(rank)) per_rank.resize(rank + 1);
     ++per_rank[rank];
+    ++num_done;
     std::cout << colmap::StringPrintf(
-                     "Matching block [%zu/%zu] (block %d on rank %d) in %.3fs",
-                     ++num_done, blocks.size(), b + 1, rank, block.seconds)
+                     "Matching block [%zu/%zu] (block %d on rank %d) in %.3fs; ",
+                     num_done, blocks.size(), b + 1, rank, block.seconds)
+              << MatchingProgress(num_done, blocks.size(), run_timer.ElapsedSeconds())
               << std::endl;
   };
   const bool finished =

@@ -12,6 +12,7 @@
 #include <memory>
 #include <type_traits>
 #include <utility>
+#include <string>
 #include <vector>
 
 #include "base/database.h"
@@ -41,6 +42,11 @@ struct PairMatchingSummary {
 // Every pair of `database` with >= min_num_inliers verified inliers.
 std::vector<retrieval::VerifiedPair> ReadVerifiedPairs(
     const colmap::Database& database, int min_num_inliers);
+
+// How far a run of `total` blocks is after `done` of them took
+// `elapsed_seconds`, for the log of an hours-long run: "12.5 min elapsed,
+// about 1.2 h left" (the time left as the mean block so far predicts it).
+std::string MatchingProgress(size_t done, size_t total, double elapsed_seconds);
 
 class PairMatcher {
  public:
