@@ -59,6 +59,13 @@ kill_in_block() {
   rm -f "$fifo"
 }
 
+# blocks_in LOG FROM [TO]: the "Matching block" lines of LOG from the line
+# that starts with FROM to the one that starts with TO (or the end).
+blocks_in() {
+  local to=${3:+/^$3/}
+  sed -n "/^$2/,${to:-\$}p" "$1" | grep -c '^Matching block \['
+}
+
 # The uninterrupted reference run.
 cp "$base" "$work/ref.db"
 t0=$(now)
@@ -67,8 +74,8 @@ t0=$(now)
   --VladHnswMatching.summary_path "$work/ref.json" >"$work/ref.log" 2>&1
 span=$(python3 -c "print($(now) - $t0)")
 # Its blocks in each round.
-first_blocks=$(sed -n '/^Matching and verifying/,/^Match-graph expansion/p' "$work/ref.log" | grep -c '^Matching block \[')
-expansion_blocks=$(sed -n '/^Match-graph expansion/,$p' "$work/ref.log" | grep -c '^Matching block \[')
+first_blocks=$(blocks_in "$work/ref.log" "Matching and verifying" "Match-graph expansion")
+expansion_blocks=$(blocks_in "$work/ref.log" "Match-graph expansion")
 matched_pairs "$work/ref.db" >"$work/ref.pairs"
 echo "reference: $(wc -l <"$work/ref.pairs") pairs matched in $first_blocks + $expansion_blocks blocks, ${span} s"
 check "the reference run expanded" \
@@ -154,7 +161,7 @@ first_round=$(stage_value "$work/lref.json" "first round" pairs)
 check "the learned-gate reference fitted its gate from $first_round first-round pairs" \
   test "$(json_value "$work/lref.json" 'd["retrieval"]["learned_gate"]["fitted"]')" = true
 # Its blocks in the first round and in all.
-lfirst=$(sed -n '/^First round: the pairs/,/^Learned gate/p' "$work/lref.log" | grep -c '^Matching block \[')
+lfirst=$(blocks_in "$work/lref.log" "First round: the pairs" "Learned gate")
 ltotal=$(grep -c '^Matching block \[' "$work/lref.log")
 # Two kills in the first round, at least 2 blocks before its end, and two
 # from its last block to the second round (kill_in_block).

@@ -43,8 +43,7 @@ con.executescript(sys.argv[2])
 open(sys.argv[3], 'w').close()
 time.sleep(float(sys.argv[4]))" "$1" "$2" "$flag" "$3" &
   holders+=($!)
-  for _ in $(seq 300); do [[ -e $flag ]] && return 0; sleep 0.1; done
-  return 1
+  wait_until 300 test -e "$flag"
 }
 
 # tmpfs_at DIR SIZE [ro]: a fresh tmpfs of SIZE mounted at DIR.

@@ -116,13 +116,20 @@ matched_pairs() {
   sqlite3 "$1" "SELECT pair_id FROM matches;" | LC_ALL=C sort
 }
 
-# wait_for_line PATTERN LOG [TENTHS]: waits (up to TENTHS / 10 s, default
-# 90 s) until LOG contains PATTERN; false if it never does.
-wait_for_line() {
-  local pattern=$1 log=$2 tenths=${3:-900}
+# wait_until TENTHS CMD...: runs CMD every 0.1 s until it succeeds (true) or
+# TENTHS tries have failed (false).
+wait_until() {
+  local tenths=$1
+  shift
   for _ in $(seq "$tenths"); do
-    grep -q -- "$pattern" "$log" 2>/dev/null && return 0
+    "$@" && return 0
     sleep 0.1
   done
   return 1
+}
+
+# wait_for_line PATTERN LOG [TENTHS]: waits (up to TENTHS / 10 s, default
+# 90 s) until LOG contains PATTERN; false if it never does.
+wait_for_line() {
+  wait_until "${3:-900}" grep -q -- "$1" "$2" 2>/dev/null
 }

@@ -57,13 +57,8 @@ wait "$job" 2>/dev/null || true
 # no_process PATTERN: no process whose command line holds PATTERN, within
 # 10 s (the ranks die with mpirun, PR_SET_PDEATHSIG; a loaded machine may
 # take a moment to reap them).
-no_process() {
-  for _ in $(seq 100); do
-    pgrep -f "$1" >/dev/null || return 0
-    sleep 0.1
-  done
-  return 1
-}
+process_gone() { ! pgrep -f "$1" >/dev/null; }
+no_process() { wait_until 100 process_gone "$1"; }
 check "no rank outlives a killed mpirun" no_process "database_path $work/killed.db"
 committed=$(sqlite3 "$work/killed.db" "SELECT COUNT(*) FROM matches;")
 check "the killed run's database is consistent ($committed pairs committed)" \
