@@ -38,6 +38,7 @@ include_directories(${CMAKE_SOURCE_DIR} ${COLMAP_INCLUDE_DIRS})
 link_directories(${COLMAP_LINK_DIRS})
 add_compile_options(-Wall)
 
+add_subdirectory(common)
 add_subdirectory(retrieval)
 add_subdirectory(parallel_sfm)
 add_subdirectory(colmap_ext)

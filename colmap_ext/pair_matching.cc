@@ -4,6 +4,7 @@
 #include <stdexcept>
 #include <unordered_set>
 
+#include "common/progress.h"
 #include "util/misc.h"
 #include "util/timer.h"
 
@@ -50,26 +51,7 @@ ImageIdPairs MissingPairs(const ImageIdPairs& distinct,
   return missing;
 }
 
-// Seconds under 90, minutes under 90, hours beyond.
-std::string Duration(const double seconds) {
-  if (seconds < 90) return colmap::StringPrintf("%.0fs", seconds);
-  if (seconds < 90 * 60) return colmap::StringPrintf("%.1f min", seconds / 60);
-  return colmap::StringPrintf("%.1f h", seconds / 3600);
-}
-
 }  // namespace
-
-std::string MatchingProgress(const size_t done, const size_t total,
-                             const double elapsed_seconds) {
-  std::string text = Duration(elapsed_seconds) + " elapsed";
-  if (done > 0 && done < total) {
-    text += ", about " +
-            Duration(elapsed_seconds / static_cast<double>(done) *
-                     static_cast<double>(total - done)) +
-            " left";
-  }
-  return text;
-}
 
 // COLMAP ends a transaction with SQLITE3_EXEC, which only prints a failed
 // COMMIT (a full disk, an I/O error) and goes on: check that it held.
@@ -150,7 +132,7 @@ bool PairMatcher::MatchHere(const std::vector<ImageIdPairs>& blocks,
     summary->blocks_per_rank.resize(1);
     ++summary->blocks_per_rank[0];
     std::cout << colmap::StringPrintf(" in %.3fs; ", timer.ElapsedSeconds())
-              << MatchingProgress(b + 1, blocks.size(), run_timer.ElapsedSeconds())
+              << ProgressText(b + 1, blocks.size(), run_timer.ElapsedSeconds())
               << std::endl;
   }
   return true;
@@ -186,7 +168,7 @@ bool PairMatcher::MatchOnRanks(const std::vector<ImageIdPairs>& blocks,
     std::cout << colmap::StringPrintf(
                      "Matching block [%zu/%zu] (block %d on rank %d) in %.3fs; ",
                      num_done, blocks.size(), b + 1, rank, block.seconds)
-              << MatchingProgress(num_done, blocks.size(), run_timer.ElapsedSeconds())
+              << ProgressText(num_done, blocks.size(), run_timer.ElapsedSeconds())
               << std::endl;
   };
   const bool finished =

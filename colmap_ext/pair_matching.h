@@ -43,11 +43,6 @@ struct PairMatchingSummary {
 std::vector<retrieval::VerifiedPair> ReadVerifiedPairs(
     const colmap::Database& database, int min_num_inliers);
 
-// How far a run of `total` blocks is after `done` of them took
-// `elapsed_seconds`, for the log of an hours-long run: "12.5 min elapsed,
-// about 1.2 h left" (the time left as the mean block so far predicts it).
-std::string MatchingProgress(size_t done, size_t total, double elapsed_seconds);
-
 class PairMatcher {
  public:
   // `block_size` pairs are matched and committed at a time; `stop` is polled

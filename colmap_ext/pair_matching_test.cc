@@ -75,15 +75,6 @@ TEST_P(PairMatcherTest, HonoursMinNumInliers) {
   EXPECT_EQ(summary.num_verified, 0u);
 }
 
-TEST(MatchingProgress, ElapsedAndTimeLeftAtTheMeanBlockTime) {
-  EXPECT_EQ(MatchingProgress(3, 8, 30), "30s elapsed, about 50s left");
-  EXPECT_EQ(MatchingProgress(10, 100, 600), "10.0 min elapsed, about 1.5 h left");
-  EXPECT_EQ(MatchingProgress(1, 100, 600), "10.0 min elapsed, about 16.5 h left");
-  EXPECT_EQ(MatchingProgress(50, 100, 30), "30s elapsed, about 30s left");
-  EXPECT_EQ(MatchingProgress(8, 8, 7200), "2.0 h elapsed");
-  EXPECT_EQ(MatchingProgress(0, 8, 0), "0s elapsed");
-}
-
 INSTANTIATE_TEST_SUITE_P(Matchers, PairMatcherTest,
                          ::testing::Values(DescriptorMatcherType::kExact,
                                            DescriptorMatcherType::kColmap));

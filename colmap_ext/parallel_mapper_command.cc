@@ -22,6 +22,7 @@
 #include "colmap_ext/quality_report.h"
 #include "colmap_ext/run_summary.h"
 #include "colmap_ext/view_graph_reader.h"
+#include "common/progress.h"
 #include "util/misc.h"
 #include "util/timer.h"
 
@@ -213,15 +214,16 @@ ClusterStageText DecodeClusterStage(const std::string& result) {
   return r;
 }
 
+// `progress`: the [done/total] clusters and the time left (common/progress.h).
 void PrintClusterStage(const int cluster, const ClusterStageText& r,
-                       const int rank) {
+                       const int rank, const std::string& progress) {
   std::cout << colmap::StringPrintf(
                    "Cluster %d on rank %d: %s%zu images, %zu registered in %zu "
-                   "model(s), %.1fs%s",
+                   "model(s), %.1fs%s; ",
                    cluster + 1, rank, r.reused ? "reused, " : "", r.images,
                    r.registered, r.models, r.seconds,
                    r.models == 0 ? "  -- FAILED to reconstruct" : "")
-            << std::endl;
+            << progress << std::endl;
 }
 
 // The view graph, the workspace and a mapper on them: what each rank maps
@@ -283,12 +285,28 @@ std::vector<ClusterOrigin> MapClustersOnRanks(
   const std::vector<int> order = parallel_sfm::LargestFirst(sizes);
   std::vector<ClusterOrigin> origins(clusters.size());
   colmap::PrintHeading1("Mapping the clusters on the MPI ranks");
+  // The time left: the images mapped so far at the rate so far; a cluster
+  // reused from the workspace is no work of this run.
+  size_t images_total = 0, images_done = 0, clusters_done = 0;
+  for (const size_t size : sizes) images_total += size;
+  colmap::Timer timer;
+  timer.Start();
   const bool finished = scheduler->Run(
       static_cast<int>(order.size()),
       [&](const int job, int) { return std::to_string(order[job]); },
       [&](const int job, const std::string& result, const int rank) {
         const ClusterStageText stage = DecodeClusterStage(result);
-        PrintClusterStage(order[job], stage, rank);
+        const size_t images = sizes[order[job]];
+        if (stage.reused) {
+          images_total -= images;
+        } else {
+          images_done += images;
+        }
+        PrintClusterStage(order[job], stage, rank,
+                          colmap::StringPrintf("[%zu/%zu] ", ++clusters_done,
+                                               order.size()) +
+                              ProgressText(images_done, images_total,
+                                           timer.ElapsedSeconds()));
         origins[order[job]] = {rank, stage.reused};
       },
       &ScopedInterruptHandler::Interrupted);

@@ -1,12 +1,14 @@
 #include "parallel_sfm/parallel_mapper.h"
 
 #include <iostream>
+#include <mutex>
 #include <set>
 #include <stdexcept>
 #include <unordered_set>
 
 #include "base/database.h"
 #include "base/database_cache.h"
+#include "common/progress.h"
 #include "util/misc.h"
 #include "util/timer.h"
 
@@ -210,12 +212,28 @@ std::vector<ClusterModels> ParallelMapper::MapOrReuseClusters(
     names.emplace_back();
     for (const int v : clusters[i].images) names.back().insert(image_names_[v]);
   }
-  ClusterDoneCallback done = nullptr;
-  if (store_) {
-    done = [this, &todo](const int k, const ClusterModels& result) {
-      store_->SaveCluster(todo[k], result);
-    };
-  }
+  // Each cluster is stored, and its line printed, as soon as it is done: the
+  // time left is the images mapped so far at the rate so far.
+  size_t images_total = 0, images_done = 0, clusters_done = 0;
+  for (const auto& cluster_names : names) images_total += cluster_names.size();
+  std::mutex progress_mutex;
+  colmap::Timer timer;
+  timer.Start();
+  const ClusterDoneCallback done = [&](const int k, const ClusterModels& result) {
+    if (store_) store_->SaveCluster(todo[k], result);
+    const ParallelMapperReport::ClusterStats stats = StatsOf(result);
+    std::lock_guard<std::mutex> lock(progress_mutex);
+    images_done += names[k].size();
+    // One write, so that the mapping threads' own output cannot split it.
+    std::cout << colmap::StringPrintf(
+                     "  Cluster %d mapped [%zu/%zu]: %zu images, %zu registered, "
+                     "%zu points in %.1fs; ",
+                     todo[k] + 1, ++clusters_done, todo.size(), stats.num_images,
+                     stats.num_registered, stats.num_points, stats.seconds) +
+                     ProgressText(images_done, images_total, timer.ElapsedSeconds()) +
+                     "\n"
+              << std::flush;
+  };
   std::vector<ClusterModels> mapped =
       parallel_sfm::MapEachCluster(options_.mapping, mapper_options_, image_path_,
                                 database_path_, names, stop_, done);

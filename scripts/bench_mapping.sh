@@ -11,6 +11,7 @@
 # env: CLUSTER_SIZE (default 500), OVERLAP (default 50), COLMAP_STOCK,
 #      COLMAP_OURS, SKIP_MAPPER=1 to leave out the (slow) plain mapper,
 #      SKIP_NOBA=1 to leave out parallel_mapper without its final BA,
+#      SKIP_HIERARCHICAL=1 to leave out hierarchical_mapper,
 #      VARIANT_ARGS="--ParallelMapping.X Y ..." for one more parallel_mapper
 #      run with these options (the row "parallel_variant"),
 #      MAPPER_AGAIN=1 to run mapper a second time (its run-to-run spread:
@@ -61,10 +62,10 @@ seed_runs() { local seed; for seed in $2; do echo "$1$seed"; done; }
   --database_path "$db" --image_path "$images" --output_path "$work/mapper_again"; }
 run_seeds mapper_seed "${MAPPER_SEEDS:-}" "$stock" mapper --database_path "$db" \
   --image_path "$images"
-echo "[bench] hierarchical_mapper" >&2
+[[ -z "${SKIP_HIERARCHICAL:-}" ]] && { echo "[bench] hierarchical_mapper" >&2
 run hierarchical "$stock" hierarchical_mapper --database_path "$db" \
   --image_path "$images" --output_path "$work/hierarchical" \
-  --leaf_max_num_images "$cluster_size" --image_overlap "$overlap"
+  --leaf_max_num_images "$cluster_size" --image_overlap "$overlap"; }
 echo "[bench] parallel_mapper" >&2
 # (Stock COLMAP rewrites the database header when it opens it; ours must not.)
 before=$(sha256sum "$db" | cut -d' ' -f1)

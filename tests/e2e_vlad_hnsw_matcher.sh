@@ -23,6 +23,8 @@ cp "$work/db.db" "$work/learned.db"
   --VladHnswMatching.transitive_iterations 0 >"$work/exhaustive.log" 2>&1
 check "the reference matched every pair" \
   test "$(sqlite3 "$work/exhaustive.db" 'SELECT COUNT(*) FROM matches;')" -eq $((num_images * (num_images - 1) / 2))
+check "... saying after each block the time elapsed and left" \
+  progress_lines "$work/exhaustive.log" "^Matching block \[([0-9]+)/([0-9]+)\] in "
 # The defaults: the near pairs within 2 local spacings of the GPS priors,
 # then two rounds of expansion chained by their verified matches.
 "$COLMAP" vlad_hnsw_matcher --database_path "$work/db.db" \

@@ -133,3 +133,27 @@ wait_until() {
 wait_for_line() {
   wait_until "${3:-900}" grep -q -- "$1" "$2" 2>/dev/null
 }
+
+# progress_lines LOG REGEX: LOG's progress lines, those matching REGEX, whose
+# groups 1 and 2 are "done" and "total" (Matching block \[(\d+)/(\d+)\]):
+# true if they count 1..total in order, each says the time elapsed, and each
+# but the last the time left ("about ... left"), as common/progress.h writes.
+progress_lines() {
+  python3 - "$1" "$2" <<'PY'
+import re, sys
+lines = [(m, l) for l in open(sys.argv[1]) for m in [re.search(sys.argv[2], l)] if m]
+done = [int(m.group(1)) for m, _ in lines]
+total = {int(m.group(2)) for m, _ in lines}
+problems = []
+if not lines or len(total) != 1 or done != list(range(1, max(total) + 1)):
+    problems.append(f"counts {done} of {sorted(total)}")
+for m, l in lines:
+    left = int(m.group(1)) < int(m.group(2))
+    if not re.search(r" elapsed" + (r", about [0-9.]+(s| min| h) left$" if left else r"$"),
+                     l.rstrip("\n")):
+        problems.append("line " + repr(l.strip()))
+if problems:
+    print("progress lines:", "; ".join(problems[:3]))
+sys.exit(1 if problems else 0)
+PY
+}

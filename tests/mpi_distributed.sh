@@ -80,6 +80,8 @@ logged "$work/pm.log" mpi "$COLMAP" parallel_mapper "${pm_args[@]}" --output_pat
 grep -E '^(MPI|Cluster [0-9]+ on rank)|^  Model' "$work/pm.log" || true
 ranks=$(json_value "$work/sparse/summary.json" 'len(set(c["rank"] for c in d["clusters"]))')
 check "clusters were mapped on all 3 ranks ($ranks)" test "$ranks" -eq 3
+check "... each cluster's line saying the time elapsed and left" \
+  progress_lines "$work/pm.log" "^Cluster [0-9]+ on rank [0-9]+: .*; \[([0-9]+)/([0-9]+)\] "
 model_checks() {  # model_checks LABEL MODEL
   local stats registered error
   stats=$("$COLMAP" model_analyzer --path "$2" 2>&1)

@@ -1,0 +1,24 @@
+#include "common/progress.h"
+
+#include <gtest/gtest.h>
+
+namespace colmap_ext {
+namespace {
+
+TEST(ProgressText, ElapsedAndTimeLeftAtTheRateSoFar) {
+  EXPECT_EQ(ProgressText(3, 8, 30), "30s elapsed, about 50s left");
+  EXPECT_EQ(ProgressText(10, 100, 600), "10.0 min elapsed, about 1.5 h left");
+  EXPECT_EQ(ProgressText(1, 100, 600), "10.0 min elapsed, about 16.5 h left");
+  EXPECT_EQ(ProgressText(50, 100, 30), "30s elapsed, about 30s left");
+  // Work weighed in images: 120 of 300 in 60 s leaves 180 images, 90 s.
+  EXPECT_EQ(ProgressText(120, 300, 60), "60s elapsed, about 1.5 min left");
+}
+
+TEST(ProgressText, NoTimeLeftBeforeTheFirstUnitOrAfterTheLast) {
+  EXPECT_EQ(ProgressText(8, 8, 7200), "2.0 h elapsed");
+  EXPECT_EQ(ProgressText(0, 8, 0), "0s elapsed");
+  EXPECT_EQ(ProgressText(0, 8, 95), "1.6 min elapsed");
+}
+
+}  // namespace
+}  // namespace colmap_ext
