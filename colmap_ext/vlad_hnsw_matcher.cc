@@ -356,7 +356,15 @@ int ReportInterrupted(const size_t num_matched) {
 bool MatchPairs(const VladHnswMatchingOptions& options, const ImageIdPairs& pairs,
                 const int min_num_inliers, colmap::Database* database,
                 PairMatcher* matcher, std::vector<MatchingStageFigures>* stages) {
-  colmap::PrintHeading1("Matching and verifying the retrieved pairs");
+  // The expansion rounds' pairs are known only once the stage before them is
+  // matched, so the blocks' times left are their stage's.
+  colmap::PrintHeading1(
+      options.transitive_iterations > 0
+          ? colmap::StringPrintf("Matching and verifying the retrieved pairs (%d "
+                                 "expansion round(s) follow; the times left are "
+                                 "this stage's)",
+                                 options.transitive_iterations)
+          : std::string("Matching and verifying the retrieved pairs"));
   ChosenPairs chosen;
   chosen.Add(pairs);
   if (!MatchStage("Matching", pairs, min_num_inliers, matcher, stages)) {
