@@ -141,9 +141,11 @@ std::vector<Cluster> ParallelMapper::PartitionScene(const ViewGraph& graph) {
     std::cout << "  Cut into " << colmap::VectorToCSV(cut.sizes)
               << colmap::StringPrintf(" images, Ncut %.4f", cut.ncut) << std::endl;
   }
+  // A disconnected view graph is mapped part by part (a model each).
   for (size_t i = 0; i < clusters.size(); ++i) {
     std::cout << colmap::StringPrintf(
-                     "  Cluster %zu: %zu images (%zu core + %zu overlap), part %d",
+                     "  Cluster %zu: %zu images (%zu core + %zu overlap), "
+                     "connected part %d of the view graph",
                      i + 1, clusters[i].images.size(),
                      clusters[i].core_images.size(),
                      clusters[i].images.size() - clusters[i].core_images.size(),
