@@ -103,10 +103,8 @@ check "... and no output written" test ! -e "$work/small"
   --ParallelMapping.max_cluster_size 12 --ParallelMapping.image_overlap 6 \
   --output_path "$work/interrupted" >"$work/int.log" 2>&1 &
 pid=$!
-for _ in $(seq 600); do
-  grep -q "Mapping the clusters" "$work/int.log" && break
-  sleep 0.1
-done
+# A second into the clusters' mapping (each takes ~10 s here).
+wait_for_line "Mapping the clusters" "$work/int.log" 600 || true
 sleep 1
 kill -INT "$pid"
 status=0
