@@ -287,26 +287,17 @@ std::vector<ClusterOrigin> MapClustersOnRanks(
   colmap::PrintHeading1("Mapping the clusters on the MPI ranks");
   // The time left: the images mapped so far at the rate so far; a cluster
   // reused from the workspace is no work of this run.
-  size_t images_total = 0, images_done = 0, clusters_done = 0;
+  size_t images_total = 0;
   for (const size_t size : sizes) images_total += size;
-  colmap::Timer timer;
-  timer.Start();
+  ProgressMeter progress(order.size(), images_total);
   const bool finished = scheduler->Run(
       static_cast<int>(order.size()),
       [&](const int job, int) { return std::to_string(order[job]); },
       [&](const int job, const std::string& result, const int rank) {
         const ClusterStageText stage = DecodeClusterStage(result);
-        const size_t images = sizes[order[job]];
-        if (stage.reused) {
-          images_total -= images;
-        } else {
-          images_done += images;
-        }
+        progress.Finish(sizes[order[job]], stage.reused);
         PrintClusterStage(order[job], stage, rank,
-                          colmap::StringPrintf("[%zu/%zu] ", ++clusters_done,
-                                               order.size()) +
-                              ProgressText(images_done, images_total,
-                                           timer.ElapsedSeconds()));
+                          progress.Count() + " " + progress.Text());
         origins[order[job]] = {rank, stage.reused};
       },
       &ScopedInterruptHandler::Interrupted);

@@ -4,6 +4,8 @@
 // clusters (parallel_sfm/parallel_mapper, colmap_ext/parallel_mapper_command).
 #pragma once
 
+#include <chrono>
+#include <cstddef>
 #include <cstdio>
 #include <string>
 
@@ -32,5 +34,42 @@ inline std::string ProgressText(const double done, const double total,
   }
   return text;
 }
+
+// Units of work (clusters) as they finish, each weighing its share of the
+// work (its images): "[k/n]" and the time left at the rate so far, over the
+// work done in this run. A unit reused from an earlier run is no work of
+// this one, so it leaves the total. Not thread-safe.
+class ProgressMeter {
+ public:
+  ProgressMeter(const size_t num_units, const double total_work)
+      : num_units_(num_units), total_work_(total_work),
+        start_(std::chrono::steady_clock::now()) {}
+
+  void Finish(const double work, const bool reused = false) {
+    ++num_done_;
+    if (reused) {
+      total_work_ -= work;
+    } else {
+      done_work_ += work;
+    }
+  }
+  // "[k/n]", the units finished.
+  std::string Count() const {
+    return "[" + std::to_string(num_done_) + "/" + std::to_string(num_units_) + "]";
+  }
+  // ProgressText of the work so far, `elapsed_seconds` after the start.
+  std::string Text(const double elapsed_seconds) const {
+    return ProgressText(done_work_, total_work_, elapsed_seconds);
+  }
+  std::string Text() const {
+    return Text(std::chrono::duration<double>(std::chrono::steady_clock::now() - start_)
+                    .count());
+  }
+
+ private:
+  size_t num_units_, num_done_ = 0;
+  double total_work_, done_work_ = 0;
+  std::chrono::steady_clock::time_point start_;
+};
 
 }  // namespace colmap_ext

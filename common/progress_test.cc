@@ -20,5 +20,21 @@ TEST(ProgressText, NoTimeLeftBeforeTheFirstUnitOrAfterTheLast) {
   EXPECT_EQ(ProgressText(0, 8, 95), "1.6 min elapsed");
 }
 
+TEST(ProgressMeter, CountsUnitsAndTheTimeLeftOfThisRunsWork) {
+  ProgressMeter progress(4, 400);  // 4 clusters of 100 images
+  EXPECT_EQ(progress.Count(), "[0/4]");
+  progress.Finish(100, /*reused=*/true);  // no work of this run
+  EXPECT_EQ(progress.Count(), "[1/4]");
+  EXPECT_EQ(progress.Text(0), "0s elapsed");
+  progress.Finish(100);
+  EXPECT_EQ(progress.Count(), "[2/4]");
+  // 100 of the 300 images of this run in 60 s: 200 left, 120 s.
+  EXPECT_EQ(progress.Text(60), "60s elapsed, about 2.0 min left");
+  progress.Finish(100);
+  progress.Finish(100);
+  EXPECT_EQ(progress.Count(), "[4/4]");
+  EXPECT_EQ(progress.Text(180), "3.0 min elapsed");
+}
+
 }  // namespace
 }  // namespace colmap_ext

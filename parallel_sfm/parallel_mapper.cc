@@ -216,24 +216,22 @@ std::vector<ClusterModels> ParallelMapper::MapOrReuseClusters(
   }
   // Each cluster is stored, and its line printed, as soon as it is done: the
   // time left is the images mapped so far at the rate so far.
-  size_t images_total = 0, images_done = 0, clusters_done = 0;
+  size_t images_total = 0;
   for (const auto& cluster_names : names) images_total += cluster_names.size();
+  ProgressMeter progress(todo.size(), images_total);
   std::mutex progress_mutex;
-  colmap::Timer timer;
-  timer.Start();
   const ClusterDoneCallback done = [&](const int k, const ClusterModels& result) {
     if (store_) store_->SaveCluster(todo[k], result);
     const ParallelMapperReport::ClusterStats stats = StatsOf(result);
     std::lock_guard<std::mutex> lock(progress_mutex);
-    images_done += names[k].size();
+    progress.Finish(names[k].size());
     // One write, so that the mapping threads' own output cannot split it.
     std::cout << colmap::StringPrintf(
-                     "  Cluster %d mapped [%zu/%zu]: %zu images, %zu registered, "
+                     "  Cluster %d mapped %s: %zu images, %zu registered, "
                      "%zu points in %.1fs; ",
-                     todo[k] + 1, ++clusters_done, todo.size(), stats.num_images,
+                     todo[k] + 1, progress.Count().c_str(), stats.num_images,
                      stats.num_registered, stats.num_points, stats.seconds) +
-                     ProgressText(images_done, images_total, timer.ElapsedSeconds()) +
-                     "\n"
+                     progress.Text() + "\n"
               << std::flush;
   };
   std::vector<ClusterModels> mapped =
