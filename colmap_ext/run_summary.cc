@@ -23,6 +23,9 @@ void WriteRetrieval(const MatcherSummary& s, JsonWriter* json) {
   json->Key("retrieval").BeginObject();
   json->Field("codebook_words", s.num_codebook_words)
       .Field("codebook_read", s.codebook_read)
+      .Field("descriptor_dimension", s.descriptor_dimension)
+      .Field("pca", s.pca)
+      .Field("index", s.index)
       .Field("pairs", s.num_retrieved_pairs)
       .Field("pairs_per_image",
              s.num_images > 0 ? 2.0 * s.num_retrieved_pairs / s.num_images : 0.0)

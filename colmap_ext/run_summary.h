@@ -46,6 +46,9 @@ struct MatcherSummary {
   std::vector<std::string> images_skipped;  // without descriptors
   size_t num_codebook_words = 0;
   bool codebook_read = false;  // from codebook_path, not trained
+  int descriptor_dimension = 0;  // of the indexed global descriptors
+  bool pca = false;              // they are a PCA of the VLADs
+  std::string index;             // "exact" or "hnsw"
   size_t num_retrieved_pairs = 0;
   std::vector<int> pairs_per_image;  // neighbours kept by each image's query
   std::vector<SimilarityCurveFigures> similarity_curves;  // a few images

@@ -195,9 +195,28 @@ void WriteMatchList(const std::string& path,
             << std::endl;
 }
 
+const char* IndexName(const retrieval::IndexType type) {
+  return type == retrieval::IndexType::kHnsw ? "hnsw" : "exact";
+}
+
 void PrintRetrievalSummary(const retrieval::PairRetriever& retriever,
                            const retrieval::ImageIndexPairs& pairs) {
   const auto& t = retriever.Timings();
+  const retrieval::Codebook& codebook = retriever.GetCodebook();
+  const int vlad_dimension = codebook.NumWords() * codebook.Dimension();
+  const int dimension = static_cast<int>(retriever.GlobalDescriptors().cols());
+  const char* index = IndexName(retriever.EffectiveIndexOptions().type);
+  if (retriever.EffectivePcaOptions().Enabled()) {
+    std::cout << colmap::StringPrintf(
+                     "Global descriptors: PCA of the %d-D VLADs to %d dimensions, "
+                     "%s search",
+                     vlad_dimension, dimension, index)
+              << std::endl;
+  } else {
+    std::cout << colmap::StringPrintf("Global descriptors: %d-D VLADs, %s search",
+                                      dimension, index)
+              << std::endl;
+  }
   const auto& kept = retriever.NumPairsPerImage();
   const int n = static_cast<int>(kept.size());
   const auto [min_it, max_it] = std::minmax_element(kept.begin(), kept.end());
@@ -522,6 +541,9 @@ MatcherSummary RetrievalFigures(const DatabaseFeatureSource& source,
   summary.images_skipped = source.SkippedImages();
   summary.num_codebook_words = retriever.GetCodebook().NumWords();
   summary.codebook_read = codebook_read;
+  summary.descriptor_dimension = static_cast<int>(retriever.GlobalDescriptors().cols());
+  summary.pca = retriever.EffectivePcaOptions().Enabled();
+  summary.index = IndexName(retriever.EffectiveIndexOptions().type);
   summary.num_retrieved_pairs = pairs.size();
   summary.pairs_per_image = retriever.NumPairsPerImage();
   for (const auto& curve : retriever.SampleCurves()) {

@@ -46,9 +46,12 @@ void AddIndexOptions(colmap::OptionManager* m, VladHnswMatchingOptions* o) {
                       "largest-scale features aggregated per VLAD");
   m->AddDefaultOption("VladHnswMatching.index_type", &o->index_type,
                       "auto, hnsw (paper) or exact");
+  m->AddDefaultOption("VladHnswMatching.auto_max_raw_images",
+                      &r->auto_max_raw_images,
+                      "pca_dim -1: raw VLAD up to this many images, PCA above");
   m->AddDefaultOption("VladHnswMatching.auto_max_exact_images",
                       &r->auto_max_exact_images,
-                      "auto: exact search on raw VLAD up to this many images");
+                      "index_type auto: exact search up to this many images");
   m->AddDefaultOption("VladHnswMatching.hnsw_m", &r->index.hnsw_m,
                       "HNSW friend number M (paper: 32)");
   m->AddDefaultOption("VladHnswMatching.hnsw_ef_construction",
@@ -60,7 +63,7 @@ void AddIndexOptions(colmap::OptionManager* m, VladHnswMatchingOptions* o) {
   m->AddDefaultOption("VladHnswMatching.pca_dim", &r->pca.dim,
                       "PCA dimension: -1 auto, 0 raw VLAD (paper), > 0 reduce");
   m->AddDefaultOption("VladHnswMatching.pca_eigen_power", &r->pca.eigen_power,
-                      "PCA eigenvalue power: -0.5 whitens, 0 projects");
+                      "PCA eigenvalue power: 0 projects, -0.5 whitens");
   m->AddDefaultOption("VladHnswMatching.pca_max_training_vectors",
                       &r->pca.max_training_vectors,
                       "VLADs sampled to learn the PCA");

@@ -16,8 +16,8 @@ struct VladHnswMatchingOptions {
   // The retrieval itself (paper defaults; see retrieval/pair_retriever.h);
   // its index.type and selection.mode come from the two texts below.
   retrieval::PairRetrieverOptions retrieval;
-  // Global index: auto (exact up to auto_max_exact_images, HNSW above),
-  // hnsw (paper) or exact.
+  // Global index: auto (exact search up to auto_max_exact_images, HNSW
+  // above), hnsw (paper) or exact.
   std::string index_type = "auto";
   // Pairs kept per image: adaptive (paper, Eqs. 3-4) or fixed.
   std::string selection = "adaptive";

@@ -21,6 +21,9 @@ TEST(VladHnswMatchingOptions, DefaultsAreThePapers) {
   EXPECT_EQ(options.index_type, "auto");
   EXPECT_EQ(r.index.type, retrieval::IndexType::kAuto);
   EXPECT_EQ(r.pca.dim, -1);
+  EXPECT_DOUBLE_EQ(r.pca.eigen_power, 0);
+  EXPECT_EQ(r.auto_max_raw_images, 2000);
+  EXPECT_EQ(r.auto_max_exact_images, 100000);
   EXPECT_EQ(r.selection.fixed_num_neighbors, 30);
   EXPECT_EQ(options.transitive_iterations, 2);  // the paper stops at retrieval (0)
 }

@@ -24,11 +24,21 @@ using colmap::__CheckOptionImpl;
 using colmap::__CheckOptionOpImpl;
 namespace {
 
-// PCA output dimension of the "auto" preset for large surveys.
-constexpr int kAutoPcaDim = 256;
+// PCA output dimension of the "auto" preset for large surveys: 256 cost
+// precision at 10,000-20,000 generated images (0.84-0.87 against 0.95-0.98),
+// 1,024 keeps that of the raw VLADs for 10 % more time (docs/design.md).
+constexpr int kAutoPcaDim = 1024;
 // Raw VLADs held at a time before their PCA projection (32 MiB at 256 words
 // x 128 dimensions).
 constexpr size_t kProjectionBatch = 256;
+
+// Each row to unit L2 norm; zero rows stay zero.
+void NormalizeRows(FloatMatrix* rows) {
+  for (Eigen::Index i = 0; i < rows->rows(); ++i) {
+    const float norm = rows->row(i).norm();
+    if (norm > 0) rows->row(i) /= norm;
+  }
+}
 
 }  // namespace
 
@@ -38,6 +48,7 @@ bool PairRetrieverOptions::Check() const {
   CHECK_OPTION_GT(codebook_features_per_image, 0);
   CHECK_OPTION_GT(max_num_features, 0);
   CHECK_OPTION_GE(pca.dim, -1);
+  CHECK_OPTION_GT(auto_max_raw_images, 0);
   CHECK_OPTION_GT(auto_max_exact_images, 0);
   CHECK_OPTION_GE(query_expansion, 0);
   CHECK_OPTION_GE(index.hnsw_ef_search, selection.num_neighbors);
@@ -207,7 +218,7 @@ FloatMatrix PairRetriever::ComputeRawVlads(const std::vector<int>& images) {
 PcaOptions PairRetriever::EffectivePcaOptions() const {
   PcaOptions pca = options_.pca;
   if (pca.dim < 0) {
-    const bool small = source_->NumImages() <= options_.auto_max_exact_images;
+    const bool small = source_->NumImages() <= options_.auto_max_raw_images;
     pca.dim = small ? 0 : kAutoPcaDim;
   }
   return pca;
@@ -258,6 +269,11 @@ void PairRetriever::ComputeGlobalDescriptors() {
     for (size_t i = 0; i < rest.size(); ++i) {
       descriptors_.row(rest[i]) = projected_rest.row(i);
     }
+    // Back to unit length, as the raw VLADs are (Jegou & Chum 2012): the
+    // projection keeps a varying share of each VLAD's norm, and without this
+    // the distances rank by that share as much as by appearance (5,000
+    // generated images: precision 0.82 -> 0.92-0.95; docs/design.md).
+    NormalizeRows(&descriptors_);
   }
   timings_.vlad_seconds = timer.ElapsedSeconds();
   LOG(INFO) << "VLAD: " << num_images << " descriptors of dimension "

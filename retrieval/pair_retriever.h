@@ -28,9 +28,13 @@ struct PairRetrieverOptions {
   int codebook_features_per_image = 1500;
   // Largest-scale features aggregated into each VLAD (paper: 8,192), > 0.
   int max_num_features = 8192;
-  // Survey size (images) up to which index.type kAuto means exact search
-  // and pca.dim -1 means raw VLAD; above it, HNSW on 256 PCA dimensions.
-  int auto_max_exact_images = 2000;
+  // Survey size (images) up to which pca.dim -1 means the raw VLAD; above
+  // it, a plain PCA to 1,024 dimensions (docs/design.md), > 0.
+  int auto_max_raw_images = 2000;
+  // Survey size (images) up to which index.type kAuto means exact search,
+  // HNSW above: on VLADs or their PCA, exact search is the faster up to
+  // 50,000 images measured (docs/design.md), > 0.
+  int auto_max_exact_images = 100000;
   // Average query expansion (Chum et al. 2007): re-query with each VLAD
   // averaged with its this many nearest neighbours, which finds images that
   // overlap the query's neighbours. 0 = off (paper). >= 0.
@@ -40,9 +44,10 @@ struct PairRetrieverOptions {
 
   // codebook.seed also seeds the training-image sample and the PCA sample.
   CodebookOptions codebook;
-  // PCA-whitened reduction of the VLADs before indexing: pca.dim 0 keeps
+  // PCA reduction of the VLADs before indexing, each result L2-normalised
+  // again (whitened only if pca.eigen_power < 0): pca.dim 0 keeps
   // the raw VLAD (paper), > 0 reduces to that many dimensions, -1 (default)
-  // chooses by auto_max_exact_images.
+  // chooses by auto_max_raw_images.
   PcaOptions pca{-1};
   // index.type kHnsw (paper), kExact, or kAuto (default): exact search up
   // to auto_max_exact_images images, HNSW above (measured; docs/design.md).

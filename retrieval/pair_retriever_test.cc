@@ -104,28 +104,32 @@ TEST(PairRetriever, PcaReducedHnsw) {
   EXPECT_EQ(retriever.GlobalDescriptors().cols(), 32);
 }
 
-TEST(PairRetriever, AutoSwitchesToPcaHnswForLargeSurveys) {
+TEST(PairRetriever, AutoChoosesPcaAndIndexBySurveySize) {
   StripSource source(400, 40, 200, 7);
   PairRetrieverOptions options = SmallOptions();
   options.codebook_image_fraction = 0.1;
-  options.auto_max_exact_images = 100;
+  options.auto_max_raw_images = 100;
   PairRetriever retriever(options, &source);
-  EXPECT_EQ(retriever.EffectiveIndexOptions().type, IndexType::kHnsw);
-  EXPECT_EQ(retriever.EffectivePcaOptions().dim, 256);
-  // This 16-word toy VLAD (512-D) loses more to a 100-D whitening than real
-  // 32,768-D VLADs do, hence the lower precision bound.
-  ExpectGoodPairs(source, retriever.Run(), 0.75);
-  // Whitened: capped at a quarter of the 400 training vectors.
-  EXPECT_EQ(retriever.GlobalDescriptors().cols(), 100);
+  EXPECT_EQ(retriever.EffectivePcaOptions().dim, 1024);
+  EXPECT_EQ(retriever.EffectiveIndexOptions().type, IndexType::kExact);
+  ExpectGoodPairs(source, retriever.Run());
+  // A plain projection (not whitened), capped below the 400 training
+  // vectors, each descriptor back at unit length as the raw VLADs are.
+  const FloatMatrix& descriptors = retriever.GlobalDescriptors();
+  EXPECT_EQ(descriptors.cols(), 399);
+  for (Eigen::Index i = 0; i < descriptors.rows(); ++i) {
+    EXPECT_NEAR(descriptors.row(i).norm(), 1.0f, 1e-5f) << "image " << i;
+  }
+  options.auto_max_exact_images = 100;
+  PairRetriever large(options, &source);
+  EXPECT_EQ(large.EffectiveIndexOptions().type, IndexType::kHnsw);
+  options.auto_max_raw_images = 400;
   options.auto_max_exact_images = 400;
   PairRetriever small(options, &source);
   EXPECT_EQ(small.EffectiveIndexOptions().type, IndexType::kExact);
   EXPECT_EQ(small.EffectivePcaOptions().dim, 0);
 }
 
-// Expanded queries (each VLAD averaged with its 2 nearest neighbours) must
-// change what is retrieved -- the test fails if the option were ignored --
-// and still retrieve overlapping images.
 TEST(PairRetriever, QueryExpansion) {
   PairRetrieverOptions options = SmallOptions();
   options.selection.mode = SelectionMode::kFixed;
@@ -275,6 +279,9 @@ TEST(PairRetrieverOptions, Check) {
   EXPECT_FALSE(options.Check());
   options = PairRetrieverOptions();
   options.max_num_features = 0;
+  EXPECT_FALSE(options.Check());
+  options = PairRetrieverOptions();
+  options.auto_max_raw_images = 0;
   EXPECT_FALSE(options.Check());
 }
 

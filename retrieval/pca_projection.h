@@ -14,8 +14,10 @@ struct PcaOptions {
   // Output dimension; 0 disables the reduction (the paper indexes raw VLAD).
   // (PairRetrieverOptions::pca also takes -1: chosen by survey size.)
   int dim = 0;
-  // Eigenvalue power: -0.5 whitens, 0 is a plain projection. Range [-1, 0].
-  double eigen_power = -0.5;
+  // Eigenvalue power: -0.5 whitens, 0 is a plain projection (the default:
+  // whitening learnt from a survey's own <= 2,000 VLADs cost precision on
+  // rendered surveys, docs/design.md). Range [-1, 0].
+  double eigen_power = 0;
   // Vectors (a seeded random sample of the images) the PCA is learnt from,
   // >= 2. The output dimension is capped at the sample size - 1, and at a
   // quarter of it when whitening.

@@ -7,11 +7,15 @@
 // pose (with the point's scale), its uint8 descriptor a noisy copy of the
 // point's descriptor, which itself varies around one of a few thousand shared
 // "appearance classes" (so descriptors repeat across the survey, as textures
-// do). The truth pairs file has one "name1 name2" line per pair.
+// do). The truth pairs file has one "name1 name2" line per pair. With
+// --position_noise >= 0 each image also gets a GPS prior (WGS84, as
+// feature_extractor stores EXIF positions): its camera centre plus a normal
+// error of that many metres per axis.
 //
 // usage: synthetic_database --database_path DB --truth_pairs FILE
 //          [--num_images 1000] [--num_features 2000] [--forward_overlap 0.8]
 //          [--side_overlap 0.7] [--min_overlap 0.2] [--seed 1]
+//          [--position_noise -1]
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
@@ -33,6 +37,8 @@ struct Args {
   std::string database_path, truth_pairs;
   int num_images = 1000, num_features = 2000, seed = 1;
   double forward_overlap = 0.8, side_overlap = 0.7, min_overlap = 0.2;
+  // Metres per axis of the GPS priors' error; < 0 writes no priors.
+  double position_noise = -1;
 };
 
 // Throws std::invalid_argument (Boost's message) for an unknown option, a
@@ -54,7 +60,9 @@ Args Parse(int argc, char** argv) {
        "side overlap of the plan")
       ("min_overlap", po::value(&a.min_overlap)->default_value(a.min_overlap),
        "footprint overlap that makes a truth pair")
-      ("seed", po::value(&a.seed)->default_value(a.seed), "random seed");
+      ("seed", po::value(&a.seed)->default_value(a.seed), "random seed")
+      ("position_noise", po::value(&a.position_noise)->default_value(a.position_noise),
+       "GPS prior error (m per axis); < 0: no priors");
   po::variables_map vm;
   try {
     po::store(po::parse_command_line(argc, argv, options), vm);
@@ -109,6 +117,8 @@ struct World {
   std::vector<float> scale;
   std::vector<uint16_t> appearance_class;
   std::vector<uint64_t> point_seed;
+  // Each view's GPS error (zero without priors).
+  std::vector<Eigen::Vector3d> gps_errors;
 };
 
 // The simulator's plan with about as many strips as a square area needs.
@@ -133,6 +143,7 @@ World MakeWorld(const Args& a) {
   World w;
   w.colmap_camera = w.camera.ToColmap(1);
   w.views = MakeViews(a, w.camera);
+  w.gps_errors = sim::GpsErrors(w.views, std::max(0.0, a.position_noise), a.seed);
   const sim::CameraRays rays(w.colmap_camera);
   Eigen::AlignedBox2d box;
   double footprint_area = 0;
@@ -221,6 +232,9 @@ void WriteImage(const Args& a, const World& w, const std::vector<float>& classes
   colmap::Image image;
   image.SetName(view.name);
   image.SetCameraId(1);
+  if (a.position_noise >= 0) {
+    image.SetTvecPrior(sim::WorldToGps(view.center + w.gps_errors[i], sim::GeoOrigin()));
+  }
   const colmap::image_t id = db->WriteImage(image);
   db->WriteKeypoints(id, keypoints);
   db->WriteDescriptors(id, descriptors);
