@@ -11,7 +11,9 @@
 # env:   SIZES (default "1000 2000 5000 10000 20000"), FEATURES (2000),
 #        VOCAB_MAX_IMAGES (1000), VOCAB_TIME_LIMIT (1800), VOCAB_WORDS (16384),
 #        KEEP_DATABASES=1 keeps the generated databases, OURS_OPTIONS extra
-#        vlad_hnsw_matcher options (e.g. "--VladHnswMatching.pca_dim 256")
+#        vlad_hnsw_matcher options (e.g. "--VladHnswMatching.pca_dim 256"),
+#        POSITION_NOISE=M gives every image a GPS prior with M metres of error
+#        (databases survey_N_gpsM.db), so that the priors gate the pairs
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 work=${1:-$(mktemp -d)}
@@ -30,40 +32,48 @@ echo "Machine: $(nproc) cores, $(free -g | awk '/Mem:/ {print $2}') GiB, $(grep 
 echo "Features per image: $features"
 printf '| %6s | %8s | %9s | %8s | %8s | %8s | %8s | %9s | %8s | %7s | %6s | %s |\n' \
   images "gen (s)" "total (s)" "read (s)" "codebook" "VLAD (s)" "index+ret" "ms/image" "peak MiB" "prec." recall "vocab_tree_retriever (s, prec., recall)"
+generator_args=()
+suffix=
+if [[ -n "${POSITION_NOISE:-}" ]]; then
+  generator_args=(--position_noise "$POSITION_NOISE")
+  suffix=_gps$POSITION_NOISE
+  echo "GPS priors: $POSITION_NOISE m of error per axis"
+fi
 for n in $sizes; do
-  db=$work/survey_$n.db
+  db=$work/survey_$n$suffix.db
   if [[ ! -f "$db" ]]; then
-    /usr/bin/time -f "%e" -o "$work/gen_$n.time" "$generator" --database_path "$db" \
-      --truth_pairs "$work/truth_$n.pairs" --num_images "$n" --num_features "$features" >/dev/null
+    /usr/bin/time -f "%e" -o "$work/gen_$n$suffix.time" "$generator" --database_path "$db" \
+      --truth_pairs "$work/truth_$n.pairs" --num_images "$n" --num_features "$features" \
+      "${generator_args[@]}" >/dev/null
   fi
-  /usr/bin/time -f "%e %M" -o "$work/ours_$n.time" "$ours" vlad_hnsw_matcher \
+  /usr/bin/time -f "%e %M" -o "$work/ours_$n$suffix.time" "$ours" vlad_hnsw_matcher \
     --database_path "$db" --VladHnswMatching.retrieval_only 1 \
-    --VladHnswMatching.match_list_path "$work/ours_$n.pairs" ${OURS_OPTIONS:-} >"$work/ours_$n.log" 2>&1
-  read -r total peak_kb <"$work/ours_$n.time"
-  line=$(grep '^Elapsed: read' "$work/ours_$n.log")
+    --VladHnswMatching.match_list_path "$work/ours_$n$suffix.pairs" ${OURS_OPTIONS:-} >"$work/ours_$n$suffix.log" 2>&1
+  read -r total peak_kb <"$work/ours_$n$suffix.time"
+  line=$(grep '^Elapsed: read' "$work/ours_$n$suffix.log")
   stage() { echo "$line" | grep -oP "$1 \K[0-9.]+"; }
-  read -r count p r <<<"$($metrics score "$work/ours_$n.pairs" "$work/truth_$n.pairs")"
+  read -r count p r <<<"$($metrics score "$work/ours_$n$suffix.pairs" "$work/truth_$n.pairs")"
   index_ret=$(python3 -c "print(f'{$(stage index) + $(stage retrieval):.2f}')")
   ms=$(python3 -c "print(f'{1000 * $total / $n:.1f}')")
   vocab="-"
   if (( n <= vocab_max )); then
     if timeout "$vocab_limit" "$stock" vocab_tree_builder --database_path "$db" \
-         --vocab_tree_path "$work/tree_$n.bin" --num_visual_words "$vocab_words" \
-         --max_num_images 200 >"$work/vocab_builder_$n.log" 2>&1 &&
-       /usr/bin/time -f "%e" -o "$work/vocab_$n.time" timeout "$vocab_limit" "$stock" \
-         vocab_tree_retriever --database_path "$db" --vocab_tree_path "$work/tree_$n.bin" \
-         --num_images 31 >"$work/vocab_$n.log" 2>&1; then
+         --vocab_tree_path "$work/tree_$n$suffix.bin" --num_visual_words "$vocab_words" \
+         --max_num_images 200 >"$work/vocab_builder_$n$suffix.log" 2>&1 &&
+       /usr/bin/time -f "%e" -o "$work/vocab_$n$suffix.time" timeout "$vocab_limit" "$stock" \
+         vocab_tree_retriever --database_path "$db" --vocab_tree_path "$work/tree_$n$suffix.bin" \
+         --num_images 31 >"$work/vocab_$n$suffix.log" 2>&1; then
       # The vocabulary tree at our pair budget: top-K with K = our pairs / images, rounded up.
       k=$(( (count + n - 1) / n ))
-      $metrics retriever "$work/vocab_$n.log" "$k" >"$work/vocab_$n.pairs"
-      read -r _ vp vr <<<"$($metrics score "$work/vocab_$n.pairs" "$work/truth_$n.pairs")"
-      vocab="$(cat "$work/vocab_$n.time"), top-$k: $vp, $vr"
+      $metrics retriever "$work/vocab_$n$suffix.log" "$k" >"$work/vocab_$n$suffix.pairs"
+      read -r _ vp vr <<<"$($metrics score "$work/vocab_$n$suffix.pairs" "$work/truth_$n.pairs")"
+      vocab="$(cat "$work/vocab_$n$suffix.time"), top-$k: $vp, $vr"
     else
       vocab="> ${vocab_limit} s (not finished)"
     fi
   fi
   printf '| %6s | %8s | %9s | %8s | %8s | %8s | %8s | %9s | %8s | %7s | %6s | %s |\n' \
-    "$n" "$(cat "$work/gen_$n.time" 2>/dev/null || echo -)" "$total" "$(stage read)" \
+    "$n" "$(cat "$work/gen_$n$suffix.time" 2>/dev/null || echo -)" "$total" "$(stage read)" \
     "$(stage codebook)" "$(stage VLAD)" "$index_ret" "$ms" "$((peak_kb / 1024))" "$p" "$r" "$vocab"
   [[ -n "${KEEP_DATABASES:-}" ]] || rm -f "$db" "$db-wal" "$db-shm"
 done
