@@ -30,8 +30,6 @@ mkdir -p "$work"
 
 echo "Machine: $(nproc) cores, $(free -g | awk '/Mem:/ {print $2}') GiB, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | xargs)"
 echo "Features per image: $features"
-printf '| %6s | %8s | %9s | %8s | %8s | %8s | %8s | %9s | %8s | %7s | %6s | %s |\n' \
-  images "gen (s)" "total (s)" "read (s)" "codebook" "VLAD (s)" "index+ret" "ms/image" "peak MiB" "prec." recall "vocab_tree_retriever (s, prec., recall)"
 generator_args=()
 suffix=
 if [[ -n "${POSITION_NOISE:-}" ]]; then
@@ -39,6 +37,8 @@ if [[ -n "${POSITION_NOISE:-}" ]]; then
   suffix=_gps$POSITION_NOISE
   echo "GPS priors: $POSITION_NOISE m of error per axis"
 fi
+printf '| %6s | %8s | %9s | %8s | %8s | %8s | %8s | %9s | %8s | %7s | %6s | %s |\n' \
+  images "gen (s)" "total (s)" "read (s)" "codebook" "VLAD (s)" "index+ret" "ms/image" "peak MiB" "prec." recall "vocab_tree_retriever (s, prec., recall)"
 for n in $sizes; do
   db=$work/survey_$n$suffix.db
   if [[ ! -f "$db" ]]; then
