@@ -24,9 +24,9 @@ using colmap::__CheckOptionImpl;
 using colmap::__CheckOptionOpImpl;
 namespace {
 
-// PCA output dimension of the "auto" preset for large surveys: 256 cost
-// precision at 10,000-20,000 generated images (0.84-0.87 against 0.95-0.98),
-// 1,024 keeps that of the raw VLADs for 10 % more time (docs/design.md).
+// PCA output dimension of the "auto" preset for large surveys: at 10,000-
+// 20,000 generated images 256 gave precision 0.84-0.87 and 1,024 0.95-0.98
+// (raw VLADs 1.00), for 7-17 % more time (docs/design.md).
 constexpr int kAutoPcaDim = 1024;
 // Raw VLADs held at a time before their PCA projection (32 MiB at 256 words
 // x 128 dimensions).

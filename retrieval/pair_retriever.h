@@ -32,8 +32,8 @@ struct PairRetrieverOptions {
   // it, a plain PCA to 1,024 dimensions (docs/design.md), > 0.
   int auto_max_raw_images = 2000;
   // Survey size (images) up to which index.type kAuto means exact search,
-  // HNSW above: on VLADs or their PCA, exact search is the faster up to
-  // 50,000 images measured (docs/design.md), > 0.
+  // HNSW above: for the 300 neighbours an image, exact search is the faster
+  // at every size measured, up to 50,000 images (docs/design.md), > 0.
   int auto_max_exact_images = 100000;
   // Average query expansion (Chum et al. 2007): re-query with each VLAD
   // averaged with its this many nearest neighbours, which finds images that

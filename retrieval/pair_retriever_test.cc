@@ -130,6 +130,9 @@ TEST(PairRetriever, AutoChoosesPcaAndIndexBySurveySize) {
   EXPECT_EQ(small.EffectivePcaOptions().dim, 0);
 }
 
+// Expanded queries (each VLAD averaged with its 2 nearest neighbours) must
+// change what is retrieved -- the test fails if the option were ignored --
+// and still retrieve overlapping images.
 TEST(PairRetriever, QueryExpansion) {
   PairRetrieverOptions options = SmallOptions();
   options.selection.mode = SelectionMode::kFixed;
