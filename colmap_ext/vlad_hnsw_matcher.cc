@@ -4,6 +4,7 @@
 #include <cctype>
 #include <filesystem>
 #include <iostream>
+#include <memory>
 #include <stdexcept>
 #include <optional>
 #include <set>
@@ -23,6 +24,7 @@
 #include "colmap_ext/run_summary.h"
 #include "colmap_ext/scratch_matcher.h"
 #include "colmap_ext/vlad_hnsw_options.h"
+#include "common/progress.h"
 #include "retrieval/footprint.h"
 #include "retrieval/transitive_pairs.h"
 #include "util/misc.h"
@@ -193,6 +195,21 @@ void WriteMatchList(const std::string& path,
   });
   std::cout << "Match list: " << pairs.size() << " pairs written to " << path
             << std::endl;
+}
+
+// A line at most every 30 s while the global descriptors are computed (the
+// longest stage of a large survey's retrieval; a small survey's prints none):
+// "Global descriptors [12000/50000 images]: 30s elapsed, about 1.6 min left".
+retrieval::DescriptorProgress DescriptorProgressLines() {
+  constexpr double kIntervalSeconds = 30;
+  auto last = std::make_shared<double>(0);
+  return [last](const int done, const int total, const double seconds) {
+    if (done < total && seconds - *last >= kIntervalSeconds) {
+      *last = seconds;
+      std::cout << "Global descriptors [" << done << "/" << total
+                << " images]: " << ProgressText(done, total, seconds) << std::endl;
+    }
+  };
 }
 
 const char* IndexName(const retrieval::IndexType type) {
@@ -609,6 +626,7 @@ int Run(const MpiSession& session, const colmap::OptionManager& manager,
   colmap::PrintHeading1("VLAD + HNSW match-pair retrieval");
   retrieval::PairRetriever retriever(FirstRoundOptions(options), &source,
                                      &ScopedInterruptHandler::Interrupted);
+  retriever.SetDescriptorProgress(DescriptorProgressLines());
   const bool had_codebook = LoadCodebook(options.codebook_path, &retriever);
   SetPriors(options, source, &retriever);
   retrieval::ImageIndexPairs pairs = retriever.Run();

@@ -3,6 +3,7 @@
 #include <omp.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cstdint>
 #include <cmath>
 #include <deque>
@@ -110,6 +111,15 @@ ImageIndexPairs PairRetriever::Run() {
 
 void PairRetriever::CheckStop() const { ThrowIfStopped(stop_); }
 
+void PairRetriever::ReportDescriptorDone() {
+  ++num_descriptors_done_;
+  if (progress_) {
+    const std::chrono::duration<double> elapsed =
+        std::chrono::steady_clock::now() - descriptor_start_;
+    progress_(num_descriptors_done_, source_->NumImages(), elapsed.count());
+  }
+}
+
 std::vector<int> PairRetriever::SampleImages(const int count) const {
   std::vector<int> images(source_->NumImages());
   std::iota(images.begin(), images.end(), 0);
@@ -207,10 +217,12 @@ FloatMatrix PairRetriever::ComputeRawVlads(const std::vector<int>& images) {
     while (in_flight.size() >= max_in_flight) {
       in_flight.front().get();
       in_flight.pop_front();
+      ReportDescriptorDone();
     }
   }
   for (auto& f : in_flight) {
     f.get();
+    ReportDescriptorDone();
   }
   return vlads;
 }
@@ -236,6 +248,8 @@ GlobalIndexOptions PairRetriever::EffectiveIndexOptions() const {
 void PairRetriever::ComputeGlobalDescriptors() {
   colmap::Timer timer;
   timer.Start();
+  num_descriptors_done_ = 0;
+  descriptor_start_ = std::chrono::steady_clock::now();
   const int num_images = source_->NumImages();
   const PcaOptions pca_options = EffectivePcaOptions();
   if (!pca_options.Enabled()) {

@@ -3,6 +3,7 @@
 // a named method; Run() only strings them together.
 #pragma once
 
+#include <chrono>
 #include <functional>
 #include <stdexcept>
 #include <string>
@@ -72,6 +73,11 @@ struct RetrievalTimings {
 // without duplicates.
 using ImageIndexPairs = std::vector<std::pair<int, int>>;
 
+// Called as each image's global descriptor is done: `done` of `total` images
+// after `seconds` of that stage (the longest of a large survey's retrieval).
+using DescriptorProgress =
+    std::function<void(int done, int total, double seconds)>;
+
 class PairRetriever {
  public:
   // `stop`, if set, is polled between images; when it returns true the
@@ -81,6 +87,10 @@ class PairRetriever {
 
   // Uses this codebook instead of training one.
   void SetCodebook(Codebook codebook);
+  // Reports the global descriptors' progress (on the calling thread).
+  void SetDescriptorProgress(DescriptorProgress progress) {
+    progress_ = std::move(progress);
+  }
   const Codebook& GetCodebook() const { return codebook_; }
 
   // One prior per image of the source (an empty vector: none), used as
@@ -146,10 +156,15 @@ class PairRetriever {
                            const PcaProjection* pca);
   FloatMatrix ComputeRawVlads(const std::vector<int>& images);
   void CheckStop() const;
+  void ReportDescriptorDone();
 
   PairRetrieverOptions options_;
   FeatureSource* source_;
   StopCallback stop_;
+  DescriptorProgress progress_;
+  // Global descriptors done so far, for progress_.
+  int num_descriptors_done_ = 0;
+  std::chrono::steady_clock::time_point descriptor_start_;
   Codebook codebook_;
   FloatMatrix descriptors_;
   std::unique_ptr<GlobalIndex> index_;

@@ -130,6 +130,33 @@ TEST(PairRetriever, AutoChoosesPcaAndIndexBySurveySize) {
   EXPECT_EQ(small.EffectivePcaOptions().dim, 0);
 }
 
+// The global descriptors report each image once, in order, on the calling
+// thread, with the stage's time; with a PCA too (its sample, then the rest).
+TEST(PairRetriever, ReportsDescriptorProgress) {
+  StripSource source(120, 40, 200, 3);
+  for (const int raw_up_to : {1000, 50}) {
+    PairRetrieverOptions options = SmallOptions();
+    options.auto_max_raw_images = raw_up_to;
+    options.pca.max_training_vectors = 60;
+    PairRetriever retriever(options, &source);
+    std::vector<int> done;
+    double last_seconds = 0;
+    bool in_order = true;
+    retriever.SetDescriptorProgress(
+        [&](const int d, const int total, const double seconds) {
+          EXPECT_EQ(total, 120);
+          in_order = in_order && seconds >= last_seconds;
+          last_seconds = seconds;
+          done.push_back(d);
+        });
+    retriever.Run();
+    ASSERT_EQ(done.size(), 120u) << "raw up to " << raw_up_to;
+    for (int i = 0; i < 120; ++i) EXPECT_EQ(done[i], i + 1);
+    EXPECT_TRUE(in_order);
+    EXPECT_EQ(retriever.EffectivePcaOptions().Enabled(), raw_up_to == 50);
+  }
+}
+
 // Expanded queries (each VLAD averaged with its 2 nearest neighbours) must
 // change what is retrieved -- the test fails if the option were ignored --
 // and still retrieve overlapping images.
