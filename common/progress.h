@@ -1,7 +1,8 @@
 // The progress of an hours-long stage, for its log: "12.5 min elapsed, about
 // 1.2 h left", the time left as the work done so far predicts it. Shared by
-// the matcher's blocks (colmap_ext/pair_matching) and parallel_mapper's
-// clusters (parallel_sfm/parallel_mapper, colmap_ext/parallel_mapper_command).
+// the matcher's blocks (colmap_ext/pair_matching) and global descriptors
+// (colmap_ext/vlad_hnsw_matcher) and parallel_mapper's clusters
+// (parallel_sfm/parallel_mapper, colmap_ext/parallel_mapper_command).
 #pragma once
 
 #include <chrono>
