@@ -26,6 +26,9 @@ check "matcher summary: a similarity curve per sampled image, with its cut" \
 gate=$(grep -oP '^Priors: .*, gate \K[0-9.]+(?= local spacings)' "$work/vlad.log" || echo -)
 check "matcher report: the prior gate as logged ($gate spacings)" \
   grep -q "<td>fixed</td><td>$gate</td>" "$mreport/report.html"
+descriptors=$(grep -oP '^Global descriptors: \K[0-9]+-D VLADs, [a-z]+(?= search)' "$work/vlad.log" || echo -)
+check "matcher report: the global descriptors and the search as logged ($descriptors)" \
+  grep -q "<td>${descriptors%%,*}</td><td>${descriptors##*, }</td>" "$mreport/report.html"
 expanded=$(grep -oP '^Expansion 1: \K[0-9]+(?= pairs)' "$work/vlad.log" || echo -)
 check "matcher report: the expansion rounds as logged ($expanded pairs in the first)" \
   grep -q "<td>expansion 1</td><td>$expanded</td>" "$mreport/report.html"

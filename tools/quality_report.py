@@ -394,6 +394,20 @@ def similarity_curves(summary):
             "Eq. 3) and the adaptive cut (red).</p><div class=\"plots\">" + "".join(svgs) + "</div>")
 
 
+def descriptor_table(summary):
+    """The global descriptors and the search the retrieval chose for this
+    survey's size (run_summary.cc: retrieval.descriptor_dimension, pca,
+    index); nothing for a summary written before they were recorded."""
+    retrieval = summary.get("retrieval", {})
+    if "descriptor_dimension" not in retrieval:
+        return ""
+    dimension = retrieval["descriptor_dimension"]
+    what = (f"PCA of the VLADs to {dimension} dimensions" if retrieval["pca"]
+            else f"{dimension}-D VLADs")
+    return table(["codebook words", "global descriptors", "search"],
+                 [[retrieval.get("codebook_words", "-"), what, retrieval["index"]]])
+
+
 def prior_gate_table(summary):
     """The position-prior gate the run used, and how the learned one came
     about (run_summary.cc: retrieval.priors, retrieval.learned_gate)."""
@@ -437,7 +451,8 @@ def matcher_page(database, summary):
     inliers = [n for n in geometries.values() if n >= 15]
     return page("vlad_hnsw_matcher quality report", [
         ("Overview", overview + table(["matching stage", "pairs", "already matched", "matched now",
-                                        "verified"], match_rows) + prior_gate_table(summary)),
+                                        "verified"], match_rows) + descriptor_table(summary) +
+                     prior_gate_table(summary)),
         ("Features and pairs", '<div class="plots">' +
          histogram("features per image", feats, "features") +
          histogram("matched pairs per image", [per_image[i] for i in sorted(images)], "pairs") + "</div>"),
