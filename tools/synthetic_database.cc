@@ -7,7 +7,9 @@
 // pose (with the point's scale), its uint8 descriptor a noisy copy of the
 // point's descriptor, which itself varies around one of a few thousand shared
 // "appearance classes" (so descriptors repeat across the survey, as textures
-// do). The truth pairs file has one "name1 name2" line per pair. With
+// do). For retrieval (retrieval_only) only: the descriptors do not match
+// under COLMAP's matchers (ClassDescriptors). The truth pairs file has one
+// "name1 name2" line per pair. With
 // --position_noise >= 0 each image also gets a GPS prior (WGS84, as
 // feature_extractor stores EXIF positions): its camera centre plus a normal
 // error of that many metres per axis.
@@ -177,7 +179,10 @@ World MakeWorld(const Args& a) {
   return w;
 }
 
-// SIFT-like: non-negative, a few strong bins, L2-normalised to 512, uint8.
+// SIFT-like: non-negative, a few strong bins, uint8. Not L2-normalised to
+// 512 as COLMAP's SIFT is, so COLMAP's matchers find no matches between
+// them (a 2,500-image database: 12,887 pairs, none matched): the databases
+// are for retrieval only.
 std::vector<float> ClassDescriptors(uint64_t seed) {
   Random rng(seed);
   std::vector<float> d(static_cast<size_t>(kNumClasses) * kDim);
