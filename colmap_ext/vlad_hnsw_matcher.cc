@@ -216,25 +216,23 @@ const char* IndexName(const retrieval::IndexType type) {
   return type == retrieval::IndexType::kHnsw ? "hnsw" : "exact";
 }
 
-void PrintRetrievalSummary(const retrieval::PairRetriever& retriever,
-                           const retrieval::ImageIndexPairs& pairs) {
-  const auto& t = retriever.Timings();
-  const retrieval::Codebook& codebook = retriever.GetCodebook();
-  const int vlad_dimension = codebook.NumWords() * codebook.Dimension();
-  const int dimension = static_cast<int>(retriever.GlobalDescriptors().cols());
-  const char* index = IndexName(retriever.EffectiveIndexOptions().type);
-  if (retriever.EffectivePcaOptions().Enabled()) {
+// The retrieval's figures, from the summary that also goes to summary.json;
+// `word_dimension`: that of the codebook's words (SIFT's 128).
+void PrintRetrievalSummary(const MatcherSummary& s, const int word_dimension) {
+  if (s.pca) {
     std::cout << colmap::StringPrintf(
                      "Global descriptors: PCA of the %d-D VLADs to %d dimensions, "
                      "%s search",
-                     vlad_dimension, dimension, index)
+                     static_cast<int>(s.num_codebook_words) * word_dimension,
+                     s.descriptor_dimension, s.index.c_str())
               << std::endl;
   } else {
     std::cout << colmap::StringPrintf("Global descriptors: %d-D VLADs, %s search",
-                                      dimension, index)
+                                      s.descriptor_dimension, s.index.c_str())
               << std::endl;
   }
-  const auto& kept = retriever.NumPairsPerImage();
+  const auto& t = s.retrieval_seconds;
+  const auto& kept = s.pairs_per_image;
   const int n = static_cast<int>(kept.size());
   const auto [min_it, max_it] = std::minmax_element(kept.begin(), kept.end());
   std::cout << colmap::StringPrintf(
@@ -242,8 +240,8 @@ void PrintRetrievalSummary(const retrieval::PairRetriever& retriever,
                    "(retrieved per image: min %d, max %d)\n"
                    "Elapsed: read %.3fs (within codebook and VLAD), codebook "
                    "%.3fs, VLAD %.3fs, index %.3fs, retrieval %.3fs",
-                   n, static_cast<int>(pairs.size()),
-                   n > 0 ? 2.0 * pairs.size() / n : 0.0, n ? *min_it : 0,
+                   n, static_cast<int>(s.num_retrieved_pairs),
+                   n > 0 ? 2.0 * s.num_retrieved_pairs / n : 0.0, n ? *min_it : 0,
                    n ? *max_it : 0, t.read_seconds, t.codebook_seconds,
                    t.vlad_seconds, t.index_seconds, t.search_seconds)
             << std::endl;
@@ -664,7 +662,9 @@ int Run(const MpiSession& session, const colmap::OptionManager& manager,
                           matcher.get(), &retriever, &pairs, &learned, &stages);
   }
   ReportPriors(options, retriever.PriorSummary());
-  PrintRetrievalSummary(retriever, pairs);
+  MatcherSummary summary =
+      RetrievalFigures(source, retriever, had_codebook, pairs, session);
+  PrintRetrievalSummary(summary, retriever.GetCodebook().Dimension());
   if (options.retrieval_only && options.transitive_iterations > 0) {
     std::cout << "retrieval_only: the match list holds the retrieved pairs; the "
               << options.transitive_iterations
@@ -674,8 +674,6 @@ int Run(const MpiSession& session, const colmap::OptionManager& manager,
   if (complete && !options.match_list_path.empty()) {
     WriteMatchList(options.match_list_path, pairs, source);
   }
-  MatcherSummary summary =
-      RetrievalFigures(source, retriever, had_codebook, pairs, session);
   summary.learned_gate = learned;
   if (complete && matcher) {
     complete = MatchPairs(options, ToImageIds(pairs, source), min_num_inliers,

@@ -33,14 +33,6 @@ constexpr int kAutoPcaDim = 1024;
 // x 128 dimensions).
 constexpr size_t kProjectionBatch = 256;
 
-// Each row to unit L2 norm; zero rows stay zero.
-void NormalizeRows(FloatMatrix* rows) {
-  for (Eigen::Index i = 0; i < rows->rows(); ++i) {
-    const float norm = rows->row(i).norm();
-    if (norm > 0) rows->row(i) /= norm;
-  }
-}
-
 }  // namespace
 
 bool PairRetrieverOptions::Check() const {
@@ -287,7 +279,10 @@ void PairRetriever::ComputeGlobalDescriptors() {
     // projection keeps a varying share of each VLAD's norm, and without this
     // the distances rank by that share as much as by appearance (5,000
     // generated images: precision 0.82 -> 0.92-0.95; docs/design.md).
-    NormalizeRows(&descriptors_);
+    // Eigen's normalize() leaves a zero row as it is.
+    for (Eigen::Index i = 0; i < descriptors_.rows(); ++i) {
+      descriptors_.row(i).normalize();
+    }
   }
   timings_.vlad_seconds = timer.ElapsedSeconds();
   LOG(INFO) << "VLAD: " << num_images << " descriptors of dimension "
