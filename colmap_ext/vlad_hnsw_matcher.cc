@@ -1,6 +1,7 @@
 #include "colmap_ext/vlad_hnsw_matcher.h"
 
 #include <algorithm>
+#include <array>
 #include <cctype>
 #include <filesystem>
 #include <iostream>
@@ -197,17 +198,23 @@ void WriteMatchList(const std::string& path,
             << std::endl;
 }
 
-// A line at most every 30 s while the global descriptors are computed (the
-// longest stage of a large survey's retrieval; a small survey's prints none):
-// "Global descriptors [12000/50000 images]: 30s elapsed, about 1.6 min left".
-retrieval::DescriptorProgress DescriptorProgressLines() {
+// A line at most every 30 s during each of the two long stages of a large
+// survey's retrieval (a small survey's prints none):
+// "Global descriptors [12000/50000 images]: 30s elapsed, about 1.6 min left",
+// "Nearest-neighbour search [40960/100000 queries]: 30s elapsed, ...".
+retrieval::RetrievalProgress RetrievalProgressLines() {
   constexpr double kIntervalSeconds = 30;
-  auto last = std::make_shared<double>(0);
-  return [last](const int done, const int total, const double seconds) {
-    if (done < total && seconds - *last >= kIntervalSeconds) {
-      *last = seconds;
-      std::cout << "Global descriptors [" << done << "/" << total
-                << " images]: " << ProgressText(done, total, seconds) << std::endl;
+  // The time of the last line, per stage.
+  auto last = std::make_shared<std::array<double, 2>>();
+  return [last](const retrieval::RetrievalStage stage, const int done,
+                const int total, const double seconds) {
+    const bool search = stage == retrieval::RetrievalStage::kSearch;
+    double& last_line = (*last)[search ? 1 : 0];
+    if (done < total && seconds - last_line >= kIntervalSeconds) {
+      last_line = seconds;
+      std::cout << (search ? "Nearest-neighbour search [" : "Global descriptors [")
+                << done << "/" << total << (search ? " queries]: " : " images]: ")
+                << ProgressText(done, total, seconds) << std::endl;
     }
   };
 }
@@ -624,7 +631,7 @@ int Run(const MpiSession& session, const colmap::OptionManager& manager,
   colmap::PrintHeading1("VLAD + HNSW match-pair retrieval");
   retrieval::PairRetriever retriever(FirstRoundOptions(options), &source,
                                      &ScopedInterruptHandler::Interrupted);
-  retriever.SetDescriptorProgress(DescriptorProgressLines());
+  retriever.SetProgress(RetrievalProgressLines());
   const bool had_codebook = LoadCodebook(options.codebook_path, &retriever);
   SetPriors(options, source, &retriever);
   retrieval::ImageIndexPairs pairs = retriever.Run();

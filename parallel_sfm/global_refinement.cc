@@ -19,14 +19,66 @@ using colmap::__CheckOptionOpImpl;
 
 namespace {
 
-bool Converged(const colmap::BundleAdjuster& adjuster) {
-  const auto termination = adjuster.Summary().termination_type;
+bool Converged(const ceres::Solver::Summary& summary) {
+  const auto termination = summary.termination_type;
   return termination == ceres::CONVERGENCE || termination == ceres::USER_SUCCESS;
+}
+
+// The monitor inside one bundle adjustment: a Ceres callback after each
+// iteration that reports it and aborts the solve when asked to stop.
+class WatchedAdjustment : public ceres::IterationCallback {
+ public:
+  WatchedAdjustment(const RefinementMonitor& monitor, std::string name,
+                    const int max_iterations)
+      : monitor_(monitor), name_(std::move(name)), max_iterations_(max_iterations) {
+    timer_.Start();
+  }
+
+  ceres::CallbackReturnType operator()(
+      const ceres::IterationSummary& summary) override {
+    if (monitor_.stop && monitor_.stop()) {
+      stopped_ = true;
+      return ceres::SOLVER_ABORT;
+    }
+    if (monitor_.on_iteration) {
+      monitor_.on_iteration(name_, summary.iteration, max_iterations_,
+                            timer_.ElapsedSeconds());
+    }
+    return ceres::SOLVER_CONTINUE;
+  }
+
+  bool Stopped() const { return stopped_; }
+
+ private:
+  const RefinementMonitor& monitor_;
+  const std::string name_;
+  const int max_iterations_;
+  colmap::Timer timer_;
+  bool stopped_ = false;
+};
+
+// COLMAP's BundleAdjuster on `config` under the monitor (`name`: what it
+// adjusts): Solve()'s result, its Ceres summary in *summary. Throws Stopped
+// when the monitor stopped it.
+bool SolveWatched(const RefinementMonitor& monitor, const std::string& name,
+                  colmap::BundleAdjustmentOptions ba_options,
+                  const colmap::BundleAdjustmentConfig& config,
+                  colmap::Reconstruction* reconstruction,
+                  ceres::Solver::Summary* summary) {
+  WatchedAdjustment watch(monitor, name,
+                          ba_options.solver_options.max_num_iterations);
+  ba_options.solver_options.callbacks.push_back(&watch);
+  colmap::BundleAdjuster adjuster(ba_options, config);
+  const bool solved = adjuster.Solve(reconstruction);
+  if (watch.Stopped()) throw Stopped();
+  *summary = adjuster.Summary();
+  return solved;
 }
 
 // Every point re-estimated with all cameras held fixed; false when Ceres
 // did not converge.
 bool ReestimatePoints(const colmap::IncrementalMapperOptions& mapper_options,
+                      const RefinementMonitor& monitor,
                       colmap::Reconstruction* reconstruction) {
   colmap::BundleAdjustmentConfig config;
   for (const colmap::image_t image_id : reconstruction->RegImageIds()) {
@@ -41,8 +93,10 @@ bool ReestimatePoints(const colmap::IncrementalMapperOptions& mapper_options,
   ba_options.refine_focal_length = false;
   ba_options.refine_principal_point = false;
   ba_options.refine_extra_params = false;
-  colmap::BundleAdjuster adjuster(ba_options, config);
-  return adjuster.Solve(reconstruction) && Converged(adjuster);
+  ceres::Solver::Summary summary;
+  return SolveWatched(monitor, "points", ba_options, config, reconstruction,
+                      &summary) &&
+         Converged(summary);
 }
 
 // Recomputes every point's mean reprojection error (BA leaves the stored
@@ -91,9 +145,10 @@ void RepeatWhileChanging(const colmap::IncrementalMapperOptions& mapper_options,
 // One re-estimation of every point (cameras held), counted in `summary`.
 void ReestimatePointsCounted(
     const colmap::IncrementalMapperOptions& mapper_options,
-    colmap::Reconstruction* reconstruction, RefinementSummary* summary) {
+    const RefinementMonitor& monitor, colmap::Reconstruction* reconstruction,
+    RefinementSummary* summary) {
   ++summary->point_passes;
-  if (!ReestimatePoints(mapper_options, reconstruction)) {
+  if (!ReestimatePoints(mapper_options, monitor, reconstruction)) {
     ++summary->point_passes_not_converged;
   }
 }
@@ -101,12 +156,13 @@ void ReestimatePointsCounted(
 // Re-estimates the points with the cameras held and filters them as
 // COLMAP's mapper does, until few observations change.
 void ReestimateAndFilter(const colmap::IncrementalMapperOptions& mapper_options,
+                         const RefinementMonitor& monitor,
                          colmap::Reconstruction* reconstruction,
                          RefinementSummary* summary) {
   RepeatWhileChanging(mapper_options, *reconstruction,
                       [&]() -> std::optional<size_t> {
-                        ReestimatePointsCounted(mapper_options, reconstruction,
-                                                summary);
+                        ReestimatePointsCounted(mapper_options, monitor,
+                                                reconstruction, summary);
                         return FilterPoints(mapper_options, reconstruction,
                                             summary);
                       });
@@ -145,9 +201,11 @@ std::unordered_map<colmap::image_t, Eigen::Vector3d> CameraCentres(
   return centres;
 }
 
+// Records the step and reports it; the refinement may stop here.
 void AddStep(const std::string& name,
              const colmap::Reconstruction& reconstruction,
-             const colmap::Timer& timer, RefinementSummary* summary) {
+             const colmap::Timer& timer, const RefinementMonitor& monitor,
+             RefinementSummary* summary) {
   RefinementStep step;
   step.name = name;
   step.seconds = timer.ElapsedSeconds();
@@ -156,6 +214,8 @@ void AddStep(const std::string& name,
   step.mean_track_length = reconstruction.ComputeMeanTrackLength();
   step.reproj_error = reconstruction.ComputeMeanReprojectionError();
   summary->steps.push_back(step);
+  if (monitor.on_step) monitor.on_step(step);
+  ThrowIfStopped(monitor.stop);
 }
 
 // One bundle adjustment of all cameras on freshly selected tie points,
@@ -163,7 +223,7 @@ void AddStep(const std::string& name,
 void AdjustAndStep(const GlobalRefinementOptions& options,
                    const TiePointOptions& tie_options,
                    const colmap::IncrementalMapperOptions& mapper_options,
-                   const colmap::Timer& timer,
+                   const colmap::Timer& timer, const RefinementMonitor& monitor,
                    colmap::Reconstruction* reconstruction,
                    RefinementSummary* summary) {
   UpdatePointErrors(reconstruction);
@@ -171,7 +231,7 @@ void AdjustAndStep(const GlobalRefinementOptions& options,
   summary->num_tie_points = tie_points.size();
   const TieAdjustmentResult result = AdjustOnTiePoints(
       RefinementBundleOptions(options, mapper_options), tie_points,
-      reconstruction);
+      reconstruction, monitor);
   // The worse outcome of the rounds so far, their iterations summed.
   if (summary->tie_rounds == 0 ||
       static_cast<int>(result.outcome) >
@@ -183,7 +243,7 @@ void AdjustAndStep(const GlobalRefinementOptions& options,
   UpdatePointErrors(reconstruction);
   AddStep("cameras adjusted on " + std::to_string(tie_points.size()) +
               " tie points (the other points not yet moved)",
-          *reconstruction, timer, summary);
+          *reconstruction, timer, monitor, summary);
 }
 
 // COLMAP's global refinement as its mapper ends a reconstruction
@@ -193,6 +253,7 @@ void AdjustAndStep(const GlobalRefinementOptions& options,
 // ba_global_max_refinement_change of the observations change.
 void RefineAllPoints(const GlobalRefinementOptions& options,
                      const colmap::IncrementalMapperOptions& mapper_options,
+                     const RefinementMonitor& monitor,
                      colmap::IncrementalMapper* mapper,
                      colmap::Reconstruction* reconstruction,
                      RefinementSummary* summary) {
@@ -204,16 +265,17 @@ void RefineAllPoints(const GlobalRefinementOptions& options,
       RefinementBundleOptions(options, mapper_options);
   RepeatWhileChanging(
       mapper_options, *reconstruction, [&]() -> std::optional<size_t> {
-        colmap::BundleAdjuster adjuster(ba_options, GlobalBundleAdjustmentConfig(reg));
         ++summary->all_points_rounds;
-        if (!adjuster.Solve(reconstruction)) {
+        ceres::Solver::Summary ceres_summary;
+        if (!SolveWatched(monitor, "all cameras and points", ba_options,
+                          GlobalBundleAdjustmentConfig(reg), reconstruction,
+                          &ceres_summary)) {
           result.outcome = TieAdjustment::kFailed;
           return std::nullopt;
         }
-        result.iterations +=
-            static_cast<int>(adjuster.Summary().iterations.size());
-        result.outcome = Converged(adjuster) ? TieAdjustment::kConverged
-                                             : TieAdjustment::kNotConverged;
+        result.iterations += static_cast<int>(ceres_summary.iterations.size());
+        result.outcome = Converged(ceres_summary) ? TieAdjustment::kConverged
+                                                  : TieAdjustment::kNotConverged;
         return mapper->CompleteTracks(tri_options) +
                mapper->MergeTracks(tri_options) +
                FilterPoints(mapper_options, reconstruction, summary);
@@ -270,7 +332,7 @@ colmap::BundleAdjustmentOptions RefinementBundleOptions(
 TieAdjustmentResult AdjustOnTiePoints(
     const colmap::BundleAdjustmentOptions& ba_options,
     const std::unordered_set<colmap::point3D_t>& tie_points,
-    colmap::Reconstruction* reconstruction) {
+    colmap::Reconstruction* reconstruction, const RefinementMonitor& monitor) {
   TieAdjustmentResult result;
   colmap::Reconstruction subset = *reconstruction;
   for (const colmap::point3D_t id : reconstruction->Point3DIds()) {
@@ -278,15 +340,21 @@ TieAdjustmentResult AdjustOnTiePoints(
   }
   const std::vector<colmap::image_t>& reg = subset.RegImageIds();
   if (reg.size() < 2 || subset.NumPoints3D() == 0) return result;
-  colmap::BundleAdjuster adjuster(ba_options, GlobalBundleAdjustmentConfig(reg));
-  if (!adjuster.Solve(&subset)) return result;
-  result.iterations = static_cast<int>(adjuster.Summary().iterations.size());
-  if (adjuster.Summary().termination_type == ceres::FAILURE) {
+  ceres::Solver::Summary summary;
+  if (!SolveWatched(monitor,
+                    "cameras on " + std::to_string(subset.NumPoints3D()) +
+                        " tie points",
+                    ba_options, GlobalBundleAdjustmentConfig(reg), &subset,
+                    &summary)) {
+    return result;
+  }
+  result.iterations = static_cast<int>(summary.iterations.size());
+  if (summary.termination_type == ceres::FAILURE) {
     result.outcome = TieAdjustment::kFailed;
     return result;
   }
-  result.outcome = Converged(adjuster) ? TieAdjustment::kConverged
-                                       : TieAdjustment::kNotConverged;
+  result.outcome = Converged(summary) ? TieAdjustment::kConverged
+                                      : TieAdjustment::kNotConverged;
   for (const colmap::image_t image_id : reg) {
     colmap::Image& image = reconstruction->Image(image_id);
     image.SetQvec(subset.Image(image_id).Qvec());
@@ -302,7 +370,7 @@ RefinementSummary RefineGlobally(
     const GlobalRefinementOptions& options,
     const colmap::IncrementalMapperOptions& mapper_options,
     const colmap::DatabaseCache& database_cache,
-    colmap::Reconstruction* reconstruction) {
+    colmap::Reconstruction* reconstruction, const RefinementMonitor& monitor) {
   colmap::Timer timer;
   timer.Start();
   RefinementSummary summary;
@@ -312,7 +380,7 @@ RefinementSummary RefineGlobally(
   const std::unordered_map<colmap::image_t, Eigen::Vector3d> centres_before =
       CameraCentres(*reconstruction);
 
-  AddStep("merged", *reconstruction, timer, &summary);
+  AddStep("merged", *reconstruction, timer, monitor, &summary);
   colmap::IncrementalMapper mapper(&database_cache);
   mapper.BeginReconstruction(reconstruction);
   // 1. Every point re-estimated with the merged cameras, nothing filtered:
@@ -320,9 +388,9 @@ RefinementSummary RefineGlobally(
   // on nadir blocks) and its own poses of the overlap images, so the merged
   // points disagree with the shared cameras until these are adjusted
   // together, and a filter now would drop good points.
-  ReestimatePointsCounted(mapper_options, reconstruction, &summary);
+  ReestimatePointsCounted(mapper_options, monitor, reconstruction, &summary);
   UpdatePointErrors(reconstruction);
-  AddStep("points re-estimated", *reconstruction, timer, &summary);
+  AddStep("points re-estimated", *reconstruction, timer, monitor, &summary);
   // 2. The cameras of all clusters adjusted together on tie points. Their
   // reprojection errors do not tell good points from bad yet: a camera that
   // several clusters share (one camera for all images, as COLMAP's reader
@@ -334,27 +402,29 @@ RefinementSummary RefineGlobally(
   // copes with the rest.
   TiePointOptions first_tie_options = options.tie_points;
   first_tie_options.max_reproj_error = std::numeric_limits<double>::infinity();
-  AdjustAndStep(options, first_tie_options, mapper_options, timer,
+  AdjustAndStep(options, first_tie_options, mapper_options, timer, monitor,
                 reconstruction, &summary);
   // 3. Points that fit the adjusted cameras, tracks across the borders.
-  ReestimateAndFilter(mapper_options, reconstruction, &summary);
-  AddStep("points re-estimated, filtered", *reconstruction, timer, &summary);
+  ReestimateAndFilter(mapper_options, monitor, reconstruction, &summary);
+  AddStep("points re-estimated, filtered", *reconstruction, timer, monitor,
+          &summary);
   TriangulateAcrossBorders(mapper_options, &mapper);
   CompleteTracks(mapper_options, &mapper);
-  ReestimateAndFilter(mapper_options, reconstruction, &summary);
-  AddStep("tracks completed, filtered", *reconstruction, timer, &summary);
+  ReestimateAndFilter(mapper_options, monitor, reconstruction, &summary);
+  AddStep("tracks completed, filtered", *reconstruction, timer, monitor,
+          &summary);
   if (options.all_points) {
     // 5. (Optional) COLMAP's global refinement on all points, which has the
     // tracks across the borders too, in place of step 4.
-    RefineAllPoints(options, mapper_options, &mapper, reconstruction,
+    RefineAllPoints(options, mapper_options, monitor, &mapper, reconstruction,
                     &summary);
   } else {
     // 4. The cameras adjusted again on tie points chosen now, with the
     // tracks across the borders (which step 2 did not have) among them,
     // now within TiePointOptions::max_reproj_error.
     AdjustAndStep(options, options.tie_points, mapper_options, timer,
-                  reconstruction, &summary);
-    ReestimateAndFilter(mapper_options, reconstruction, &summary);
+                  monitor, reconstruction, &summary);
+    ReestimateAndFilter(mapper_options, monitor, reconstruction, &summary);
   }
   mapper.FilterImages(mapper_options.Mapper());
   mapper.EndReconstruction(/*discard=*/false);
@@ -362,7 +432,7 @@ RefinementSummary RefineGlobally(
   UpdatePointErrors(reconstruction);
   AddStep(options.all_points ? "all points adjusted, filtered (final)"
                              : "points re-estimated, filtered (final)",
-          *reconstruction, timer, &summary);
+          *reconstruction, timer, monitor, &summary);
   summary.num_points_after = reconstruction->NumPoints3D();
   summary.reproj_error_after = reconstruction->ComputeMeanReprojectionError();
   double sum_squares = 0;

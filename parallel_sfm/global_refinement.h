@@ -22,12 +22,14 @@
 // All BAs are COLMAP's global BA under a Cauchy loss (RefinementBundleOptions).
 #pragma once
 
+#include <functional>
 #include <string>
 #include <unordered_set>
 #include <vector>
 
 #include "base/database_cache.h"
 #include "base/reconstruction.h"
+#include "common/stop.h"
 #include "controllers/incremental_mapper.h"
 #include "optim/bundle_adjustment.h"
 #include "parallel_sfm/tie_points.h"
@@ -116,6 +118,22 @@ struct RefinementSummary {
   double seconds = 0;
 };
 
+// Watching and stopping a refinement that may take an hour (each member
+// optional; all are called on the calling thread).
+struct RefinementMonitor {
+  // Polled after every Ceres iteration of its bundle adjustments and between
+  // its steps; when it returns true the refinement throws Stopped, leaving
+  // the model part-refined (for the caller to discard).
+  StopCallback stop;
+  // Each step as soon as it is done (those of RefinementSummary::steps).
+  std::function<void(const RefinementStep& step)> on_step;
+  // After each iteration of a bundle adjustment: what it adjusts, the
+  // iterations done, its iteration limit, the seconds since it began.
+  std::function<void(const std::string& adjustment, int iterations,
+                     int max_iterations, double seconds)>
+      on_iteration;
+};
+
 // All of `reg_image_ids` (at least 2) in a BA with the gauge of COLMAP's
 // global BA: the first pose and one coordinate of the second camera's
 // position fixed.
@@ -130,11 +148,13 @@ colmap::BundleAdjustmentOptions RefinementBundleOptions(
 
 // BA of all registered images and cameras of `reconstruction` on
 // `tie_points` only (in a copy; the refined cameras are copied back unless
-// Ceres failed). The gauge is COLMAP's global BA's.
+// Ceres failed). The gauge is COLMAP's global BA's. Throws Stopped as
+// RefineGlobally.
 TieAdjustmentResult AdjustOnTiePoints(
     const colmap::BundleAdjustmentOptions& ba_options,
     const std::unordered_set<colmap::point3D_t>& tie_points,
-    colmap::Reconstruction* reconstruction);
+    colmap::Reconstruction* reconstruction,
+    const RefinementMonitor& monitor = {});
 
 // `mapper_options` supplies the bundle-adjustment, triangulation and filter
 // settings, as for COLMAP's mapper; `database_cache` must hold every image
@@ -143,7 +163,8 @@ TieAdjustmentResult AdjustOnTiePoints(
     const GlobalRefinementOptions& options,
     const colmap::IncrementalMapperOptions& mapper_options,
     const colmap::DatabaseCache& database_cache,
-    colmap::Reconstruction* reconstruction);
+    colmap::Reconstruction* reconstruction,
+    const RefinementMonitor& monitor = {});
 
 }  // namespace parallel_sfm
 }  // namespace colmap_ext

@@ -2,9 +2,12 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <limits>
 #include <map>
+#include <string>
+#include <vector>
 
 #include "base/database.h"
 #include "parallel_sfm/synthetic_scene_test_util.h"
@@ -130,9 +133,10 @@ std::map<colmap::image_t, colmap::Image> ClusterPoses(
 // refinement must bring B's images back and keep every point. With the
 // tie points chosen within 2 px (as before 2026-12-20) it adjusted the
 // cameras on A's points and filtered 1,491 of 4,863 points away.
-TEST(RefineGlobally, KeepsThePointsOfTheClusterWhoseCameraTheMergeDropped) {
-  const int rows = 3, cols = 6;
-  const testing::SyntheticScene scene(rows, cols, 5000, 7);
+// The merged model described above, and in *cache the database it reads.
+colmap::Reconstruction MergedWithOneClustersCamera(
+    const testing::SyntheticScene& scene, const int cols,
+    colmap::DatabaseCache* cache) {
   std::set<int> all, b;
   for (int i = 0; i < scene.NumImages(); ++i) {
     all.insert(i);
@@ -145,17 +149,24 @@ TEST(RefineGlobally, KeepsThePointsOfTheClusterWhoseCameraTheMergeDropped) {
   const std::string path = ::testing::TempDir() + "/refine_shared_camera.db";
   std::remove(path.c_str());
   WriteDatabase(model, path);
-  colmap::DatabaseCache cache;
-  cache.Load(colmap::Database(path), 15, false, {});
+  cache->Load(colmap::Database(path), 15, false, {});
   std::remove(path.c_str());
 
   // The merged model: B's own poses of the images only B has.
   for (const auto& [id, image] : ClusterPoses(scene, b, 0.1)) {
-    if ((id - 1) % cols < 5) continue;  // A's images: A's poses
+    if (static_cast<int>(id - 1) % cols < cols - 1) continue;  // A's poses
     model.Image(id).SetQvec(image.Qvec());
     model.Image(id).SetTvec(image.Tvec());
   }
   model.FilterAllPoints3D(std::numeric_limits<double>::max(), 0.0);  // errors
+  return model;
+}
+
+TEST(RefineGlobally, KeepsThePointsOfTheClusterWhoseCameraTheMergeDropped) {
+  const int rows = 3, cols = 6;
+  const testing::SyntheticScene scene(rows, cols, 5000, 7);
+  colmap::DatabaseCache cache;
+  colmap::Reconstruction model = MergedWithOneClustersCamera(scene, cols, &cache);
   size_t far_off = 0;
   for (const auto& [id, point] : model.Points3D()) far_off += point.Error() > 4;
   const size_t num_points = model.NumPoints3D();
@@ -167,6 +178,74 @@ TEST(RefineGlobally, KeepsThePointsOfTheClusterWhoseCameraTheMergeDropped) {
   EXPECT_LT(summary.reproj_error_after, 0.05);
   EXPECT_GE(model.NumPoints3D(), num_points);
   EXPECT_EQ(summary.points_dropped_reprojection, 0);
+}
+
+// The monitor hears of each step as it is done (the summary's steps, in
+// order) and of the iterations of each bundle adjustment, counted up.
+TEST(RefineGlobally, ReportsStepsAndIterationsAsTheyHappen) {
+  const testing::SyntheticScene scene(3, 6, 5000, 7);
+  colmap::DatabaseCache cache;
+  colmap::Reconstruction model = MergedWithOneClustersCamera(scene, 6, &cache);
+  RefinementMonitor monitor;
+  std::vector<std::string> steps;
+  std::map<std::string, int> last_iteration;
+  bool counted_up = true;
+  monitor.on_step = [&](const RefinementStep& step) { steps.push_back(step.name); };
+  monitor.on_iteration = [&](const std::string& adjustment, const int iteration,
+                             const int max_iterations, double) {
+    EXPECT_EQ(max_iterations, colmap::IncrementalMapperOptions().ba_global_max_num_iterations);
+    auto it = last_iteration.find(adjustment);
+    if (it != last_iteration.end() && iteration != 0) {
+      counted_up = counted_up && iteration == it->second + 1;
+    }
+    last_iteration[adjustment] = iteration;
+  };
+  const RefinementSummary summary =
+      RefineGlobally(GlobalRefinementOptions(), colmap::IncrementalMapperOptions(),
+                     cache, &model, monitor);
+  ASSERT_EQ(steps.size(), summary.steps.size());
+  for (size_t i = 0; i < steps.size(); ++i) EXPECT_EQ(steps[i], summary.steps[i].name);
+  EXPECT_TRUE(counted_up);
+  EXPECT_EQ(last_iteration.count("points"), 1u);
+  const std::string tie_ba =
+      "cameras on " + std::to_string(summary.num_tie_points) + " tie points";
+  EXPECT_EQ(last_iteration.count(tie_ba), 1u) << "the last tie-point BA";
+  // The first tie-point BA moves the other cluster's images back.
+  int most_tie_iterations = 0;
+  for (const auto& [adjustment, iteration] : last_iteration) {
+    if (adjustment.rfind("cameras on ", 0) == 0) {
+      most_tie_iterations = std::max(most_tie_iterations, iteration);
+    }
+  }
+  EXPECT_GT(most_tie_iterations, 2);
+}
+
+// A stop asked for during a bundle adjustment ends it at its next Ceres
+// iteration (not when it converges) and the refinement throws Stopped
+// before its next step.
+TEST(RefineGlobally, StopsWithinABundleAdjustment) {
+  const testing::SyntheticScene scene(3, 6, 5000, 7);
+  colmap::DatabaseCache cache;
+  colmap::Reconstruction model = MergedWithOneClustersCamera(scene, 6, &cache);
+  RefinementMonitor monitor;
+  std::vector<std::string> steps;
+  bool stop = false;
+  int tie_iterations_reported = 0;
+  monitor.stop = [&stop]() { return stop; };
+  monitor.on_step = [&](const RefinementStep& step) { steps.push_back(step.name); };
+  monitor.on_iteration = [&](const std::string& adjustment, const int iteration,
+                             int, double) {
+    if (adjustment.rfind("cameras on ", 0) != 0) return;
+    ++tie_iterations_reported;
+    EXPECT_EQ(iteration, 0);
+    stop = true;  // during the first tie-point BA, at its first callback
+  };
+  EXPECT_THROW(RefineGlobally(GlobalRefinementOptions(),
+                              colmap::IncrementalMapperOptions(), cache, &model,
+                              monitor),
+               Stopped);
+  EXPECT_EQ(tie_iterations_reported, 1);
+  EXPECT_EQ(steps, (std::vector<std::string>{"merged", "points re-estimated"}));
 }
 
 }  // namespace

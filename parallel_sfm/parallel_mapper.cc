@@ -1,10 +1,12 @@
 #include "parallel_sfm/parallel_mapper.h"
 
 #include <iostream>
+#include <memory>
 #include <mutex>
 #include <set>
 #include <stdexcept>
 #include <unordered_set>
+#include <utility>
 
 #include "base/database.h"
 #include "base/database_cache.h"
@@ -281,6 +283,39 @@ std::vector<colmap::Reconstruction> ParallelMapper::MergeModels(
   return merged;
 }
 
+RefinementMonitor ParallelMapper::RefinementLines() const {
+  RefinementMonitor monitor;
+  monitor.stop = stop_;
+  // Each step as it is done, and a line at most every 30 s within a bundle
+  // adjustment (one iteration may take a minute at 10,000 images).
+  monitor.on_step = [](const RefinementStep& step) {
+    std::cout << colmap::StringPrintf(
+                     "    %-40s %8zu points, track %.2f, %.3f px, at %.1f s",
+                     (step.name + ":").c_str(), step.num_points,
+                     step.mean_track_length, step.reproj_error, step.seconds)
+              << std::endl;
+  };
+  constexpr double kIntervalSeconds = 30;
+  auto last = std::make_shared<std::pair<std::string, double>>();
+  monitor.on_iteration = [last](const std::string& adjustment,
+                                const int iterations, const int max_iterations,
+                                const double seconds) {
+    if (last->first != adjustment || seconds < last->second) {
+      *last = {adjustment, 0};  // a new bundle adjustment
+    }
+    if (iterations == 0 || seconds - last->second < kIntervalSeconds) return;
+    last->second = seconds;
+    std::cout << colmap::StringPrintf(
+                     "    Bundle adjustment of the %s: iteration %d of at most "
+                     "%d, %s so far, %s per iteration",
+                     adjustment.c_str(), iterations, max_iterations,
+                     DurationText(seconds).c_str(),
+                     DurationText(seconds / iterations).c_str())
+              << std::endl;
+  };
+  return monitor;
+}
+
 void ParallelMapper::RefineModels(std::vector<colmap::Reconstruction>* models) {
   if (!options_.refinement.enabled) {
     // The merged points, with the cameras as merged, only filtered as
@@ -303,8 +338,8 @@ void ParallelMapper::RefineModels(std::vector<colmap::Reconstruction>* models) {
   }
   for (colmap::Reconstruction& model : *models) {
     CheckStop();
-    const RefinementSummary s = RefineGlobally(options_.refinement,
-                                               mapper_options_, cache, &model);
+    const RefinementSummary s = RefineGlobally(
+        options_.refinement, mapper_options_, cache, &model, RefinementLines());
     std::cout << colmap::StringPrintf(
                      "  %zu tie points of %zu; points %zu -> %zu; mean reprojection "
                      "error %.3f -> %.3f px; %.1fs",
@@ -333,13 +368,6 @@ void ParallelMapper::RefineModels(std::vector<colmap::Reconstruction>* models) {
                 << s.all_points_rounds << " rounds, the last BA "
                 << TieAdjustmentText(s.all_points_adjustment.outcome) << "; "
                 << s.all_points_adjustment.iterations << " iterations in all"
-                << std::endl;
-    }
-    for (const RefinementStep& step : s.steps) {
-      std::cout << colmap::StringPrintf(
-                       "    %-40s %8zu points, track %.2f, %.3f px, at %.1f s",
-                       (step.name + ":").c_str(), step.num_points,
-                       step.mean_track_length, step.reproj_error, step.seconds)
                 << std::endl;
     }
     if (s.tie_adjustment.outcome != TieAdjustment::kConverged) {

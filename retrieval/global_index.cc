@@ -45,7 +45,8 @@ class FaissGlobalIndex : public GlobalIndex {
   }
 
   std::vector<std::vector<Neighbor>> SearchAll(
-      const int num_neighbors) const override {
+      const int num_neighbors,
+      const SearchProgress& progress) const override {
     // Queries are the indexed vectors, read back from the index in batches so
     // that no second copy of all vectors is held.
     std::vector<std::vector<Neighbor>> result(num_vectors_);
@@ -57,13 +58,15 @@ class FaissGlobalIndex : public GlobalIndex {
       for (int b = 0; b < n; ++b) self_ids[b] = first + b;
       SearchRows(queries.data(), n, num_neighbors, self_ids.data(),
                  &result[first]);
+      if (progress) progress(first + n);
     }
     return result;
   }
 
   std::vector<std::vector<Neighbor>> Search(
       const FloatMatrix& queries, const int num_neighbors,
-      const std::vector<int>& self_ids) const override {
+      const std::vector<int>& self_ids,
+      const SearchProgress& progress) const override {
     CHECK_EQ(queries.cols(), dim_);
     CHECK_EQ(static_cast<size_t>(queries.rows()), self_ids.size());
     const int num_queries = static_cast<int>(queries.rows());
@@ -72,6 +75,7 @@ class FaissGlobalIndex : public GlobalIndex {
       const int n = std::min(kBatchSize, num_queries - first);
       SearchRows(queries.data() + static_cast<size_t>(first) * dim_, n,
                  num_neighbors, &self_ids[first], &result[first]);
+      if (progress) progress(first + n);
     }
     return result;
   }

@@ -2,6 +2,7 @@
 // III.C.2). The backend (faiss HNSW or exact search) stays in the .cc file.
 #pragma once
 
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -35,6 +36,10 @@ struct Neighbor {
   float distance = 0;
 };
 
+// Called on the calling thread after each batch of queries with the number
+// of queries searched so far; it may throw to abandon the search (Stopped).
+using SearchProgress = std::function<void(int done)>;
+
 class GlobalIndex {
  public:
   virtual ~GlobalIndex() = default;
@@ -48,13 +53,14 @@ class GlobalIndex {
   // For each indexed vector, its `num_neighbors` nearest other indexed
   // vectors (fewer when the index is smaller), excluding itself.
   virtual std::vector<std::vector<Neighbor>> SearchAll(
-      int num_neighbors) const = 0;
+      int num_neighbors, const SearchProgress& progress = nullptr) const = 0;
 
   // For each row of `queries`, its `num_neighbors` nearest indexed vectors,
   // leaving out the id self_ids[row] (-1: none).
   virtual std::vector<std::vector<Neighbor>> Search(
       const FloatMatrix& queries, int num_neighbors,
-      const std::vector<int>& self_ids) const = 0;
+      const std::vector<int>& self_ids,
+      const SearchProgress& progress = nullptr) const = 0;
 };
 
 }  // namespace retrieval

@@ -77,7 +77,9 @@ TEST(GlobalIndex, DistancesAreEuclideanAndSorted) {
       for (size_t j = 0; j < result[q].size(); ++j) {
         const Neighbor& n = result[q][j];
         EXPECT_NEAR(n.distance, (m.row(n.id) - m.row(q)).norm(), 1e-4);
-        if (j > 0) EXPECT_GE(n.distance, result[q][j - 1].distance);
+        if (j > 0) {
+          EXPECT_GE(n.distance, result[q][j - 1].distance);
+        }
       }
     }
   }

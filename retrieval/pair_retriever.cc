@@ -108,8 +108,23 @@ void PairRetriever::ReportDescriptorDone() {
   if (progress_) {
     const std::chrono::duration<double> elapsed =
         std::chrono::steady_clock::now() - descriptor_start_;
-    progress_(num_descriptors_done_, source_->NumImages(), elapsed.count());
+    progress_(RetrievalStage::kGlobalDescriptors, num_descriptors_done_,
+              source_->NumImages(), elapsed.count());
   }
+}
+
+SearchProgress PairRetriever::SearchProgressOf(
+    const int first_done, const int total,
+    const std::chrono::steady_clock::time_point start) const {
+  return [this, first_done, total, start](const int done) {
+    CheckStop();
+    if (progress_) {
+      const std::chrono::duration<double> elapsed =
+          std::chrono::steady_clock::now() - start;
+      progress_(RetrievalStage::kSearch, first_done + done, total,
+                elapsed.count());
+    }
+  };
 }
 
 std::vector<int> PairRetriever::SampleImages(const int count) const {
@@ -304,7 +319,8 @@ void PairRetriever::BuildIndex() {
 }
 
 std::vector<std::vector<Neighbor>> PairRetriever::ExpandQueries(
-    const std::vector<std::vector<Neighbor>>& neighbors) const {
+    const std::vector<std::vector<Neighbor>>& neighbors,
+    const SearchProgress& progress) const {
   FloatMatrix queries = descriptors_;
   std::vector<int> self_ids(neighbors.size());
   for (size_t q = 0; q < neighbors.size(); ++q) {
@@ -315,7 +331,8 @@ std::vector<std::vector<Neighbor>> PairRetriever::ExpandQueries(
     }
     queries.row(q).normalize();
   }
-  return index_->Search(queries, options_.selection.num_neighbors, self_ids);
+  return index_->Search(queries, options_.selection.num_neighbors, self_ids,
+                        progress);
 }
 
 std::vector<int> PairRetriever::ChooseNeighbors(
@@ -338,9 +355,16 @@ std::vector<int> PairRetriever::ChooseNeighbors(
 void PairRetriever::SearchNeighbors() {
   colmap::Timer timer;
   timer.Start();
-  neighbors_ = index_->SearchAll(options_.selection.num_neighbors);
+  // Each query expansion searches every image a second time.
+  const int num_images = static_cast<int>(descriptors_.rows());
+  const int num_queries =
+      options_.query_expansion > 0 ? 2 * num_images : num_images;
+  const auto start = std::chrono::steady_clock::now();
+  neighbors_ = index_->SearchAll(options_.selection.num_neighbors,
+                                 SearchProgressOf(0, num_queries, start));
   if (options_.query_expansion > 0) {
-    neighbors_ = ExpandQueries(neighbors_);
+    neighbors_ = ExpandQueries(
+        neighbors_, SearchProgressOf(num_images, num_queries, start));
   }
   timings_.search_seconds = timer.ElapsedSeconds();
 }

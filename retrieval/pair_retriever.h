@@ -73,10 +73,15 @@ struct RetrievalTimings {
 // without duplicates.
 using ImageIndexPairs = std::vector<std::pair<int, int>>;
 
-// Called as each image's global descriptor is done: `done` of `total` images
-// after `seconds` of that stage (the longest of a large survey's retrieval).
-using DescriptorProgress =
-    std::function<void(int done, int total, double seconds)>;
+// The two stages of a large survey's retrieval that take minutes.
+enum class RetrievalStage {
+  kGlobalDescriptors,  // reported as each image's VLAD is done
+  kSearch,             // reported after each batch of nearest-neighbour queries
+};
+// Called on the calling thread: `done` of `total` images (queries: twice the
+// images with query expansion) after `seconds` of that stage.
+using RetrievalProgress = std::function<void(RetrievalStage stage, int done,
+                                             int total, double seconds)>;
 
 class PairRetriever {
  public:
@@ -87,8 +92,8 @@ class PairRetriever {
 
   // Uses this codebook instead of training one.
   void SetCodebook(Codebook codebook);
-  // Reports the global descriptors' progress (on the calling thread).
-  void SetDescriptorProgress(DescriptorProgress progress) {
+  // Reports the progress of the global descriptors and of the search.
+  void SetProgress(RetrievalProgress progress) {
     progress_ = std::move(progress);
   }
   const Codebook& GetCodebook() const { return codebook_; }
@@ -149,7 +154,8 @@ class PairRetriever {
 
   std::vector<int> SampleImages(int count) const;
   std::vector<std::vector<Neighbor>> ExpandQueries(
-      const std::vector<std::vector<Neighbor>>& neighbors) const;
+      const std::vector<std::vector<Neighbor>>& neighbors,
+      const SearchProgress& progress) const;
   FloatMatrix ReadTopScale(int index, int max_num_features);
   // VLADs of `images`, one row each, projected by `pca` when given.
   FloatMatrix ComputeVlads(const std::vector<int>& images,
@@ -157,11 +163,15 @@ class PairRetriever {
   FloatMatrix ComputeRawVlads(const std::vector<int>& images);
   void CheckStop() const;
   void ReportDescriptorDone();
+  // The index's per-batch callback for the search: polls the stop callback
+  // and reports `done` of `total` queries, counted from `first_done`.
+  SearchProgress SearchProgressOf(int first_done, int total,
+                                  std::chrono::steady_clock::time_point start) const;
 
   PairRetrieverOptions options_;
   FeatureSource* source_;
   StopCallback stop_;
-  DescriptorProgress progress_;
+  RetrievalProgress progress_;
   // Global descriptors done so far, for progress_.
   int num_descriptors_done_ = 0;
   std::chrono::steady_clock::time_point descriptor_start_;

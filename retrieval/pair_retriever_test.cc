@@ -132,7 +132,8 @@ TEST(PairRetriever, AutoChoosesPcaAndIndexBySurveySize) {
 
 // The global descriptors report each image once, in order, on the calling
 // thread, with the stage's time; with a PCA too (its sample, then the rest).
-TEST(PairRetriever, ReportsDescriptorProgress) {
+// The search then reports its queries in batches, up to all of them.
+TEST(PairRetriever, ReportsProgress) {
   StripSource source(120, 40, 200, 3);
   for (const int raw_up_to : {1000, 50}) {
     PairRetrieverOptions options = SmallOptions();
@@ -140,21 +141,73 @@ TEST(PairRetriever, ReportsDescriptorProgress) {
     options.pca.max_training_vectors = 60;
     PairRetriever retriever(options, &source);
     std::vector<int> done;
+    std::vector<int> searched;
     double last_seconds = 0;
     bool in_order = true;
-    retriever.SetDescriptorProgress(
-        [&](const int d, const int total, const double seconds) {
-          EXPECT_EQ(total, 120);
-          in_order = in_order && seconds >= last_seconds;
-          last_seconds = seconds;
-          done.push_back(d);
-        });
+    retriever.SetProgress([&](const RetrievalStage stage, const int d,
+                              const int total, const double seconds) {
+      EXPECT_EQ(total, 120);
+      if (stage == RetrievalStage::kSearch) {
+        EXPECT_EQ(done.size(), 120u) << "search before the descriptors";
+        searched.push_back(d);
+        return;
+      }
+      in_order = in_order && seconds >= last_seconds;
+      last_seconds = seconds;
+      done.push_back(d);
+    });
     retriever.Run();
     ASSERT_EQ(done.size(), 120u) << "raw up to " << raw_up_to;
     for (int i = 0; i < 120; ++i) EXPECT_EQ(done[i], i + 1);
     EXPECT_TRUE(in_order);
+    EXPECT_EQ(searched, std::vector<int>{120});
     EXPECT_EQ(retriever.EffectivePcaOptions().Enabled(), raw_up_to == 50);
   }
+}
+
+// A search of more than one batch (1,024 queries) reports each batch, and
+// with query expansion its second pass counts on from the first.
+TEST(PairRetriever, ReportsSearchBatches) {
+  StripSource source(1100, 1, 40, 4);
+  PairRetrieverOptions options = SmallOptions();
+  options.selection.num_neighbors = 5;
+  options.selection.fixed_num_neighbors = 5;
+  options.query_expansion = 1;
+  PairRetriever retriever(options, &source);
+  std::vector<int> searched;
+  retriever.SetProgress([&](const RetrievalStage stage, const int d,
+                            const int total, double) {
+    if (stage == RetrievalStage::kSearch) {
+      EXPECT_EQ(total, 2200);
+      searched.push_back(d);
+    }
+  });
+  retriever.Run();
+  EXPECT_EQ(searched, (std::vector<int>{1024, 1100, 2124, 2200}));
+}
+
+// A stop asked for once the search has begun interrupts the search itself
+// (the stop callback is polled after each batch, not only between images).
+TEST(PairRetriever, StopInterruptsSearch) {
+  StripSource source(1100, 1, 40, 4);
+  PairRetrieverOptions options = SmallOptions();
+  options.selection.num_neighbors = 5;
+  options.selection.fixed_num_neighbors = 5;
+  bool descriptors_done = false;
+  PairRetriever retriever(options, &source,
+                          [&descriptors_done]() { return descriptors_done; });
+  std::vector<int> searched;
+  retriever.SetProgress([&](const RetrievalStage stage, const int d,
+                            const int total, double) {
+    if (stage == RetrievalStage::kSearch) {
+      searched.push_back(d);
+    } else if (d == total) {
+      descriptors_done = true;  // nothing is polled before the search now
+    }
+  });
+  EXPECT_THROW(retriever.Run(), Stopped);
+  EXPECT_TRUE(descriptors_done);
+  EXPECT_TRUE(searched.empty()) << "stopped after, not in, the first batch";
 }
 
 // Expanded queries (each VLAD averaged with its 2 nearest neighbours) must
