@@ -203,15 +203,12 @@ void WriteMatchList(const std::string& path,
 // "Global descriptors [12000/50000 images]: 30s elapsed, about 1.6 min left",
 // "Nearest-neighbour search [40960/100000 queries]: 30s elapsed, ...".
 retrieval::RetrievalProgress RetrievalProgressLines() {
-  constexpr double kIntervalSeconds = 30;
-  // The time of the last line, per stage.
-  auto last = std::make_shared<std::array<double, 2>>();
-  return [last](const retrieval::RetrievalStage stage, const int done,
-                const int total, const double seconds) {
+  // One throttle per stage: each has its own clock.
+  auto throttles = std::make_shared<std::array<LineThrottle, 2>>();
+  return [throttles](const retrieval::RetrievalStage stage, const int done,
+                     const int total, const double seconds) {
     const bool search = stage == retrieval::RetrievalStage::kSearch;
-    double& last_line = (*last)[search ? 1 : 0];
-    if (done < total && seconds - last_line >= kIntervalSeconds) {
-      last_line = seconds;
+    if (done < total && (*throttles)[search ? 1 : 0].Due(seconds)) {
       std::cout << (search ? "Nearest-neighbour search [" : "Global descriptors [")
                 << done << "/" << total << (search ? " queries]: " : " images]: ")
                 << ProgressText(done, total, seconds) << std::endl;

@@ -73,4 +73,24 @@ class ProgressMeter {
   std::chrono::steady_clock::time_point start_;
 };
 
+// At most one progress line per interval of a stage's clock (the seconds
+// since the stage began): Due() is true, and counts as a line, once the
+// interval has passed since the last line, or since the start.
+class LineThrottle {
+ public:
+  explicit LineThrottle(const double interval_seconds = 30)
+      : interval_(interval_seconds) {}
+  bool Due(const double seconds) {
+    if (seconds - last_ < interval_) return false;
+    last_ = seconds;
+    return true;
+  }
+  // For the next stage, whose clock starts again at 0.
+  void Restart() { last_ = 0; }
+
+ private:
+  double interval_;
+  double last_ = 0;
+};
+
 }  // namespace colmap_ext

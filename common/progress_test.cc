@@ -36,5 +36,17 @@ TEST(ProgressMeter, CountsUnitsAndTheTimeLeftOfThisRunsWork) {
   EXPECT_EQ(progress.Text(180), "3.0 min elapsed");
 }
 
+TEST(LineThrottle, OneLinePerIntervalAndAgainAfterARestart) {
+  LineThrottle throttle(30);
+  EXPECT_FALSE(throttle.Due(0));
+  EXPECT_FALSE(throttle.Due(29.9));
+  EXPECT_TRUE(throttle.Due(30.5));
+  EXPECT_FALSE(throttle.Due(60));  // 29.5 s after the last line
+  EXPECT_TRUE(throttle.Due(61));
+  throttle.Restart();  // the next stage's clock
+  EXPECT_FALSE(throttle.Due(10));
+  EXPECT_TRUE(throttle.Due(31));
+}
+
 }  // namespace
 }  // namespace colmap_ext

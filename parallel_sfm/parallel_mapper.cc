@@ -6,7 +6,6 @@
 #include <set>
 #include <stdexcept>
 #include <unordered_set>
-#include <utility>
 
 #include "base/database.h"
 #include "base/database_cache.h"
@@ -295,16 +294,16 @@ RefinementMonitor ParallelMapper::RefinementLines() const {
                      step.mean_track_length, step.reproj_error, step.seconds)
               << std::endl;
   };
-  constexpr double kIntervalSeconds = 30;
-  auto last = std::make_shared<std::pair<std::string, double>>();
-  monitor.on_iteration = [last](const std::string& adjustment,
-                                const int iterations, const int max_iterations,
-                                const double seconds) {
-    if (last->first != adjustment || seconds < last->second) {
-      *last = {adjustment, 0};  // a new bundle adjustment
+  auto throttle = std::make_shared<LineThrottle>();
+  monitor.on_iteration = [throttle](const std::string& adjustment,
+                                    const int iterations,
+                                    const int max_iterations,
+                                    const double seconds) {
+    if (iterations == 0) {
+      throttle->Restart();  // a new bundle adjustment, its clock at 0
+      return;
     }
-    if (iterations == 0 || seconds - last->second < kIntervalSeconds) return;
-    last->second = seconds;
+    if (!throttle->Due(seconds)) return;
     std::cout << colmap::StringPrintf(
                      "    Bundle adjustment of the %s: iteration %d of at most "
                      "%d, %s so far, %s per iteration",
