@@ -286,7 +286,7 @@ RefinementMonitor ParallelMapper::RefinementLines() const {
   RefinementMonitor monitor;
   monitor.stop = stop_;
   // Each step as it is done, and a line at most every 30 s within a bundle
-  // adjustment (one iteration may take a minute at 10,000 images).
+  // adjustment (an iteration takes ~4 s at 1,000 images, longer above).
   monitor.on_step = [](const RefinementStep& step) {
     std::cout << colmap::StringPrintf(
                      "    %-40s %8zu points, track %.2f, %.3f px, at %.1f s",

@@ -355,7 +355,7 @@ std::vector<int> PairRetriever::ChooseNeighbors(
 void PairRetriever::SearchNeighbors() {
   colmap::Timer timer;
   timer.Start();
-  // Each query expansion searches every image a second time.
+  // With query expansion every image is searched a second time.
   const int num_images = static_cast<int>(descriptors_.rows());
   const int num_queries =
       options_.query_expansion > 0 ? 2 * num_images : num_images;
