@@ -180,18 +180,34 @@ TEST(RefineGlobally, KeepsThePointsOfTheClusterWhoseCameraTheMergeDropped) {
   EXPECT_EQ(summary.points_dropped_reprojection, 0);
 }
 
+// The merged model above under a monitor that records the steps' names.
+class MonitoredRefinement : public ::testing::Test {
+ protected:
+  MonitoredRefinement()
+      : scene_(3, 6, 5000, 7), model_(MergedWithOneClustersCamera(scene_, 6, &cache_)) {
+    monitor_.on_step = [this](const RefinementStep& step) {
+      steps_.push_back(step.name);
+    };
+  }
+  RefinementSummary Refine() {
+    return RefineGlobally(GlobalRefinementOptions(),
+                          colmap::IncrementalMapperOptions(), cache_, &model_,
+                          monitor_);
+  }
+
+  const testing::SyntheticScene scene_;
+  colmap::DatabaseCache cache_;
+  colmap::Reconstruction model_;
+  RefinementMonitor monitor_;
+  std::vector<std::string> steps_;
+};
+
 // The monitor hears of each step as it is done (the summary's steps, in
 // order) and of the iterations of each bundle adjustment, counted up.
-TEST(RefineGlobally, ReportsStepsAndIterationsAsTheyHappen) {
-  const testing::SyntheticScene scene(3, 6, 5000, 7);
-  colmap::DatabaseCache cache;
-  colmap::Reconstruction model = MergedWithOneClustersCamera(scene, 6, &cache);
-  RefinementMonitor monitor;
-  std::vector<std::string> steps;
+TEST_F(MonitoredRefinement, ReportsStepsAndIterationsAsTheyHappen) {
   std::map<std::string, int> last_iteration;
   bool counted_up = true;
-  monitor.on_step = [&](const RefinementStep& step) { steps.push_back(step.name); };
-  monitor.on_iteration = [&](const std::string& adjustment, const int iteration,
+  monitor_.on_iteration = [&](const std::string& adjustment, const int iteration,
                              const int max_iterations, double) {
     EXPECT_EQ(max_iterations, colmap::IncrementalMapperOptions().ba_global_max_num_iterations);
     auto it = last_iteration.find(adjustment);
@@ -200,11 +216,9 @@ TEST(RefineGlobally, ReportsStepsAndIterationsAsTheyHappen) {
     }
     last_iteration[adjustment] = iteration;
   };
-  const RefinementSummary summary =
-      RefineGlobally(GlobalRefinementOptions(), colmap::IncrementalMapperOptions(),
-                     cache, &model, monitor);
-  ASSERT_EQ(steps.size(), summary.steps.size());
-  for (size_t i = 0; i < steps.size(); ++i) EXPECT_EQ(steps[i], summary.steps[i].name);
+  const RefinementSummary summary = Refine();
+  ASSERT_EQ(steps_.size(), summary.steps.size());
+  for (size_t i = 0; i < steps_.size(); ++i) EXPECT_EQ(steps_[i], summary.steps[i].name);
   EXPECT_TRUE(counted_up);
   EXPECT_EQ(last_iteration.count("points"), 1u);
   const std::string tie_ba =
@@ -223,29 +237,20 @@ TEST(RefineGlobally, ReportsStepsAndIterationsAsTheyHappen) {
 // A stop asked for during a bundle adjustment ends it at its next Ceres
 // iteration (not when it converges) and the refinement throws Stopped
 // before its next step.
-TEST(RefineGlobally, StopsWithinABundleAdjustment) {
-  const testing::SyntheticScene scene(3, 6, 5000, 7);
-  colmap::DatabaseCache cache;
-  colmap::Reconstruction model = MergedWithOneClustersCamera(scene, 6, &cache);
-  RefinementMonitor monitor;
-  std::vector<std::string> steps;
+TEST_F(MonitoredRefinement, StopsWithinABundleAdjustment) {
   bool stop = false;
   int tie_iterations_reported = 0;
-  monitor.stop = [&stop]() { return stop; };
-  monitor.on_step = [&](const RefinementStep& step) { steps.push_back(step.name); };
-  monitor.on_iteration = [&](const std::string& adjustment, const int iteration,
+  monitor_.stop = [&stop]() { return stop; };
+  monitor_.on_iteration = [&](const std::string& adjustment, const int iteration,
                              int, double) {
     if (adjustment.rfind("cameras on ", 0) != 0) return;
     ++tie_iterations_reported;
     EXPECT_EQ(iteration, 0);
     stop = true;  // during the first tie-point BA, at its first callback
   };
-  EXPECT_THROW(RefineGlobally(GlobalRefinementOptions(),
-                              colmap::IncrementalMapperOptions(), cache, &model,
-                              monitor),
-               Stopped);
+  EXPECT_THROW(Refine(), Stopped);
   EXPECT_EQ(tie_iterations_reported, 1);
-  EXPECT_EQ(steps, (std::vector<std::string>{"merged", "points re-estimated"}));
+  EXPECT_EQ(steps_, (std::vector<std::string>{"merged", "points re-estimated"}));
 }
 
 }  // namespace
