@@ -267,7 +267,7 @@ void RefineAllPoints(const GlobalRefinementOptions& options,
       mapper_options, *reconstruction, [&]() -> std::optional<size_t> {
         ++summary->all_points_rounds;
         ceres::Solver::Summary ceres_summary;
-        if (!SolveWatched(monitor, "all cameras and points", ba_options,
+        if (!SolveWatched(monitor, "cameras and all points", ba_options,
                           GlobalBundleAdjustmentConfig(reg), reconstruction,
                           &ceres_summary)) {
           result.outcome = TieAdjustment::kFailed;

@@ -127,7 +127,8 @@ struct RefinementMonitor {
   StopCallback stop;
   // Each step as soon as it is done (those of RefinementSummary::steps).
   std::function<void(const RefinementStep& step)> on_step;
-  // After each iteration of a bundle adjustment: what it adjusts, the
+  // After each iteration of a bundle adjustment: what it adjusts ("points",
+  // "cameras on N tie points", "cameras and all points"), the
   // iterations done, its iteration limit, the seconds since it began.
   std::function<void(const std::string& adjustment, int iterations,
                      int max_iterations, double seconds)>
