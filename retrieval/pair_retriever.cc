@@ -3,7 +3,6 @@
 #include <omp.h>
 
 #include <algorithm>
-#include <chrono>
 #include <cstdint>
 #include <cmath>
 #include <deque>
@@ -106,23 +105,18 @@ void PairRetriever::CheckStop() const { ThrowIfStopped(stop_); }
 void PairRetriever::ReportDescriptorDone() {
   ++num_descriptors_done_;
   if (progress_) {
-    const std::chrono::duration<double> elapsed =
-        std::chrono::steady_clock::now() - descriptor_start_;
     progress_(RetrievalStage::kGlobalDescriptors, num_descriptors_done_,
-              source_->NumImages(), elapsed.count());
+              source_->NumImages(), descriptor_timer_.ElapsedSeconds());
   }
 }
 
 SearchProgress PairRetriever::SearchProgressOf(
-    const int first_done, const int total,
-    const std::chrono::steady_clock::time_point start) const {
-  return [this, first_done, total, start](const int done) {
+    const int first_done, const int total, const colmap::Timer& timer) const {
+  return [this, first_done, total, &timer](const int done) {
     CheckStop();
     if (progress_) {
-      const std::chrono::duration<double> elapsed =
-          std::chrono::steady_clock::now() - start;
       progress_(RetrievalStage::kSearch, first_done + done, total,
-                elapsed.count());
+                timer.ElapsedSeconds());
     }
   };
 }
@@ -253,10 +247,9 @@ GlobalIndexOptions PairRetriever::EffectiveIndexOptions() const {
 }
 
 void PairRetriever::ComputeGlobalDescriptors() {
-  colmap::Timer timer;
+  colmap::Timer& timer = descriptor_timer_;
   timer.Start();
   num_descriptors_done_ = 0;
-  descriptor_start_ = std::chrono::steady_clock::now();
   const int num_images = source_->NumImages();
   const PcaOptions pca_options = EffectivePcaOptions();
   if (!pca_options.Enabled()) {
@@ -359,12 +352,11 @@ void PairRetriever::SearchNeighbors() {
   const int num_images = static_cast<int>(descriptors_.rows());
   const int num_queries =
       options_.query_expansion > 0 ? 2 * num_images : num_images;
-  const auto start = std::chrono::steady_clock::now();
   neighbors_ = index_->SearchAll(options_.selection.num_neighbors,
-                                 SearchProgressOf(0, num_queries, start));
+                                 SearchProgressOf(0, num_queries, timer));
   if (options_.query_expansion > 0) {
     neighbors_ = ExpandQueries(
-        neighbors_, SearchProgressOf(num_images, num_queries, start));
+        neighbors_, SearchProgressOf(num_images, num_queries, timer));
   }
   timings_.search_seconds = timer.ElapsedSeconds();
 }

@@ -3,7 +3,6 @@
 // a named method; Run() only strings them together.
 #pragma once
 
-#include <chrono>
 #include <functional>
 #include <stdexcept>
 #include <string>
@@ -17,6 +16,7 @@
 #include "retrieval/pair_selection.h"
 #include "retrieval/pca_projection.h"
 #include "retrieval/position_priors.h"
+#include "util/timer.h"
 
 namespace colmap_ext {
 namespace retrieval {
@@ -164,9 +164,10 @@ class PairRetriever {
   void CheckStop() const;
   void ReportDescriptorDone();
   // The index's per-batch callback for the search: polls the stop callback
-  // and reports `done` of `total` queries, counted from `first_done`.
+  // and reports `done` of `total` queries, counted from `first_done`, at
+  // `timer`'s time (the search's; it must outlive the callback).
   SearchProgress SearchProgressOf(int first_done, int total,
-                                  std::chrono::steady_clock::time_point start) const;
+                                  const colmap::Timer& timer) const;
 
   PairRetrieverOptions options_;
   FeatureSource* source_;
@@ -174,7 +175,8 @@ class PairRetriever {
   RetrievalProgress progress_;
   // Global descriptors done so far, for progress_.
   int num_descriptors_done_ = 0;
-  std::chrono::steady_clock::time_point descriptor_start_;
+  // The global descriptors' stage clock (timings_ and progress_).
+  colmap::Timer descriptor_timer_;
   Codebook codebook_;
   FloatMatrix descriptors_;
   std::unique_ptr<GlobalIndex> index_;

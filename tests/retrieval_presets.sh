@@ -74,5 +74,4 @@ read -r _ gps_p _ <<<"$(score gps "$work/gps.truth")"
 check "gated by the priors: precision $gps_p >= 0.99" \
   python3 -c "import sys; sys.exit(0 if $gps_p >= 0.99 else 1)"
 
-echo "$num_passed passed, $num_failed failed"
-[[ $num_failed -eq 0 ]]
+finish
