@@ -37,7 +37,7 @@ class WatchedAdjustment : public ceres::IterationCallback {
   ceres::CallbackReturnType operator()(
       const ceres::IterationSummary& summary) override {
     if (monitor_.stop && monitor_.stop()) {
-      stopped_ = true;
+      aborted_ = true;
       return ceres::SOLVER_ABORT;
     }
     if (monitor_.on_iteration) {
@@ -47,14 +47,15 @@ class WatchedAdjustment : public ceres::IterationCallback {
     return ceres::SOLVER_CONTINUE;
   }
 
-  bool Stopped() const { return stopped_; }
+  // True once it aborted the solve for the stop callback.
+  bool Aborted() const { return aborted_; }
 
  private:
   const RefinementMonitor& monitor_;
   const std::string name_;
   const int max_iterations_;
   colmap::Timer timer_;
-  bool stopped_ = false;
+  bool aborted_ = false;
 };
 
 // COLMAP's BundleAdjuster on `config` under the monitor (`name`: what it
@@ -70,7 +71,7 @@ bool SolveWatched(const RefinementMonitor& monitor, const std::string& name,
   ba_options.solver_options.callbacks.push_back(&watch);
   colmap::BundleAdjuster adjuster(ba_options, config);
   const bool solved = adjuster.Solve(reconstruction);
-  if (watch.Stopped()) throw Stopped();
+  if (watch.Aborted()) throw Stopped();
   *summary = adjuster.Summary();
   return solved;
 }
