@@ -21,6 +21,10 @@ add_test(NAME prefix_study_test
 # database) on a hand-made one.
 add_test(NAME expansion_study_test
   COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/expansion_study_test.py)
+# model_stats.py (camera centres, the error's ring profile) on hand-made
+# blocks.
+add_test(NAME model_stats_test
+  COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/model_stats_test.py)
 # footprint_overlap.py (pairs scored against the true footprints) on three
 # hand-made nadir cameras.
 add_test(NAME footprint_overlap_test

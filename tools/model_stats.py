@@ -9,6 +9,12 @@
   model_stats.py rms ALIGNED_TXT TRUTH_TXT
                                         RMS camera-centre error of the images
                                         in both, and their count
+  model_stats.py rings ALIGNED_TXT TRUTH_TXT [N]
+                                        the error's shape: RMS per axis, then
+                                        the mean height error in N rings
+                                        (default 5) of equal width around the
+                                        true block's centre (a bowl or dome
+                                        shows as a trend from ring to ring)
 """
 import math
 import re
@@ -42,6 +48,27 @@ def analyzer(log):
                                       "Mean track length", "Mean reprojection error"))
 
 
+def ring_profile(aligned, truth, n):
+    """(RMS error per axis, [(inner radius, outer radius, mean height error,
+    images)] for n rings of equal width around the true centroid in XY) over
+    the images in both; None when there are none."""
+    common = [k for k in aligned if k in truth]
+    if not common or n < 1:
+        return None
+    d = {k: [aligned[k][i] - truth[k][i] for i in range(3)] for k in common}
+    axes = [math.sqrt(sum(d[k][i] ** 2 for k in common) / len(common)) for i in range(3)]
+    cx = sum(truth[k][0] for k in common) / len(common)
+    cy = sum(truth[k][1] for k in common) / len(common)
+    radius = {k: math.hypot(truth[k][0] - cx, truth[k][1] - cy) for k in common}
+    width = (max(radius.values()) or 1.0) / n
+    members = [[] for _ in range(n)]
+    for k in common:
+        members[min(int(radius[k] / width), n - 1)].append(k)
+    profile = [(r * width, (r + 1) * width, sum(d[k][2] for k in m) / len(m), len(m))
+               for r, m in enumerate(members) if m]
+    return axes, profile
+
+
 def main(argv):
     if len(argv) == 2 and argv[0] == "analyzer":
         print(analyzer(argv[1]))
@@ -56,6 +83,16 @@ def main(argv):
             return 0
         sq = sum(sum((a[n][i] - t[n][i]) ** 2 for i in range(3)) for n in common)
         print(f"{math.sqrt(sq / len(common)):.4f} {len(common)}")
+    elif len(argv) in (3, 4) and argv[0] == "rings":
+        result = ring_profile(centers(argv[1]), centers(argv[2]),
+                              int(argv[3]) if len(argv) == 4 else 5)
+        if result is None:
+            print("- 0")
+            return 0
+        axes, profile = result
+        print("rms x y z: " + " ".join(f"{a:.4f}" for a in axes))
+        for i, (inner, outer, dz, count) in enumerate(profile):
+            print(f"ring {i + 1} ({inner:.0f}-{outer:.0f} m): mean dz {dz:+.4f} m over {count} images")
     else:
         print(__doc__, file=sys.stderr)
         return 2
