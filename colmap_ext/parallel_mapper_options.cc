@@ -81,6 +81,10 @@ void AddRefinementOptions(OptionRegistry* m,
   m->AddDefaultOption("ParallelMapping.ba_function_tolerance",
                       &r.function_tolerance,
                       "final BAs stop below this relative cost change", kLater);
+  m->AddDefaultOption("ParallelMapping.ba_max_images_direct_solver",
+                      &r.max_images_direct_solver,
+                      "final BAs: direct sparse solver up to this many images",
+                      kLater);
   m->AddDefaultOption("ParallelMapping.tie_max_reproj_error",
                       &r.tie_points.max_reproj_error,
                       "tie points: max mean reprojection error (px)", kLater);

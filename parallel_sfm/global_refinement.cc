@@ -299,6 +299,7 @@ colmap::BundleAdjustmentConfig GlobalBundleAdjustmentConfig(
 bool GlobalRefinementOptions::Check() const {
   CHECK_OPTION_GE(cauchy_scale, 0.0);
   CHECK_OPTION_GE(function_tolerance, 0.0);
+  CHECK_OPTION_GE(max_images_direct_solver, 0);
   return tie_points.Check();
 }
 
@@ -327,6 +328,8 @@ colmap::BundleAdjustmentOptions RefinementBundleOptions(
     ba_options.loss_function_scale = options.cauchy_scale;
   }
   ba_options.solver_options.function_tolerance = options.function_tolerance;
+  ba_options.max_num_images_direct_sparse_solver =
+      options.max_images_direct_solver;
   return ba_options;
 }
 

@@ -19,7 +19,8 @@
 //  5. Optionally (GlobalRefinementOptions::all_points), in place of step 4,
 //     COLMAP's mapper's own global refinement: BA of all cameras and
 //     points, track completion, filter, until few observations change.
-// All BAs are COLMAP's global BA under a Cauchy loss (RefinementBundleOptions).
+// All BAs are COLMAP's global BA under a Cauchy loss, with the direct sparse
+// solver up to a larger number of images (RefinementBundleOptions).
 #pragma once
 
 #include <functional>
@@ -60,6 +61,14 @@ struct GlobalRefinementOptions {
   // hierarchical_mapper's time) for camera centres 0.0229 against 0.0246 m
   // with 1e-4 (23 iterations; mapper 0.0291).
   double function_tolerance = 1e-4;
+  // Up to this many images (>= 0) they solve with the sparse direct Schur
+  // solver, above it with preconditioned conjugate gradients (COLMAP 3.8's
+  // global BA switches above 1,000 images; patches/0005). At 3,000 images
+  // the direct solver refined in 386 s against 536 s, to camera centres
+  // 0.179 against 0.288 m (x / y 0.015 against 0.077 m: the conjugate
+  // gradients' inexact steps stop short), peak memory 5.1 against 4.9 GB
+  // (docs/benchmarks.md, 2026-12-21). Not measured above 3,000 images.
+  int max_images_direct_solver = 10000;
   TiePointOptions tie_points;
 
   [[nodiscard]] bool Check() const;
@@ -142,7 +151,7 @@ colmap::BundleAdjustmentConfig GlobalBundleAdjustmentConfig(
     const std::vector<colmap::image_t>& reg_image_ids);
 
 // COLMAP's global BA options (Mapper.ba_global_*) with the refinement's
-// Cauchy loss and function tolerance.
+// Cauchy loss, function tolerance and direct-solver limit.
 colmap::BundleAdjustmentOptions RefinementBundleOptions(
     const GlobalRefinementOptions& options,
     const colmap::IncrementalMapperOptions& mapper_options);

@@ -67,6 +67,65 @@ TEST(AdjustOnTiePoints, SkipsWithoutTiePoints) {
   EXPECT_EQ(model.Image(5).ProjectionCenter(), before);
 }
 
+TEST(RefinementBundleOptions, SetTheDirectSolverLimit) {
+  GlobalRefinementOptions options;
+  EXPECT_GT(options.max_images_direct_solver,
+            colmap::BundleAdjustmentOptions().max_num_images_direct_sparse_solver);
+  options.max_images_direct_solver = 12345;
+  EXPECT_EQ(RefinementBundleOptions(options, colmap::IncrementalMapperOptions())
+                .max_num_images_direct_sparse_solver,
+            12345);
+  options.max_images_direct_solver = -1;
+  EXPECT_FALSE(options.Check());
+}
+
+// COLMAP's global BA of a 60-image block (above COLMAP's dense-solver
+// limit of 50) with the direct-solver limit at `limit`: the solver Ceres
+// used, and the camera centres.
+ceres::LinearSolverType AdjustBlock(const testing::SyntheticScene& scene,
+                                    const int limit,
+                                    std::map<colmap::image_t, Eigen::Vector3d>* centres) {
+  colmap::Reconstruction model = Perturbed(scene, 0.5);
+  colmap::BundleAdjustmentOptions options =
+      colmap::IncrementalMapperOptions().GlobalBundleAdjustment();
+  options.print_summary = false;
+  options.solver_options.minimizer_progress_to_stdout = false;
+  options.solver_options.function_tolerance = 1e-12;
+  options.solver_options.gradient_tolerance = 1e-12;
+  options.solver_options.parameter_tolerance = 1e-12;
+  options.max_num_images_direct_sparse_solver = limit;
+  colmap::BundleAdjuster adjuster(options,
+                                  GlobalBundleAdjustmentConfig(model.RegImageIds()));
+  EXPECT_TRUE(adjuster.Solve(&model));
+  for (const colmap::image_t id : model.RegImageIds()) {
+    (*centres)[id] = model.Image(id).ProjectionCenter();
+  }
+  return adjuster.Summary().linear_solver_type_used;
+}
+
+// The limit (patches/0005) chooses the solver, and both solvers find the same
+// cameras: raising it changes how fast COLMAP's BA gets there, not where.
+TEST(RefinementBundleOptions, DirectAndIterativeSolversFindTheSameCameras) {
+  const testing::SyntheticScene scene(6, 10, 6000, 11);
+  ASSERT_EQ(scene.NumImages(), 60);
+  std::map<colmap::image_t, Eigen::Vector3d> iterative, direct;
+  EXPECT_EQ(AdjustBlock(scene, 59, &iterative), ceres::ITERATIVE_SCHUR);
+  EXPECT_EQ(AdjustBlock(scene, 60, &direct), ceres::SPARSE_SCHUR);
+  ASSERT_EQ(direct.size(), iterative.size());
+  double largest = 0;
+  for (const auto& [id, centre] : direct) {
+    largest = std::max(largest, (centre - iterative.at(id)).norm());
+  }
+  // 0.1 mm on a 180 x 100 m block (the conjugate gradients' inexact steps
+  // stop 15 um away here); 0.5 m had been undone.
+  EXPECT_LT(largest, 1e-4);
+  std::set<int> all;
+  for (int i = 0; i < scene.NumImages(); ++i) all.insert(i);
+  const Eigen::Vector3d truth = scene.Model(all).Image(5).ProjectionCenter();
+  EXPECT_LT((direct.at(5) - truth).norm(), 1e-4);
+  EXPECT_LT((iterative.at(5) - truth).norm(), 1e-4);
+}
+
 // A database holding `model`'s cameras, images, keypoints and, for every
 // pair of images that share points, those correspondences as verified
 // matches: what RefineGlobally's triangulation reads.
