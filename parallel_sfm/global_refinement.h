@@ -66,7 +66,7 @@ struct GlobalRefinementOptions {
   // global BA switches above 1,000 images; patches/0005). At 3,000 images
   // the direct solver refined in 386 s against 536 s, to camera centres
   // 0.179 against 0.288 m (x / y 0.015 against 0.077 m: the conjugate
-  // gradients' inexact steps stop short), peak memory 5.1 against 4.9 GB
+  // gradients' inexact steps stop short), peak 5,017 against 4,776 MiB
   // (docs/benchmarks.md, 2026-12-21). Not measured above 3,000 images.
   int max_images_direct_solver = 10000;
   TiePointOptions tie_points;
