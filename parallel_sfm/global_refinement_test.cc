@@ -103,8 +103,10 @@ ceres::LinearSolverType AdjustBlock(const testing::SyntheticScene& scene,
   return adjuster.Summary().linear_solver_type_used;
 }
 
-// The limit (patches/0005) chooses the solver, and both solvers find the same
-// cameras: raising it changes how fast COLMAP's BA gets there, not where.
+// The limit (patches/0005) chooses the solver, and both solvers run to
+// convergence find the same cameras: the limit changes how COLMAP's BA gets
+// to its optimum, not the optimum (at the refinement's tolerance on real
+// surveys the conjugate gradients stop short of it: docs/benchmarks.md).
 TEST(RefinementBundleOptions, DirectAndIterativeSolversFindTheSameCameras) {
   const testing::SyntheticScene scene(6, 10, 6000, 11);
   ASSERT_EQ(scene.NumImages(), 60);
