@@ -1,44 +1,35 @@
 # Shell helpers shared by the scripts and the end-to-end tests (sourced).
 
-# aligned_to_truth COLMAP MODEL_DIR TRUTH_DIR OUT_DIR: MODEL_DIR as a text
-# model in OUT_DIR after a similarity alignment to the true centres of the
-# text model in TRUTH_DIR (colmap model_aligner); fails if the alignment does.
-aligned_to_truth() {
-  local colmap=$1 model=$2 truth=$3 out=$4
-  python3 "$(dirname "${BASH_SOURCE[0]}")/model_stats.py" centers "$truth/images.txt" >"$out/ref.txt" &&
-  "$colmap" model_aligner --input_path "$model" --output_path "$out" \
-    --ref_images_path "$out/ref.txt" --ref_is_gps 0 --robust_alignment_max_error 5 >/dev/null 2>&1 &&
-  "$colmap" model_converter --input_path "$out" --output_path "$out" \
-    --output_type TXT >/dev/null 2>&1
-}
-
-# center_rms COLMAP MODEL_DIR TRUTH_DIR: prints "rms count", the RMS
-# camera-centre error (m) of MODEL_DIR aligned to the truth (above) over the
-# images in both; "- 0" if the alignment fails.
-center_rms() {
-  local tmp
+# aligned_stats COLMAP MODEL_DIR TRUTH_DIR COMMAND [ARGS...]: `model_stats.py
+# COMMAND ALIGNED TRUTH ARGS` on MODEL_DIR after a similarity alignment to
+# the true centres of the text model in TRUTH_DIR (colmap model_aligner,
+# then as a text model); "- 0" if the alignment fails.
+aligned_stats() {
+  local colmap=$1 model=$2 truth=$3 command=$4 tmp
+  local stats="python3 $(dirname "${BASH_SOURCE[0]}")/model_stats.py"
+  shift 4
   tmp=$(mktemp -d)
-  if aligned_to_truth "$1" "$2" "$3" "$tmp"; then
-    python3 "$(dirname "${BASH_SOURCE[0]}")/model_stats.py" rms "$tmp/images.txt" "$3/images.txt"
+  $stats centers "$truth/images.txt" >"$tmp/ref.txt"
+  if "$colmap" model_aligner --input_path "$model" --output_path "$tmp" \
+       --ref_images_path "$tmp/ref.txt" --ref_is_gps 0 --robust_alignment_max_error 5 >/dev/null 2>&1 &&
+     "$colmap" model_converter --input_path "$tmp" --output_path "$tmp" \
+       --output_type TXT >/dev/null 2>&1; then
+    $stats "$command" "$tmp/images.txt" "$truth/images.txt" "$@"
   else
     echo "- 0"
   fi
   rm -rf "$tmp"
 }
+
+# center_rms COLMAP MODEL_DIR TRUTH_DIR: prints "rms count", the RMS
+# camera-centre error (m) of MODEL_DIR aligned to the truth, over the images
+# in both; "- 0" if the alignment fails.
+center_rms() { aligned_stats "$1" "$2" "$3" rms; }
 
 # center_rings COLMAP MODEL_DIR TRUTH_DIR [N]: the shape of that error
 # (model_stats.py rings: RMS per axis, mean height error in N rings around
 # the block's centre, a bowl or dome as a trend); "- 0" if the alignment fails.
-center_rings() {
-  local tmp
-  tmp=$(mktemp -d)
-  if aligned_to_truth "$1" "$2" "$3" "$tmp"; then
-    python3 "$(dirname "${BASH_SOURCE[0]}")/model_stats.py" rings "$tmp/images.txt" "$3/images.txt" "${4:-5}"
-  else
-    echo "- 0"
-  fi
-  rm -rf "$tmp"
-}
+center_rings() { aligned_stats "$1" "$2" "$3" rings "${4:-5}"; }
 
 # largest_model COLMAP DIR: the model folder under DIR with the most
 # registered images (empty if none).
