@@ -1,5 +1,5 @@
 colmap_ext_add_library(colmap_ext_commands
-  SOURCES atomic_file.cc block_matcher.cc colmap_matcher.cc exact_matcher.cc command_util.cc commands.cc database_check.cc
+  SOURCES atomic_file.cc block_matcher.cc colmap_matcher.cc exact_matcher.cc pair_pretester.cc command_util.cc commands.cc database_check.cc
           database_content_check.cc database_feature_source.cc sqlite_connection.cc
           interrupt.cc json_writer.cc mapping_workspace.cc model_output.cc mpi_jobs.cc
           mpi_session.cc pair_matching.cc parallel_mapper_command.cc quality_report.cc
@@ -49,6 +49,8 @@ colmap_ext_add_test(mpi_jobs_test SOURCES mpi_jobs_test.cc
 colmap_ext_add_test(json_writer_test SOURCES json_writer_test.cc
                     LINK colmap_ext_commands)
 colmap_ext_add_test(pair_matching_test SOURCES pair_matching_test.cc
+                    LINK colmap_ext_commands)
+colmap_ext_add_test(pair_pretester_test SOURCES pair_pretester_test.cc
                     LINK colmap_ext_commands)
 colmap_ext_add_test(exact_matcher_test SOURCES exact_matcher_test.cc
                     LINK colmap_ext_commands)

@@ -16,8 +16,6 @@ struct ExactMatcher::PairResult {
   bool verify_only = false;  // matches existed without a geometry
 };
 
-namespace {
-
 retrieval::DescriptorMatchingOptions DescriptorOptions(
     const colmap::SiftMatchingOptions& options) {
   retrieval::DescriptorMatchingOptions matching;
@@ -26,8 +24,6 @@ retrieval::DescriptorMatchingOptions DescriptorOptions(
   matching.cross_check = options.cross_check;
   return matching;
 }
-
-}  // namespace
 
 colmap::TwoViewGeometry::Options TwoViewGeometryOptions(
     const colmap::SiftMatchingOptions& options) {

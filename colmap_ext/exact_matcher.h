@@ -54,6 +54,11 @@ class ExactMatcher : public BlockMatcher {
   colmap::ThreadPool pool_;
 };
 
+// The descriptor matching settings of SiftMatching options (max_ratio,
+// max_distance, cross_check).
+retrieval::DescriptorMatchingOptions DescriptorOptions(
+    const colmap::SiftMatchingOptions& options);
+
 // The two-view geometry settings COLMAP's TwoViewGeometryVerifier derives
 // from SiftMatching options (feature/matching.cc).
 colmap::TwoViewGeometry::Options TwoViewGeometryOptions(

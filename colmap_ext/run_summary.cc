@@ -99,6 +99,16 @@ void WriteStage(const MatchingStageFigures& stage, JsonWriter* json) {
       .Field("interrupted", stage.pairs.interrupted)
       .Field("seconds", stage.seconds);
   WriteArray(json, "blocks_per_rank", stage.pairs.blocks_per_rank);
+  if (stage.pretest) {
+    json->Key("pretest")
+        .BeginObject()
+        .Field("candidates", stage.pretest->num_pairs)
+        .Field("tested", stage.pretest->num_tested)
+        .Field("passed", stage.pretest->num_passed)
+        .Field("interrupted", stage.pretest->interrupted)
+        .Field("seconds", stage.pretest->seconds)
+        .EndObject();
+  }
   json->EndObject();
 }
 

@@ -10,15 +10,18 @@
 
 #include "base/reconstruction.h"
 #include "colmap_ext/pair_matching.h"
+#include "colmap_ext/pair_pretester.h"
 #include "parallel_sfm/parallel_mapper.h"
 #include "retrieval/pair_retriever.h"
 
 namespace colmap_ext {
 
 struct MatchingStageFigures {
-  std::string name;  // "matching", "expansion 1", ...
+  std::string name;  // "matching", "expansion 1", "top-up", ...
   PairMatchingSummary pairs;
-  double seconds = 0;
+  double seconds = 0;  // the matching's, after the pretest
+  // The geometric pretest before the matching, when the stage had one.
+  std::optional<PretestFigures> pretest;
 };
 
 // One image's ranked similarities, fitted power law and cut (paper Fig. 5).

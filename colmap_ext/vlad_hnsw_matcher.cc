@@ -4,6 +4,7 @@
 #include <array>
 #include <cctype>
 #include <filesystem>
+#include <functional>
 #include <iostream>
 #include <memory>
 #include <stdexcept>
@@ -21,12 +22,14 @@
 #include "colmap_ext/mpi_jobs.h"
 #include "colmap_ext/mpi_session.h"
 #include "colmap_ext/pair_matching.h"
+#include "colmap_ext/pair_pretester.h"
 #include "colmap_ext/quality_report.h"
 #include "colmap_ext/run_summary.h"
 #include "colmap_ext/scratch_matcher.h"
 #include "colmap_ext/vlad_hnsw_options.h"
 #include "common/progress.h"
 #include "retrieval/footprint.h"
+#include "retrieval/topup_pairs.h"
 #include "retrieval/transitive_pairs.h"
 #include "util/misc.h"
 #include "util/option_manager.h"
@@ -389,11 +392,87 @@ int ReportInterrupted(const size_t num_matched) {
   return kExitInterrupted;
 }
 
-// Matches the retrieved pairs, then the expansion rounds; each stage's
-// figures go to `stages`. False when interrupted.
+// What the top-up draws from: the survey's images and their VLAD rankings,
+// in image ids.
+struct TopUpRanking {
+  std::vector<uint32_t> images;
+  std::function<std::vector<uint32_t>(uint32_t image, int count)> ranked;
+};
+
+TopUpRanking RankingOf(const retrieval::PairRetriever& retriever,
+                       const DatabaseFeatureSource& source) {
+  auto index_of = std::make_shared<std::unordered_map<uint32_t, int>>();
+  TopUpRanking ranking;
+  for (int i = 0; i < source.NumImages(); ++i) {
+    ranking.images.push_back(source.Image(i).ImageId());
+    (*index_of)[ranking.images.back()] = i;
+  }
+  ranking.ranked = [&retriever, &source, index_of](uint32_t image, int count) {
+    std::vector<uint32_t> ids;
+    for (const int j : retriever.RankedNeighbors(index_of->at(image), count)) {
+      ids.push_back(source.Image(j).ImageId());
+    }
+    return ids;
+  };
+  return ranking;
+}
+
+// The pretest of one stage's `pairs`: the passing ones in `passed`, the
+// failing ones added to `failed`, the figures in `figures`. False when
+// interrupted.
+bool PretestStage(const std::string& what, const ImageIdPairs& pairs,
+                  PairPretester* pretester, ImageIdPairs* passed,
+                  ChosenPairs* failed, std::optional<PretestFigures>* figures) {
+  figures->emplace();
+  *passed = pretester->Filter(pairs, &**figures);
+  if ((*figures)->interrupted) return false;
+  ChosenPairs pass;
+  pass.Add(*passed);
+  ImageIdPairs rejected;
+  for (const auto& p : pairs) {
+    if (!pass.Contains(p.first, p.second)) rejected.push_back(p);
+  }
+  failed->Add(rejected);
+  std::cout << colmap::StringPrintf(
+                   "Pretest of %s: %zu of %zu pairs pass (%zu tested, the rest "
+                   "matched already) in %.1f s",
+                   what.c_str(), (*figures)->num_passed, pairs.size(),
+                   (*figures)->num_tested, (*figures)->seconds)
+            << std::endl;
+  return true;
+}
+
+// A stage (MatchStage) after its pretest, if any; false when interrupted.
+bool PretestAndMatchStage(const std::string& stage, const std::string& what,
+                          const ImageIdPairs& pairs, PairPretester* pretester,
+                          const int min_num_inliers, PairMatcher* matcher,
+                          ChosenPairs* chosen, ChosenPairs* failed,
+                          std::vector<MatchingStageFigures>* stages) {
+  ImageIdPairs to_match = pairs;
+  std::optional<PretestFigures> pretest;
+  if (pretester && !PretestStage(what, pairs, pretester, &to_match, failed, &pretest)) {
+    MatchingStageFigures figures;
+    figures.name = stage;
+    figures.name[0] = static_cast<char>(std::tolower(figures.name[0]));
+    figures.pairs.interrupted = true;
+    figures.pretest = pretest;
+    stages->push_back(std::move(figures));
+    return false;
+  }
+  chosen->Add(to_match);
+  const bool complete = MatchStage(stage, to_match, min_num_inliers, matcher, stages);
+  stages->back().pretest = pretest;
+  return complete;
+}
+
+// Matches the retrieved pairs (after their pretest), then the expansion
+// rounds, then the top-up; each stage's figures go to `stages`. False when
+// interrupted.
 bool MatchPairs(const VladHnswMatchingOptions& options, const ImageIdPairs& pairs,
-                const int min_num_inliers, colmap::Database* database,
-                PairMatcher* matcher, std::vector<MatchingStageFigures>* stages) {
+                const int min_num_inliers, const TopUpRanking& ranking,
+                colmap::Database* database, PairMatcher* matcher,
+                PairPretester* pretester,
+                std::vector<MatchingStageFigures>* stages) {
   // The expansion rounds' pairs are known only once the stage before them is
   // matched, so the blocks' times left are their stage's.
   colmap::PrintHeading1(
@@ -403,9 +482,11 @@ bool MatchPairs(const VladHnswMatchingOptions& options, const ImageIdPairs& pair
                                  "this stage's)",
                                  options.transitive_iterations)
           : std::string("Matching and verifying the retrieved pairs"));
-  ChosenPairs chosen;
-  chosen.Add(pairs);
-  if (!MatchStage("Matching", pairs, min_num_inliers, matcher, stages)) {
+  ChosenPairs chosen;  // matched, or to be
+  ChosenPairs failed;  // failed their pretest
+  if (!PretestAndMatchStage("Matching", "the retrieved pairs", pairs,
+                            options.pretest_retrieved ? pretester : nullptr,
+                            min_num_inliers, matcher, &chosen, &failed, stages)) {
     return false;
   }
   for (int round = 1; round <= options.transitive_iterations; ++round) {
@@ -417,7 +498,22 @@ bool MatchPairs(const VladHnswMatchingOptions& options, const ImageIdPairs& pair
       return false;
     }
   }
-  return true;
+  if (options.topup.min_partners == 0) return true;
+  int num_weak = 0;
+  const ImageIdPairs candidates = retrieval::TopUpCandidates(
+      ranking.images, chosen.Verified(*database, min_num_inliers), options.topup,
+      ranking.ranked,
+      [&chosen, &failed](uint32_t a, uint32_t b) {
+        return chosen.Contains(a, b) || failed.Contains(a, b);
+      },
+      &num_weak);
+  colmap::PrintHeading1(colmap::StringPrintf(
+      "Top-up: %d image(s) with fewer than %d verified partners; %zu new pairs "
+      "among their %d most similar images",
+      num_weak, options.topup.min_partners, candidates.size(),
+      options.topup.num_neighbors));
+  return PretestAndMatchStage("Top-up", "the top-up pairs", candidates, pretester,
+                              min_num_inliers, matcher, &chosen, &failed, stages);
 }
 
 // Whether this run learns its prior gate (retrieval/footprint.h): asked for,
@@ -680,8 +776,12 @@ int Run(const MpiSession& session, const colmap::OptionManager& manager,
   }
   summary.learned_gate = learned;
   if (complete && matcher) {
+    PairPretester pretester(sift_options, options.pretest,
+                            options.matching.feature_cache_size, &database,
+                            &ScopedInterruptHandler::Interrupted);
     complete = MatchPairs(options, ToImageIds(pairs, source), min_num_inliers,
-                          &database, matcher.get(), &stages);
+                          RankingOf(retriever, source), &database, matcher.get(),
+                          &pretester, &stages);
   }
   summary.stages = std::move(stages);
   summary.complete = complete;

@@ -15,7 +15,7 @@ bool VladHnswMatchingOptions::Check() const {
   CHECK_OPTION_GT(block_size, 0);
   CHECK_OPTION_GE(lock_timeout, 0);
   return matching.Check() && retrieval.Check() && footprint.Check() &&
-         transitive.Check();
+         transitive.Check() && pretest.Check() && topup.Check();
 }
 
 namespace {
@@ -170,6 +170,24 @@ void AddVladHnswMatchingOptions(colmap::OptionManager* manager,
                             "expansion pairs need this many keypoints of a "
                             "common neighbour inliers with both; 0 triangles "
                             "alone");
+  manager->AddDefaultOption("VladHnswMatching.pretest_num_features",
+                            &options->pretest.num_features,
+                            "largest-scale features per image the pretest "
+                            "matches");
+  manager->AddDefaultOption("VladHnswMatching.pretest_min_inliers",
+                            &options->pretest.min_num_inliers,
+                            "homography inliers a pair needs to pass the "
+                            "pretest, >= 4");
+  manager->AddDefaultOption("VladHnswMatching.pretest_retrieved",
+                            &options->pretest_retrieved,
+                            "pretest the retrieved pairs before matching them");
+  manager->AddDefaultOption("VladHnswMatching.topup_min_partners",
+                            &options->topup.min_partners,
+                            "images with fewer verified partners pretest more "
+                            "VLAD neighbours; 0 off");
+  manager->AddDefaultOption("VladHnswMatching.topup_num_neighbors",
+                            &options->topup.num_neighbors,
+                            "VLAD neighbours a weak image pretests");
   manager->AddDefaultOption("VladHnswMatching.descriptor_matcher",
                             &options->descriptor_matcher,
                             "exact (BLAS, ours) or colmap (COLMAP's FLANN)");

@@ -6,7 +6,9 @@
 
 #include "colmap_ext/block_matcher.h"
 #include "retrieval/footprint.h"
+#include "retrieval/pair_pretest.h"
 #include "retrieval/pair_retriever.h"
+#include "retrieval/topup_pairs.h"
 #include "retrieval/transitive_pairs.h"
 #include "util/option_manager.h"
 
@@ -66,6 +68,19 @@ struct VladHnswMatchingOptions {
   // ~8x faster than COLMAP's on copr; docs/benchmarks.md) or colmap
   // (COLMAP 3.8's FLANN matcher). Verification is COLMAP's in both.
   std::string descriptor_matcher = "exact";
+  // The geometric pretest (retrieval/pair_pretest.h; not in the paper): a
+  // candidate's largest-scale features matched, a homography fitted; the
+  // full matching only for pairs with enough inliers. Its max_error is
+  // SiftMatching.max_error's.
+  retrieval::PretestOptions pretest;
+  // Pretest the retrieved pairs too, so that pairs bound to fail are not
+  // matched (copr: 16 of 297 pairs, none of them verified).
+  bool pretest_retrieved = true;
+  // Top-up after the expansion rounds (retrieval/topup_pairs.h): an image
+  // with fewer than topup.min_partners verified partners (0: no top-up)
+  // pretests its topup.num_neighbors most similar images by VLAD; the pairs
+  // that pass are matched (copr's weakest images).
+  retrieval::TopUpOptions topup;
   // The matcher's kind (from the text above) and its feature cache.
   BlockMatcherOptions matching;
   // Pairs matched and committed to the database at a time, > 0: what an

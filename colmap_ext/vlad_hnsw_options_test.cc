@@ -192,5 +192,40 @@ TEST(VladHnswMatchingOptions, TransitiveOptionsAreRegistered) {
   EXPECT_EQ(options.transitive.min_chained_matches, 15);
 }
 
+TEST(VladHnswMatchingOptions, PretestAndTopUpAreRegisteredAndChecked) {
+  colmap::OptionManager manager;
+  VladHnswMatchingOptions options;
+  AddVladHnswMatchingOptions(&manager, &options);
+  EXPECT_EQ(options.pretest.num_features, 2000);
+  EXPECT_EQ(options.pretest.min_num_inliers, 7);
+  EXPECT_TRUE(options.pretest_retrieved);
+  EXPECT_EQ(options.topup.min_partners, 8);
+  EXPECT_EQ(options.topup.num_neighbors, 30);
+  const char* argv[] = {"colmap",
+                        "--VladHnswMatching.pretest_num_features", "500",
+                        "--VladHnswMatching.pretest_min_inliers", "10",
+                        "--VladHnswMatching.pretest_retrieved", "0",
+                        "--VladHnswMatching.topup_min_partners", "0",
+                        "--VladHnswMatching.topup_num_neighbors", "12"};
+  manager.Parse(11, const_cast<char**>(argv));
+  EXPECT_EQ(options.pretest.num_features, 500);
+  EXPECT_EQ(options.pretest.min_num_inliers, 10);
+  EXPECT_FALSE(options.pretest_retrieved);
+  EXPECT_EQ(options.topup.min_partners, 0);  // no top-up
+  EXPECT_EQ(options.topup.num_neighbors, 12);
+  EXPECT_TRUE(options.Check());
+  options.pretest.min_num_inliers = 3;  // below a homography's sample
+  EXPECT_FALSE(options.Check());
+  options.pretest.min_num_inliers = 7;
+  options.pretest.num_features = 0;
+  EXPECT_FALSE(options.Check());
+  options.pretest.num_features = 2000;
+  options.topup.min_partners = -1;
+  EXPECT_FALSE(options.Check());
+  options.topup.min_partners = 8;
+  options.topup.num_neighbors = 0;
+  EXPECT_FALSE(options.Check());
+}
+
 }  // namespace
 }  // namespace colmap_ext

@@ -1,6 +1,6 @@
 colmap_ext_add_library(colmap_ext_retrieval
-  SOURCES codebook.cc descriptor_matching.cc footprint.cc global_index.cc pair_retriever.cc pair_selection.cc
-          pca_projection.cc position_priors.cc transitive_pairs.cc vlad.cc
+  SOURCES codebook.cc descriptor_matching.cc footprint.cc global_index.cc pair_retriever.cc pair_selection.cc topup_pairs.cc
+          pair_pretest.cc pca_projection.cc position_priors.cc transitive_pairs.cc vlad.cc
   LINK faiss BLAS::BLAS LAPACK::LAPACK OpenMP::OpenMP_CXX ${COLMAP_LIBRARIES})
 target_compile_definitions(colmap_ext_retrieval PUBLIC OPENMP_ENABLED)
 
@@ -14,6 +14,8 @@ colmap_ext_add_test(transitive_pairs_test SOURCES transitive_pairs_test.cc LINK 
 colmap_ext_add_test(footprint_test SOURCES footprint_test.cc LINK colmap_ext_retrieval)
 colmap_ext_add_test(position_priors_test SOURCES position_priors_test.cc LINK colmap_ext_retrieval)
 colmap_ext_add_test(pair_retriever_test SOURCES pair_retriever_test.cc LINK colmap_ext_retrieval)
+colmap_ext_add_test(pair_pretest_test SOURCES pair_pretest_test.cc LINK colmap_ext_retrieval)
+colmap_ext_add_test(topup_pairs_test SOURCES topup_pairs_test.cc LINK colmap_ext_retrieval)
 
 # Not a test: the measurement behind the index defaults (README).
 add_executable(global_index_bench global_index_bench.cc)

@@ -345,6 +345,18 @@ std::vector<int> PairRetriever::ChooseNeighbors(
   return ids;
 }
 
+std::vector<int> PairRetriever::RankedNeighbors(const int image,
+                                                const int count) const {
+  CHECK_GE(image, 0);
+  CHECK_LT(static_cast<size_t>(image), neighbors_.size());
+  const std::vector<Neighbor>& ranked = neighbors_[image];
+  std::vector<int> ids;
+  for (int k = 0; k < std::min(count, static_cast<int>(ranked.size())); ++k) {
+    ids.push_back(ranked[k].id);
+  }
+  return ids;
+}
+
 void PairRetriever::SearchNeighbors() {
   colmap::Timer timer;
   timer.Start();

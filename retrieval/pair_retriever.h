@@ -123,6 +123,9 @@ class PairRetriever {
 
   const RetrievalTimings& Timings() const { return timings_; }
   const FloatMatrix& GlobalDescriptors() const { return descriptors_; }
+  // After Run(): the `count` images most similar to `image` by VLAD (best
+  // first; fewer when fewer were searched), not gated by the priors.
+  std::vector<int> RankedNeighbors(int image, int count) const;
   // Neighbours kept per image, after SelectPairs().
   const std::vector<int>& NumPairsPerImage() const { return num_kept_; }
 

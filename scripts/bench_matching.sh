@@ -47,10 +47,12 @@ timed stock "$stock" matches_importer --database_path "$work/stock.db" \
 
 echo "[bench] our vlad_hnsw_matcher (exact matching)" >&2
 fresh_copy ours
-# Without the expansion rounds (on by default since 2026-12-20): the same
-# pair list as stock's, the retrieved one.
+# Without the expansion rounds (on by default since 2026-12-20), the pretest
+# and the top-up (since 2026-12-22): the same pair list as stock's, the
+# retrieved one.
 timed ours "$ours" vlad_hnsw_matcher --database_path "$work/ours.db" "${ours_args[@]}" \
-  --VladHnswMatching.transitive_iterations 0 \
+  --VladHnswMatching.transitive_iterations 0 --VladHnswMatching.pretest_retrieved 0 \
+  --VladHnswMatching.topup_min_partners 0 \
   --VladHnswMatching.summary_path "$work/ours.json" "${extra[@]}"
 $metrics matched "$work/ours.db" >"$work/ours.pairs"
 $metrics matched "$work/stock.db" >"$work/stock.pairs"

@@ -9,8 +9,8 @@
 #   recall@K   share of the union of each image's K pairs of largest
 #              overlap that were chosen (the strong-partner recall of
 #              bench_priors.sh, with the footprint in place of the inliers).
-# Our matcher runs whole (retrieval, matching, expansion) for its time; the
-# other rows choose pairs only.
+# Our matcher runs whole (retrieval, pretest, matching, expansion, top-up)
+# for its time; the other rows choose pairs only.
 #
 # usage: scripts/bench_pairs_at_scale.sh FEATURES_DB TRUTH_DIR [WORKDIR]
 #   TRUTH_DIR  survey_simulator's truth/ (a text model of the true cameras)
@@ -40,9 +40,14 @@ retrieve() {
   ours_retrieval "$1" "$db" "${@:2}"
 }
 
+# No pretest, no top-up: the options that turn off what is not the paper's.
+no_pretest=(--VladHnswMatching.pretest_retrieved 0 --VladHnswMatching.topup_min_partners 0)
 run_full defaults
-run_full old_defaults --VladHnswMatching.prior_gate learned --VladHnswMatching.transitive_iterations 0
-run_full paper --VladHnswMatching.use_priors off --VladHnswMatching.transitive_iterations 0
+run_full no_pretest "${no_pretest[@]}"
+run_full old_defaults --VladHnswMatching.prior_gate learned --VladHnswMatching.transitive_iterations 0 \
+  "${no_pretest[@]}"
+run_full paper --VladHnswMatching.use_priors off --VladHnswMatching.transitive_iterations 0 \
+  "${no_pretest[@]}"
 # shellcheck disable=SC2086  # the options are words
 [[ -n "${VARIANT_ARGS:-}" ]] && run_full variant $VARIANT_ARGS
 retrieve gps_vlad_top20 --VladHnswMatching.use_priors on --VladHnswMatching.selection fixed \
@@ -67,7 +72,8 @@ row() {  # row LABEL NAME
   printf '| %-44s | %6s | %6s | %8s | %9s | %6s | %8s | %9s | %8s | %8s |\n' \
     "$1" "$n" "$per" "$verified" "$p" "$r" "$r5" "$r10" "$time" "$peak"
 }
-row "ours, defaults (priors, expansion)" defaults
+row "ours, defaults (priors, expansion, pretest)" defaults
+row "ours, no pretest or top-up (2026-12-20)" no_pretest
 row "ours, learned gate, no expansion (before)" old_defaults
 row "ours, priors off (the paper's method)" paper
 [[ -n "${VARIANT_ARGS:-}" ]] && row "ours, $VARIANT_ARGS" variant

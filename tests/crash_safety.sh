@@ -14,9 +14,13 @@ trap 'rm -rf "$work"' EXIT
 MAX_FEATURES=800 make_survey "$work" 3 5 21
 base=$work/base.db
 mv "$work/db.db" "$base"
+# Without the pretest and the top-up, so that the pairs matched are the
+# retrieved ones and the expansion's (the counts below); e2e_vlad_hnsw_matcher
+# reruns the defaults.
 args=(--VladHnswMatching.selection fixed --VladHnswMatching.fixed_num_neighbors 5
       --VladHnswMatching.transitive_iterations 1
       --VladHnswMatching.transitive_max_pairs_per_image 3
+      --VladHnswMatching.pretest_retrieved 0 --VladHnswMatching.topup_min_partners 0
       --VladHnswMatching.block_size 4)
 match() { "$COLMAP" vlad_hnsw_matcher --database_path "$1" "${args[@]}" "${@:2}"; }
 

@@ -20,17 +20,19 @@ cp "$work/db.db" "$work/learned.db"
 "$COLMAP" vlad_hnsw_matcher --database_path "$work/exhaustive.db" \
   --VladHnswMatching.use_priors off --VladHnswMatching.selection fixed \
   --VladHnswMatching.fixed_num_neighbors $((num_images - 1)) \
-  --VladHnswMatching.transitive_iterations 0 >"$work/exhaustive.log" 2>&1
+  --VladHnswMatching.transitive_iterations 0 --VladHnswMatching.pretest_retrieved 0 \
+  --VladHnswMatching.topup_min_partners 0 >"$work/exhaustive.log" 2>&1
 check "the reference matched every pair" \
   test "$(sqlite3 "$work/exhaustive.db" 'SELECT COUNT(*) FROM matches;')" -eq $((num_images * (num_images - 1) / 2))
 check "... saying after each block the time elapsed and left" \
   progress_lines "$work/exhaustive.log" "^Matching block \[([0-9]+)/([0-9]+)\] in "
 # The defaults: the near pairs within 2 local spacings of the GPS priors,
-# then two rounds of expansion chained by their verified matches.
+# pretested, then two rounds of expansion chained by their verified matches,
+# then the top-up of the weakly connected images.
 "$COLMAP" vlad_hnsw_matcher --database_path "$work/db.db" \
   --VladHnswMatching.match_list_path "$work/pairs.txt" \
   --VladHnswMatching.summary_path "$work/vlad.json" >"$work/vlad.log" 2>&1
-cat "$work/vlad.log" | grep -E '^(Retrieval|Elapsed|Matching|Expansion [0-9]):' || true
+cat "$work/vlad.log" | grep -E '^(Retrieval|Elapsed|Matching|Expansion [0-9]|Pretest of|Top-up):' || true
 
 verified_pairs "$work/exhaustive.db" >"$work/exhaustive.pairs"
 verified_pairs "$work/db.db" >"$work/vlad.pairs"
@@ -55,11 +57,12 @@ check "each image's 10 strongest partners matched: recall >= 0.98 ($strong10)" \
 check "the summary says every image was gated by its GPS prior" \
   test "$(json_value "$work/vlad.json" '(d["retrieval"]["priors"]["gated"], d["retrieval"]["priors"]["usable"])')" = \
        "(True, $num_images)"
-# The paper's method (priors off, no expansion) on the same features: ours
-# must hold more strong partners at no loss of precision.
+# The paper's method (priors off, no expansion, no pretest) on the same
+# features: ours must hold more strong partners at no loss of precision.
 cp "$work/features.db" "$work/paper.db"
 "$COLMAP" vlad_hnsw_matcher --database_path "$work/paper.db" --VladHnswMatching.use_priors off \
-  --VladHnswMatching.transitive_iterations 0 \
+  --VladHnswMatching.transitive_iterations 0 --VladHnswMatching.pretest_retrieved 0 \
+  --VladHnswMatching.topup_min_partners 0 \
   --VladHnswMatching.retrieval_only 1 --VladHnswMatching.match_list_path "$work/paper_pairs.txt" \
   >"$work/paper.log" 2>&1
 read -r _ paper_precision _ paper_strong10 <<<"$(python3 "$(dirname "$0")/../tools/pair_metrics.py" strong \
@@ -69,15 +72,21 @@ check "the defaults raise the strong-partner recall over the paper's method ($pa
   python3 -c "import sys; sys.exit(0 if $strong10 > $paper_strong10 and $precision >= $paper_precision - 0.02 else 1)"
 check "the summary counts the retrieved pairs ($(json_value "$work/vlad.json" 'd["retrieval"]["pairs"]'))" \
   test "$(json_value "$work/vlad.json" 'd["retrieval"]["pairs"]')" -eq "$num_retrieved"
-check "... and the stages: matching and both expansion rounds" \
+check "... and the stages: matching, both expansion rounds and the top-up" \
   test "$(json_value "$work/vlad.json" '[x["name"] for x in d["stages"]]')" = \
-       "['matching', 'expansion 1', 'expansion 2']"
+       "['matching', 'expansion 1', 'expansion 2', 'top-up']"
+pretested=$(json_value "$work/vlad.json" 'd["stages"][0]["pretest"]["tested"]')
+passed=$(json_value "$work/vlad.json" 'd["stages"][0]["pretest"]["passed"]')
+check "the pretest tested every retrieved pair ($pretested) and the $passed that passed were matched" \
+  test "$pretested" -eq "$num_retrieved" -a "$passed" -eq "$(stage_value "$work/vlad.json" matching pairs)"
+check "... and the top-up's pairs were pretested too, the passing ones matched" \
+  test "$(json_value "$work/vlad.json" 'd["stages"][3]["pretest"]["passed"] == d["stages"][3]["pairs"] <= d["stages"][3]["pretest"]["candidates"]')" = true
 check "... each pair matched now, once, and the run is complete" \
   test "$(json_value "$work/vlad.json" 'sum(x["matched_now"] for x in d["stages"]) == '"$num_matched"' and d["complete"]')" = true
 check "... and as many verified pairs as the database holds" \
   test "$(json_value "$work/vlad.json" 'sum(x["verified"] for x in d["stages"])')" -eq "$(wc -l <"$work/vlad.pairs")"
-exp_pairs=$(json_value "$work/vlad.json" 'sum(x["matched_now"] for x in d["stages"][1:])')
-exp_verified=$(json_value "$work/vlad.json" 'sum(x["verified"] for x in d["stages"][1:])')
+exp_pairs=$(json_value "$work/vlad.json" 'sum(x["matched_now"] for x in d["stages"][1:3])')
+exp_verified=$(json_value "$work/vlad.json" 'sum(x["verified"] for x in d["stages"][1:3])')
 check "the expansion matched new pairs, >= 95 % of them verified ($exp_verified of $exp_pairs)" \
   test "$exp_pairs" -gt 0 -a $((100 * exp_verified)) -ge $((95 * exp_pairs))
 check "fewer pairs matched than exhaustive" \

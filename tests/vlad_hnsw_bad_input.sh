@@ -133,9 +133,9 @@ interrupt_when() {
 # Ctrl-C while matching: the blocks finished so far stay; a rerun continues.
 cp "$db" "$work/int.db"
 # (Every pair of the 10 images: 45, in 9 blocks; the GPS priors would gate
-# some away.)
+# some away, the pretest fail some.)
 match_args=(--VladHnswMatching.selection fixed --VladHnswMatching.fixed_num_neighbors 9
-            --VladHnswMatching.use_priors off
+            --VladHnswMatching.use_priors off --VladHnswMatching.pretest_retrieved 0
             --VladHnswMatching.block_size 5 --SiftMatching.num_threads 1)
 interrupt_when "Matching block \[2/" "$work/int.db" "$work/int.log" "${match_args[@]}"
 kept=$(sqlite3 "$work/int.db" 'SELECT COUNT(*) FROM matches;')

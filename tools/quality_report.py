@@ -427,6 +427,13 @@ def prior_gate_table(summary):
                    f"{priors['median_spacing']:.2f}"]])
 
 
+def pretested(stage):
+    """A stage's pretest as "passed / candidates", or "-" without one."""
+    if "pretest" not in stage:
+        return "-"
+    return f"{stage['pretest']['passed']} / {stage['pretest']['candidates']}"
+
+
 def matcher_page(database, summary):
     images, features, geometries = read_database(database)
     stages = summary.get("stages", [])
@@ -443,15 +450,19 @@ def matcher_page(database, summary):
                        r3(summary.get("seconds", 0.0))]])
     t = summary.get("retrieval", {}).get("seconds", {})
     stage_rows = [[k, r3(v)] for k, v in t.items()]
-    stage_rows += [[s["name"], r3(s["seconds"])] for s in stages]
+    for s in stages:
+        if "pretest" in s:
+            stage_rows.append([f"{s['name']}: pretest", r3(s["pretest"]["seconds"])])
+        stage_rows.append([s["name"], r3(s["seconds"])])
     times = table(["stage", "seconds"], stage_rows)
-    match_rows = [[s["name"], s["pairs"], s["already_matched"], s["matched_now"], s["verified"]]
-                  for s in stages]
+    match_rows = [[s["name"], pretested(s), s["pairs"], s["already_matched"], s["matched_now"],
+                   s["verified"]] for s in stages]
     positions = positions_of(images)
     inliers = [n for n in geometries.values() if n >= 15]
     return page("vlad_hnsw_matcher quality report", [
-        ("Overview", overview + table(["matching stage", "pairs", "already matched", "matched now",
-                                        "verified"], match_rows) + descriptor_table(summary) +
+        ("Overview", overview + table(["matching stage", "pretest: passed / candidates", "pairs",
+                                        "already matched", "matched now", "verified"], match_rows) +
+                     descriptor_table(summary) +
                      prior_gate_table(summary)),
         ("Features and pairs", '<div class="plots">' +
          histogram("features per image", feats, "features") +

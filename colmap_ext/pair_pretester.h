@@ -1,0 +1,57 @@
+// The geometric pretest (retrieval/pair_pretest.h) of candidate pairs of a
+// survey database, before they are matched: on SiftMatching.num_threads
+// threads, each image's pretest features read from the database once into a
+// bounded cache. It only reads the database.
+#pragma once
+
+#include <memory>
+#include <mutex>
+
+#include "base/database.h"
+#include "common/stop.h"
+#include "feature/sift.h"
+#include "retrieval/pair_pretest.h"
+#include "retrieval/transitive_pairs.h"
+#include "util/cache.h"
+#include "util/threading.h"
+
+namespace colmap_ext {
+
+struct PretestFigures {
+  size_t num_pairs = 0;   // candidates given
+  size_t num_tested = 0;  // pretested (the rest were matched already)
+  size_t num_passed = 0;  // passed or matched already
+  bool interrupted = false;  // stopped between chunks; nothing passed
+  double seconds = 0;
+};
+
+class PairPretester {
+ public:
+  // The descriptor matching and max_error come from `sift_options`;
+  // `cache_size` images' pretest features are kept, > 0. `stop` is polled
+  // between chunks of pairs.
+  PairPretester(const colmap::SiftMatchingOptions& sift_options,
+                const retrieval::PretestOptions& options, int cache_size,
+                const colmap::Database* database, StopCallback stop);
+
+  // The pairs of `pairs` that pass, in their order, and the figures. A pair
+  // whose matches and two-view geometry are in the database already (an
+  // earlier, interrupted run) passes untested: its matching is done. When
+  // `stop` fires, none pass and figures->interrupted is set.
+  retrieval::ImageIdPairs Filter(const retrieval::ImageIdPairs& pairs,
+                                 PretestFigures* figures);
+
+ private:
+  std::shared_ptr<const retrieval::PretestFeatures> Get(colmap::image_t image_id);
+
+  const retrieval::DescriptorMatchingOptions matching_;
+  const retrieval::PretestOptions options_;
+  const colmap::Database* database_;
+  const StopCallback stop_;
+  std::mutex cache_mutex_;  // the cache and database reads
+  colmap::LRUCache<colmap::image_t, std::shared_ptr<const retrieval::PretestFeatures>>
+      cache_;
+  colmap::ThreadPool pool_;
+};
+
+}  // namespace colmap_ext

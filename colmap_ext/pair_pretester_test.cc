@@ -1,0 +1,100 @@
+#include "colmap_ext/pair_pretester.h"
+
+#include <random>
+
+#include <gtest/gtest.h>
+
+#include "colmap_ext/test_databases.h"
+
+namespace colmap_ext {
+namespace {
+
+// MakeDatabase's three views of one plane (images 1-3), and image 4: the
+// same keypoints with unrelated descriptors.
+std::string DatabaseWithAStranger(const std::string& name) {
+  const std::string path = test::MakeDatabase(name);
+  colmap::Database db(path);
+  colmap::Image image;
+  image.SetName("stranger.jpg");
+  image.SetCameraId(db.ReadAllCameras().front().CameraId());
+  const colmap::image_t id = db.WriteImage(image);
+  const colmap::FeatureKeypoints keypoints = db.ReadKeypoints(1);
+  colmap::FeatureDescriptors descriptors(keypoints.size(), 128);
+  std::mt19937 rng(99);
+  std::normal_distribution<float> gauss(0, 1);
+  for (Eigen::Index i = 0; i < descriptors.rows(); ++i) {
+    Eigen::VectorXf d(128);
+    for (int k = 0; k < 128; ++k) d(k) = std::abs(gauss(rng));
+    d *= 512 / d.norm();
+    for (int k = 0; k < 128; ++k) {
+      descriptors(i, k) = static_cast<uint8_t>(std::min(255.f, std::round(d(k))));
+    }
+  }
+  db.WriteKeypoints(id, keypoints);
+  db.WriteDescriptors(id, descriptors);
+  return path;
+}
+
+TEST(PairPretester, PassesTheViewsOfOnePlaneAndNotAStranger) {
+  const std::string path = DatabaseWithAStranger("pretest_plane");
+  colmap::Database db(path);
+  PairPretester pretester(test::CpuMatchingOptions(), retrieval::PretestOptions(), 10,
+                          &db, nullptr);
+  PretestFigures figures;
+  const retrieval::ImageIdPairs passed =
+      pretester.Filter({{1, 2}, {1, 4}, {2, 3}, {3, 4}, {1, 3}}, &figures);
+  EXPECT_EQ(passed, (retrieval::ImageIdPairs{{1, 2}, {2, 3}, {1, 3}}));
+  EXPECT_EQ(figures.num_pairs, 5u);
+  EXPECT_EQ(figures.num_tested, 5u);
+  EXPECT_EQ(figures.num_passed, 3u);
+  EXPECT_FALSE(figures.interrupted);
+  // The database is only read.
+  EXPECT_EQ(db.NumMatches(), 0u);
+}
+
+TEST(PairPretester, APairMatchedAlreadyPassesUntested) {
+  const std::string path = DatabaseWithAStranger("pretest_matched");
+  colmap::Database db(path);
+  // The stranger's pair, matched and verified by an earlier run.
+  colmap::FeatureMatches matches = {{0, 0}, {1, 1}};
+  db.WriteMatches(1, 4, matches);
+  colmap::TwoViewGeometry geometry;
+  geometry.inlier_matches = matches;
+  geometry.config = colmap::TwoViewGeometry::UNCALIBRATED;
+  db.WriteTwoViewGeometry(1, 4, geometry);
+  PairPretester pretester(test::CpuMatchingOptions(), retrieval::PretestOptions(), 10,
+                          &db, nullptr);
+  PretestFigures figures;
+  EXPECT_EQ(pretester.Filter({{1, 4}, {3, 4}}, &figures),
+            (retrieval::ImageIdPairs{{1, 4}}));
+  EXPECT_EQ(figures.num_tested, 1u);
+  EXPECT_EQ(figures.num_passed, 1u);
+}
+
+TEST(PairPretester, StopsWhenAsked) {
+  const std::string path = DatabaseWithAStranger("pretest_stop");
+  colmap::Database db(path);
+  PairPretester pretester(test::CpuMatchingOptions(), retrieval::PretestOptions(), 10,
+                          &db, [] { return true; });
+  PretestFigures figures;
+  EXPECT_TRUE(pretester.Filter({{1, 2}, {2, 3}}, &figures).empty());
+  EXPECT_TRUE(figures.interrupted);
+  EXPECT_EQ(figures.num_passed, 0u);
+}
+
+TEST(PairPretester, AHigherBarFailsAPairThatPassedALowerOne) {
+  const std::string path = DatabaseWithAStranger("pretest_bar");
+  colmap::Database db(path);
+  // 200 features of each view, all inliers of the shift: 200 passes, 201 not.
+  retrieval::PretestOptions options;
+  options.min_num_inliers = 201;
+  PairPretester strict(test::CpuMatchingOptions(), options, 10, &db, nullptr);
+  PretestFigures figures;
+  EXPECT_TRUE(strict.Filter({{1, 2}}, &figures).empty());
+  options.min_num_inliers = 150;
+  PairPretester loose(test::CpuMatchingOptions(), options, 10, &db, nullptr);
+  EXPECT_EQ(loose.Filter({{1, 2}}, &figures), (retrieval::ImageIdPairs{{1, 2}}));
+}
+
+}  // namespace
+}  // namespace colmap_ext

@@ -1,0 +1,81 @@
+#include "retrieval/pair_pretest.h"
+
+#include <algorithm>
+#include <numeric>
+
+#include "estimators/homography_matrix.h"
+// GCC 12 sees Eigen members of COLMAP's RANSAC report as maybe uninitialized.
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#include "optim/loransac.h"
+#pragma GCC diagnostic pop
+#include "util/logging.h"
+#include "util/random.h"
+
+namespace colmap_ext {
+namespace retrieval {
+
+using colmap::__CheckOptionImpl;
+using colmap::__CheckOptionOpImpl;
+
+bool PretestOptions::Check() const {
+  CHECK_OPTION_GT(num_features, 0);
+  CHECK_OPTION_GE(min_num_inliers, 4);
+  CHECK_OPTION_GT(max_error, 0);
+  return true;
+}
+
+PretestFeatures SelectPretestFeatures(const colmap::FeatureKeypoints& keypoints,
+                                      const colmap::FeatureDescriptors& descriptors,
+                                      const int num_features) {
+  CHECK_EQ(keypoints.size(), static_cast<size_t>(descriptors.rows()));
+  CHECK_GT(num_features, 0);
+  std::vector<float> scales(keypoints.size());
+  for (size_t i = 0; i < keypoints.size(); ++i) {
+    scales[i] = keypoints[i].ComputeScale();
+  }
+  std::vector<int> order(keypoints.size());
+  std::iota(order.begin(), order.end(), 0);
+  std::stable_sort(order.begin(), order.end(),
+                   [&scales](int a, int b) { return scales[a] > scales[b]; });
+  order.resize(std::min(order.size(), static_cast<size_t>(num_features)));
+  ByteMatrix top(static_cast<Eigen::Index>(order.size()), descriptors.cols());
+  std::vector<Eigen::Vector2d> points;
+  points.reserve(order.size());
+  for (size_t k = 0; k < order.size(); ++k) {
+    top.row(static_cast<Eigen::Index>(k)) = descriptors.row(order[k]);
+    points.emplace_back(keypoints[order[k]].x, keypoints[order[k]].y);
+  }
+  return {std::move(points), MatchableDescriptors(top)};
+}
+
+int PretestInliers(const DescriptorMatchingOptions& matching,
+                   const PretestOptions& options, const PretestFeatures& features1,
+                   const PretestFeatures& features2, const unsigned seed) {
+  const std::vector<std::pair<int, int>> matches = MatchDescriptorsExact(
+      matching, features1.descriptors, features2.descriptors);
+  if (matches.size() < colmap::HomographyMatrixEstimator::kMinNumSamples) return 0;
+  std::vector<Eigen::Vector2d> points1, points2;
+  points1.reserve(matches.size());
+  points2.reserve(matches.size());
+  for (const auto& [i1, i2] : matches) {
+    points1.push_back(features1.points[i1]);
+    points2.push_back(features2.points[i2]);
+  }
+  // COLMAP's two-view geometry settings, but a low a-priori inlier ratio:
+  // a weak pair's few correct matches may be a small share of its matches.
+  colmap::RANSACOptions ransac;
+  ransac.max_error = options.max_error;
+  ransac.confidence = 0.999;
+  ransac.min_inlier_ratio = 0.05;
+  ransac.max_num_trials = 10000;
+  colmap::SetPRNGSeed(seed);
+  colmap::LORANSAC<colmap::HomographyMatrixEstimator,
+                   colmap::HomographyMatrixEstimator>
+      estimator(ransac);
+  const auto report = estimator.Estimate(points1, points2);
+  return report.success ? static_cast<int>(report.support.num_inliers) : 0;
+}
+
+}  // namespace retrieval
+}  // namespace colmap_ext

@@ -1,0 +1,63 @@
+#include "retrieval/topup_pairs.h"
+
+#include <algorithm>
+#include <set>
+#include <unordered_map>
+#include <unordered_set>
+
+#include "util/logging.h"
+
+namespace colmap_ext {
+namespace retrieval {
+
+using colmap::__CheckOptionImpl;
+using colmap::__CheckOptionOpImpl;
+
+bool TopUpOptions::Check() const {
+  CHECK_OPTION_GE(min_partners, 0);
+  CHECK_OPTION_GT(num_neighbors, 0);
+  return true;
+}
+
+ImageIdPairs TopUpCandidates(
+    const std::vector<uint32_t>& images, const std::vector<VerifiedPair>& verified,
+    const TopUpOptions& options,
+    const std::function<std::vector<uint32_t>(uint32_t image, int count)>& ranked,
+    const std::function<bool(uint32_t, uint32_t)>& tried,
+    int* num_weak_images) {
+  CHECK(options.Check());
+  std::unordered_map<uint32_t, int> partners;
+  for (const VerifiedPair& pair : verified) {
+    if (pair.image_id1 == pair.image_id2) continue;
+    ++partners[pair.image_id1];
+    ++partners[pair.image_id2];
+  }
+  std::unordered_set<uint32_t> weak;
+  for (const uint32_t image : images) {
+    const auto it = partners.find(image);
+    if ((it == partners.end() ? 0 : it->second) < options.min_partners) {
+      weak.insert(image);
+    }
+  }
+  ImageIdPairs candidates;
+  std::set<std::pair<uint32_t, uint32_t>> seen;
+  if (!weak.empty()) {
+    for (const uint32_t image : images) {
+      const bool image_weak = weak.count(image) > 0;
+      for (const uint32_t other : ranked(image, options.num_neighbors)) {
+        if (other == image || (!image_weak && weak.count(other) == 0) ||
+            tried(image, other)) {
+          continue;
+        }
+        const auto pair = std::minmax(image, other);
+        if (seen.insert(pair).second) candidates.push_back(pair);
+      }
+    }
+  }
+  const int num_weak = static_cast<int>(weak.size());
+  if (num_weak_images) *num_weak_images = num_weak;
+  return candidates;
+}
+
+}  // namespace retrieval
+}  // namespace colmap_ext
