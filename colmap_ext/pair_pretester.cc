@@ -50,8 +50,18 @@ std::shared_ptr<const retrieval::PretestFeatures> PairPretester::Get(
   return cache_.Get(image_id);
 }
 
+bool PairPretester::Whole(const colmap::image_t image_id) {
+  const auto it = whole_.find(image_id);
+  if (it != whole_.end()) return it->second;
+  const bool whole = database_->NumKeypointsForImage(image_id) <=
+                     static_cast<size_t>(options_.num_features);
+  whole_.emplace(image_id, whole);
+  return whole;
+}
+
 retrieval::ImageIdPairs PairPretester::Filter(const retrieval::ImageIdPairs& pairs,
-                                              PretestFigures* figures) {
+                                              PretestFigures* figures,
+                                              const Untested untested) {
   colmap::Timer timer;
   timer.Start();
   *figures = PretestFigures();
@@ -61,8 +71,9 @@ retrieval::ImageIdPairs PairPretester::Filter(const retrieval::ImageIdPairs& pai
   std::vector<size_t> to_test;
   for (size_t k = 0; k < pairs.size(); ++k) {
     const auto& [id1, id2] = pairs[k];
-    if (database_->ExistsMatches(id1, id2) &&
-        database_->ExistsInlierMatches(id1, id2)) {
+    if ((database_->ExistsMatches(id1, id2) &&
+         database_->ExistsInlierMatches(id1, id2)) ||
+        (untested == Untested::kWholeImages && Whole(id1) && Whole(id2))) {
       passes[k] = 1;
     } else {
       to_test.push_back(k);

@@ -6,6 +6,7 @@
 
 #include <memory>
 #include <mutex>
+#include <unordered_map>
 
 #include "base/database.h"
 #include "common/stop.h"
@@ -34,15 +35,29 @@ class PairPretester {
                 const retrieval::PretestOptions& options, int cache_size,
                 const colmap::Database* database, StopCallback stop);
 
+  // Which pairs pass untested besides those matched already.
+  enum class Untested {
+    kNone,
+    // Pairs whose two images have at most num_features features: their
+    // pretest would match every feature, as their matching does.
+    kWholeImages,
+  };
+
+  int NumFeatures() const { return options_.num_features; }
+
   // The pairs of `pairs` that pass, in their order, and the figures. A pair
   // whose matches and two-view geometry are in the database already (an
-  // earlier, interrupted run) passes untested: its matching is done. When
-  // `stop` fires, none pass and figures->interrupted is set.
+  // earlier, interrupted run) passes untested: its matching is done; so do
+  // those `untested` names. When `stop` fires, none pass and
+  // figures->interrupted is set.
   retrieval::ImageIdPairs Filter(const retrieval::ImageIdPairs& pairs,
-                                 PretestFigures* figures);
+                                 PretestFigures* figures,
+                                 Untested untested = Untested::kNone);
 
  private:
   std::shared_ptr<const retrieval::PretestFeatures> Get(colmap::image_t image_id);
+  // Whether the image has at most num_features features (read once).
+  bool Whole(colmap::image_t image_id);
 
   const retrieval::DescriptorMatchingOptions matching_;
   const retrieval::PretestOptions options_;
@@ -52,6 +67,7 @@ class PairPretester {
   colmap::LRUCache<colmap::image_t, std::shared_ptr<const retrieval::PretestFeatures>>
       cache_;
   colmap::ThreadPool pool_;
+  std::unordered_map<colmap::image_t, bool> whole_;
 };
 
 }  // namespace colmap_ext

@@ -71,6 +71,27 @@ TEST(PairPretester, APairMatchedAlreadyPassesUntested) {
   EXPECT_EQ(figures.num_passed, 1u);
 }
 
+TEST(PairPretester, WholeImagesPassUntestedWhenAsked) {
+  const std::string path = DatabaseWithAStranger("pretest_whole");
+  colmap::Database db(path);
+  // 200 features per image: the default 2,000 would match them all.
+  PairPretester pretester(test::CpuMatchingOptions(), retrieval::PretestOptions(), 10,
+                          &db, nullptr);
+  PretestFigures figures;
+  EXPECT_EQ(pretester.Filter({{1, 4}}, &figures, PairPretester::Untested::kWholeImages),
+            (retrieval::ImageIdPairs{{1, 4}}));
+  EXPECT_EQ(figures.num_tested, 0u);
+  EXPECT_TRUE(pretester.Filter({{1, 4}}, &figures).empty());
+  EXPECT_EQ(figures.num_tested, 1u);
+  // With 100 pretest features of 200 the images are not whole: tested.
+  retrieval::PretestOptions options;
+  options.num_features = 100;
+  PairPretester partial(test::CpuMatchingOptions(), options, 10, &db, nullptr);
+  EXPECT_TRUE(partial.Filter({{1, 4}}, &figures, PairPretester::Untested::kWholeImages)
+                  .empty());
+  EXPECT_EQ(figures.num_tested, 1u);
+}
+
 TEST(PairPretester, StopsWhenAsked) {
   const std::string path = DatabaseWithAStranger("pretest_stop");
   colmap::Database db(path);

@@ -421,10 +421,11 @@ TopUpRanking RankingOf(const retrieval::PairRetriever& retriever,
 // failing ones added to `failed`, the figures in `figures`. False when
 // interrupted.
 bool PretestStage(const std::string& what, const ImageIdPairs& pairs,
-                  PairPretester* pretester, ImageIdPairs* passed,
-                  ChosenPairs* failed, std::optional<PretestFigures>* figures) {
+                  PairPretester* pretester, const PairPretester::Untested untested,
+                  ImageIdPairs* passed, ChosenPairs* failed,
+                  std::optional<PretestFigures>* figures) {
   figures->emplace();
-  *passed = pretester->Filter(pairs, &**figures);
+  *passed = pretester->Filter(pairs, &**figures, untested);
   if ((*figures)->interrupted) return false;
   ChosenPairs pass;
   pass.Add(*passed);
@@ -434,10 +435,18 @@ bool PretestStage(const std::string& what, const ImageIdPairs& pairs,
   }
   failed->Add(rejected);
   std::cout << colmap::StringPrintf(
-                   "Pretest of %s: %zu of %zu pairs pass (%zu tested, the rest "
-                   "matched already) in %.1f s",
+                   "Pretest of %s: %zu of %zu pairs pass (%zu tested; the rest "
+                   "matched already%s) in %.1f s",
                    what.c_str(), (*figures)->num_passed, pairs.size(),
-                   (*figures)->num_tested, (*figures)->seconds)
+                   (*figures)->num_tested,
+                   untested == PairPretester::Untested::kWholeImages
+                       ? colmap::StringPrintf(
+                             " or of images with at most %d features, which "
+                             "the matching matches as cheaply",
+                             pretester->NumFeatures())
+                             .c_str()
+                       : "",
+                   (*figures)->seconds)
             << std::endl;
   return true;
 }
@@ -445,12 +454,14 @@ bool PretestStage(const std::string& what, const ImageIdPairs& pairs,
 // A stage (MatchStage) after its pretest, if any; false when interrupted.
 bool PretestAndMatchStage(const std::string& stage, const std::string& what,
                           const ImageIdPairs& pairs, PairPretester* pretester,
+                          const PairPretester::Untested untested,
                           const int min_num_inliers, PairMatcher* matcher,
                           ChosenPairs* chosen, ChosenPairs* failed,
                           std::vector<MatchingStageFigures>* stages) {
   ImageIdPairs to_match = pairs;
   std::optional<PretestFigures> pretest;
-  if (pretester && !PretestStage(what, pairs, pretester, &to_match, failed, &pretest)) {
+  if (pretester &&
+      !PretestStage(what, pairs, pretester, untested, &to_match, failed, &pretest)) {
     MatchingStageFigures figures;
     figures.name = stage;
     figures.name[0] = static_cast<char>(std::tolower(figures.name[0]));
@@ -484,8 +495,11 @@ bool MatchPairs(const VladHnswMatchingOptions& options, const ImageIdPairs& pair
           : std::string("Matching and verifying the retrieved pairs"));
   ChosenPairs chosen;  // matched, or to be
   ChosenPairs failed;  // failed their pretest
+  // A retrieved pair of images with few features is matched as cheaply as
+  // pretested; a top-up pair is always pretested, as most of them fail.
   if (!PretestAndMatchStage("Matching", "the retrieved pairs", pairs,
                             options.pretest_retrieved ? pretester : nullptr,
+                            PairPretester::Untested::kWholeImages,
                             min_num_inliers, matcher, &chosen, &failed, stages)) {
     return false;
   }
@@ -513,7 +527,8 @@ bool MatchPairs(const VladHnswMatchingOptions& options, const ImageIdPairs& pair
       num_weak, options.topup.min_partners, candidates.size(),
       options.topup.num_neighbors));
   return PretestAndMatchStage("Top-up", "the top-up pairs", candidates, pretester,
-                              min_num_inliers, matcher, &chosen, &failed, stages);
+                              PairPretester::Untested::kNone, min_num_inliers,
+                              matcher, &chosen, &failed, stages);
 }
 
 // Whether this run learns its prior gate (retrieval/footprint.h): asked for,

@@ -79,4 +79,4 @@ row "ours, priors off (the paper's method)" paper
 [[ -n "${VARIANT_ARGS:-}" ]] && row "ours, $VARIANT_ARGS" variant
 row "GPS-gated VLAD top 20 (OpenSfM-like)" gps_vlad_top20
 row "spatial_matcher's rule (50 nearest, 100 m)" spatial
-echo "Times: our whole matcher (retrieval, matching, expansion); the retrieval-only row: retrieval."
+echo "Times: our whole matcher (retrieval, pretest, matching, expansion, top-up); the retrieval-only row: retrieval."
