@@ -75,10 +75,13 @@ check "the summary counts the retrieved pairs ($(json_value "$work/vlad.json" 'd
 check "... and the stages: matching, both expansion rounds and the top-up" \
   test "$(json_value "$work/vlad.json" '[x["name"] for x in d["stages"]]')" = \
        "['matching', 'expansion 1', 'expansion 2', 'top-up']"
-pretested=$(json_value "$work/vlad.json" 'd["stages"][0]["pretest"]["tested"]')
+candidates=$(json_value "$work/vlad.json" 'd["stages"][0]["pretest"]["candidates"]')
+tested=$(json_value "$work/vlad.json" 'd["stages"][0]["pretest"]["tested"]')
 passed=$(json_value "$work/vlad.json" 'd["stages"][0]["pretest"]["passed"]')
-check "the pretest tested every retrieved pair ($pretested) and the $passed that passed were matched" \
-  test "$pretested" -eq "$num_retrieved" -a "$passed" -eq "$(stage_value "$work/vlad.json" matching pairs)"
+# (Pairs of two images with at most 2,000 features pass untested.)
+check "the pretest had every retrieved pair ($candidates), tested $tested, and the $passed that passed were matched" \
+  test "$candidates" -eq "$num_retrieved" -a "$tested" -gt 0 -a "$tested" -le "$candidates" \
+       -a "$passed" -eq "$(stage_value "$work/vlad.json" matching pairs)"
 check "... and the top-up's pairs were pretested too, the passing ones matched" \
   test "$(json_value "$work/vlad.json" 'd["stages"][3]["pretest"]["passed"] == d["stages"][3]["pairs"] <= d["stages"][3]["pretest"]["candidates"]')" = true
 check "... each pair matched now, once, and the run is complete" \
