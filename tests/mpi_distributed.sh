@@ -40,9 +40,9 @@ check ">= 98 % of the verified pairs agree ($n_common of $n_max)" \
 check "the MPI database is consistent" db_consistent "$work/mpi.db"
 
 # The expansion rounds (two by default) go to the ranks too.
-check "under MPI the expansion rounds follow the matching" \
+check "under MPI the expansion rounds and the top-up follow the matching" \
   test "$(json_value "$work/mpi.json" '[x["name"] for x in d["stages"]]')" = \
-       "['matching', 'expansion 1', 'expansion 2']"
+       "['matching', 'expansion 1', 'expansion 2', 'top-up']"
 check "... and the first is matched on the ranks" \
   test "$(json_value "$work/mpi.json" 'd["stages"][1]["already_matched"] == 0 and d["stages"][1]["matched_now"] > 0 and len([n for n in d["stages"][1]["blocks_per_rank"] if n > 0]) > 1')" = true
 

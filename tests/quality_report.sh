@@ -30,8 +30,11 @@ descriptors=$(grep -oP '^Global descriptors: \K[0-9]+-D VLADs, [a-z]+(?= search)
 check "matcher report: the global descriptors and the search as logged ($descriptors)" \
   grep -q "<td>${descriptors%%,*}</td><td>${descriptors##*, }</td>" "$mreport/report.html"
 expanded=$(grep -oP '^Expansion 1: \K[0-9]+(?= pairs)' "$work/vlad.log" || echo -)
-check "matcher report: the expansion rounds as logged ($expanded pairs in the first)" \
-  grep -q "<td>expansion 1</td><td>$expanded</td>" "$mreport/report.html"
+check "matcher report: the expansion rounds as logged ($expanded pairs in the first, no pretest)" \
+  grep -q "<td>expansion 1</td><td>-</td><td>$expanded</td>" "$mreport/report.html"
+pretest=$(grep -oP '^Pretest of the retrieved pairs: \K[0-9]+ of [0-9]+' "$work/vlad.log" || echo -)
+check "matcher report: the retrieved pairs' pretest as logged ($pretest pass)" \
+  grep -q "<td>matching</td><td>${pretest/ of / / }</td>" "$mreport/report.html"
 
 "$COLMAP" parallel_mapper --database_path "$work/db.db" --image_path "$work/survey/images" \
   --output_path "$work/sparse" --ParallelMapping.max_cluster_size 8 \
