@@ -20,8 +20,11 @@ grep -E '^  (Cut|Cluster|Merge)|tie points|^  Model|^Elapsed: partition' "$work/
 summary=$work/sparse/summary.json
 num_clusters=$(json_value "$summary" 'len(d["clusters"])')
 check "at least three clusters ($num_clusters)" test "$num_clusters" -ge 3
+# (Not anchored at the line's start: the line is one write, but COLMAP's
+# mapper on another cluster's thread writes its own lines piece by piece,
+# and ours can land between two pieces of one of them.)
 check "a line per cluster as it is mapped, with the time left" \
-  progress_lines "$work/pm.log" "^  Cluster [0-9]+ mapped \[([0-9]+)/([0-9]+)\]: "
+  progress_lines "$work/pm.log" "  Cluster [0-9]+ mapped \[([0-9]+)/([0-9]+)\]: "
 check "every merge succeeded" \
   test "$(json_value "$summary" 'all(m["success"] for m in d["merges"]) and len(d["merges"]) > 0')" = true
 check "the final BA converged" \
