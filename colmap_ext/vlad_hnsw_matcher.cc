@@ -786,6 +786,12 @@ int Run(const MpiSession& session, const colmap::OptionManager& manager,
               << " match-graph expansion rounds need matching and are not run"
               << std::endl;
   }
+  if (options.retrieval_only &&
+      (options.pretest_retrieved || options.topup.min_partners > 0)) {
+    std::cout << "retrieval_only: the pretest and the top-up are part of the "
+                 "matching and are not run; the match list is not pretested"
+              << std::endl;
+  }
   if (complete && !options.match_list_path.empty()) {
     WriteMatchList(options.match_list_path, pairs, source);
   }

@@ -162,6 +162,8 @@ check "retrieval_only on the learned run's database lists the pairs that run mat
   cmp -s "$work/learned_pairs.txt" "$work/again.txt"
 check "... and says the expansion rounds are not run" \
   grep -q "the 2 match-graph expansion rounds need matching and are not run" "$work/again.log"
+check "... nor the pretest and the top-up" \
+  grep -q "the pretest and the top-up are part of the matching and are not run" "$work/again.log"
 "$COLMAP" vlad_hnsw_matcher --database_path "$work/features.db" --VladHnswMatching.retrieval_only 1 \
   --VladHnswMatching.prior_gate learned \
   --VladHnswMatching.match_list_path "$work/fixed.txt" >"$work/fixed.log" 2>&1
