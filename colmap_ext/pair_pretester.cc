@@ -89,6 +89,7 @@ retrieval::ImageIdPairs PairPretester::Filter(const retrieval::ImageIdPairs& pai
   constexpr size_t kChunk = 2000;
   for (size_t begin = 0; begin < to_test.size(); begin += kChunk) {
     if (stop_ && stop_()) {
+      figures->num_tested = begin;
       figures->interrupted = true;
       figures->seconds = timer.ElapsedSeconds();
       return {};
@@ -98,6 +99,8 @@ retrieval::ImageIdPairs PairPretester::Filter(const retrieval::ImageIdPairs& pai
     for (size_t t = begin; t < end; ++t) {
       const size_t k = to_test[t];
       tasks.push_back(pool_.AddTask([this, &pairs, &passes, k] {
+        // After a Ctrl-C the chunk's remaining pairs are skipped.
+        if (stop_ && stop_()) return;
         // One pair per thread: BLAS must not start threads of its own.
         omp_set_num_threads(1);
         const auto& [id1, id2] = pairs[k];
@@ -113,6 +116,12 @@ retrieval::ImageIdPairs PairPretester::Filter(const retrieval::ImageIdPairs& pai
     // rethrown.
     for (auto& task : tasks) task.wait();
     for (auto& task : tasks) task.get();
+    if (stop_ && stop_()) {
+      figures->num_tested = end;
+      figures->interrupted = true;
+      figures->seconds = timer.ElapsedSeconds();
+      return {};
+    }
     if (to_test.size() > kChunk) {
       std::cout << colmap::StringPrintf("  pretested %zu of %zu pairs in %.1f s",
                                         end, to_test.size(),

@@ -22,7 +22,7 @@ struct PretestFigures {
   size_t num_pairs = 0;   // candidates given
   size_t num_tested = 0;  // pretested (the rest were matched already)
   size_t num_passed = 0;  // passed or matched already
-  bool interrupted = false;  // stopped between chunks; nothing passed
+  bool interrupted = false;  // stopped (num_tested: at most); nothing passed
   double seconds = 0;
 };
 
@@ -30,7 +30,7 @@ class PairPretester {
  public:
   // The descriptor matching and max_error come from `sift_options`;
   // `cache_size` images' pretest features are kept, > 0. `stop` is polled
-  // between chunks of pairs.
+  // before each pair.
   PairPretester(const colmap::SiftMatchingOptions& sift_options,
                 const retrieval::PretestOptions& options, int cache_size,
                 const colmap::Database* database, StopCallback stop);

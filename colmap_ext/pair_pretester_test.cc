@@ -103,6 +103,22 @@ TEST(PairPretester, StopsWhenAsked) {
   EXPECT_EQ(figures.num_passed, 0u);
 }
 
+TEST(PairPretester, StopsBetweenPairsOfAChunk) {
+  const std::string path = DatabaseWithAStranger("pretest_stop_between");
+  colmap::Database db(path);
+  // One thread: the first poll is before the chunk, the next before each
+  // pair; Ctrl-C arrives after the first pair.
+  int polls = 0;
+  PairPretester pretester(test::CpuMatchingOptions(), retrieval::PretestOptions(), 10,
+                          &db, [&polls] { return ++polls > 2; });
+  PretestFigures figures;
+  EXPECT_TRUE(pretester.Filter({{1, 2}, {2, 3}, {1, 3}}, &figures).empty());
+  EXPECT_TRUE(figures.interrupted);
+  EXPECT_EQ(figures.num_passed, 0u);
+  // Polled before the chunk, before each of its pairs and after it.
+  EXPECT_EQ(polls, 5);
+}
+
 TEST(PairPretester, AHigherBarFailsAPairThatPassedALowerOne) {
   const std::string path = DatabaseWithAStranger("pretest_bar");
   colmap::Database db(path);

@@ -426,7 +426,14 @@ bool PretestStage(const std::string& what, const ImageIdPairs& pairs,
                   std::optional<PretestFigures>* figures) {
   figures->emplace();
   *passed = pretester->Filter(pairs, &**figures, untested);
-  if ((*figures)->interrupted) return false;
+  if ((*figures)->interrupted) {
+    std::cout << colmap::StringPrintf(
+                     "Pretest of %s: interrupted after %.1f s, nothing of it "
+                     "written",
+                     what.c_str(), (*figures)->seconds)
+              << std::endl;
+    return false;
+  }
   ChosenPairs pass;
   pass.Add(*passed);
   ImageIdPairs rejected;

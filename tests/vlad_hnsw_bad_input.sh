@@ -145,6 +145,19 @@ check "... and did not finish (45 pairs)" test "$kept" -lt 45
 check "the rerun skips what was kept" grep -q "^Matching: 45 pairs, $kept already matched" "$work/rerun.log"
 check "the rerun completes the pairs" test "$(sqlite3 "$work/int.db" 'SELECT COUNT(*) FROM matches;')" -eq 45
 
+# Ctrl-C in the pretest of the retrieved pairs (slowed: all but one feature
+# of the smallest image pretested, one thread): nothing is written.
+cp "$db" "$work/int3.db"
+before=$(sha "$work/int3.db")
+min_features=$(sqlite3 "$work/int3.db" 'SELECT MIN(rows) FROM keypoints;')
+interrupt_when "Matching and verifying the retrieved pairs" "$work/int3.db" "$work/int3.log" \
+  --VladHnswMatching.selection fixed --VladHnswMatching.fixed_num_neighbors 9 \
+  --VladHnswMatching.use_priors off --SiftMatching.num_threads 1 \
+  --VladHnswMatching.pretest_num_features $((min_features - 1))
+check "... it says the pretest was interrupted" \
+  grep -q "^Pretest of the retrieved pairs: interrupted after" "$work/int3.log"
+check "... and the database is as it was" test "$before" = "$(sha "$work/int3.db")"
+
 # Ctrl-C in a match-graph expansion round: the retrieved pairs stay matched.
 # (The paper's selection: with the priors' floor every pair of the 10 images
 # is retrieved and no expansion is left to interrupt.)
