@@ -61,11 +61,18 @@ bool PairPretester::Whole(const colmap::image_t image_id) {
 
 retrieval::ImageIdPairs PairPretester::Filter(const retrieval::ImageIdPairs& pairs,
                                               PretestFigures* figures,
-                                              const Untested untested) {
+                                              const Untested untested,
+                                              retrieval::ImageIdPairs* failed) {
   colmap::Timer timer;
   timer.Start();
   *figures = PretestFigures();
   figures->num_pairs = pairs.size();
+  const auto interrupted = [&](const size_t num_tested) {
+    figures->num_tested = num_tested;
+    figures->interrupted = true;
+    figures->seconds = timer.ElapsedSeconds();
+    return retrieval::ImageIdPairs();
+  };
   // 1: passes untested, 0: to test; tests write their verdict here.
   std::vector<char> passes(pairs.size(), 0);
   std::vector<size_t> to_test;
@@ -88,12 +95,7 @@ retrieval::ImageIdPairs PairPretester::Filter(const retrieval::ImageIdPairs& pai
   // there are several.
   constexpr size_t kChunk = 2000;
   for (size_t begin = 0; begin < to_test.size(); begin += kChunk) {
-    if (stop_ && stop_()) {
-      figures->num_tested = begin;
-      figures->interrupted = true;
-      figures->seconds = timer.ElapsedSeconds();
-      return {};
-    }
+    if (stop_ && stop_()) return interrupted(begin);
     const size_t end = std::min(to_test.size(), begin + kChunk);
     std::vector<std::future<void>> tasks;
     for (size_t t = begin; t < end; ++t) {
@@ -116,12 +118,7 @@ retrieval::ImageIdPairs PairPretester::Filter(const retrieval::ImageIdPairs& pai
     // rethrown.
     for (auto& task : tasks) task.wait();
     for (auto& task : tasks) task.get();
-    if (stop_ && stop_()) {
-      figures->num_tested = end;
-      figures->interrupted = true;
-      figures->seconds = timer.ElapsedSeconds();
-      return {};
-    }
+    if (stop_ && stop_()) return interrupted(end);
     if (to_test.size() > kChunk) {
       std::cout << colmap::StringPrintf("  pretested %zu of %zu pairs in %.1f s",
                                         end, to_test.size(),
@@ -131,7 +128,11 @@ retrieval::ImageIdPairs PairPretester::Filter(const retrieval::ImageIdPairs& pai
   }
   retrieval::ImageIdPairs passed;
   for (size_t k = 0; k < pairs.size(); ++k) {
-    if (passes[k]) passed.push_back(pairs[k]);
+    if (passes[k]) {
+      passed.push_back(pairs[k]);
+    } else if (failed) {
+      failed->push_back(pairs[k]);
+    }
   }
   figures->num_tested = to_test.size();
   figures->num_passed = passed.size();

@@ -45,14 +45,16 @@ class PairPretester {
 
   int NumFeatures() const { return options_.num_features; }
 
-  // The pairs of `pairs` that pass, in their order, and the figures. A pair
-  // whose matches and two-view geometry are in the database already (an
-  // earlier, interrupted run) passes untested: its matching is done; so do
-  // those `untested` names. When `stop` fires, none pass and
+  // The pairs of `pairs` that pass, in their order, and the figures;
+  // `failed`, if given, gets the others, in their order. A pair whose
+  // matches and two-view geometry are in the database already (an earlier,
+  // interrupted run) passes untested: its matching is done; so do those
+  // `untested` names. When `stop` fires, none pass, none fail and
   // figures->interrupted is set.
   retrieval::ImageIdPairs Filter(const retrieval::ImageIdPairs& pairs,
                                  PretestFigures* figures,
-                                 Untested untested = Untested::kNone);
+                                 Untested untested = Untested::kNone,
+                                 retrieval::ImageIdPairs* failed = nullptr);
 
  private:
   std::shared_ptr<const retrieval::PretestFeatures> Get(colmap::image_t image_id);

@@ -41,9 +41,12 @@ TEST(PairPretester, PassesTheViewsOfOnePlaneAndNotAStranger) {
   PairPretester pretester(test::CpuMatchingOptions(), retrieval::PretestOptions(), 10,
                           &db, nullptr);
   PretestFigures figures;
-  const retrieval::ImageIdPairs passed =
-      pretester.Filter({{1, 2}, {1, 4}, {2, 3}, {3, 4}, {1, 3}}, &figures);
+  retrieval::ImageIdPairs failed;
+  const retrieval::ImageIdPairs passed = pretester.Filter(
+      {{1, 2}, {1, 4}, {2, 3}, {3, 4}, {1, 3}}, &figures,
+      PairPretester::Untested::kNone, &failed);
   EXPECT_EQ(passed, (retrieval::ImageIdPairs{{1, 2}, {2, 3}, {1, 3}}));
+  EXPECT_EQ(failed, (retrieval::ImageIdPairs{{1, 4}, {3, 4}}));
   EXPECT_EQ(figures.num_pairs, 5u);
   EXPECT_EQ(figures.num_tested, 5u);
   EXPECT_EQ(figures.num_passed, 3u);
@@ -98,7 +101,11 @@ TEST(PairPretester, StopsWhenAsked) {
   PairPretester pretester(test::CpuMatchingOptions(), retrieval::PretestOptions(), 10,
                           &db, [] { return true; });
   PretestFigures figures;
-  EXPECT_TRUE(pretester.Filter({{1, 2}, {2, 3}}, &figures).empty());
+  retrieval::ImageIdPairs failed;
+  EXPECT_TRUE(pretester.Filter({{1, 2}, {2, 3}}, &figures,
+                               PairPretester::Untested::kNone, &failed)
+                  .empty());
+  EXPECT_TRUE(failed.empty());
   EXPECT_TRUE(figures.interrupted);
   EXPECT_EQ(figures.num_passed, 0u);
 }

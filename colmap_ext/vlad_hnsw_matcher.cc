@@ -313,6 +313,12 @@ class ChosenPairs {
   std::unordered_set<colmap::image_pair_t> ids_;
 };
 
+// A stage's name in the summary: its log name with a lower-case first letter.
+std::string SummaryName(std::string stage) {
+  stage[0] = static_cast<char>(std::tolower(stage[0]));
+  return stage;
+}
+
 // One stage of matching (the retrieved pairs, or an expansion round), added
 // to `stages`; false when interrupted.
 bool MatchStage(const std::string& stage, const ImageIdPairs& pairs,
@@ -323,9 +329,7 @@ bool MatchStage(const std::string& stage, const ImageIdPairs& pairs,
   const PairMatchingSummary summary = matcher->Match(pairs);
   const double seconds = timer.ElapsedSeconds();
   PrintMatchingSummary(stage, summary, min_num_inliers, seconds);
-  std::string name = stage;
-  name[0] = static_cast<char>(std::tolower(name[0]));
-  stages->push_back({name, summary, seconds});
+  stages->push_back({SummaryName(stage), summary, seconds});
   return !summary.interrupted;
 }
 
@@ -425,7 +429,8 @@ bool PretestStage(const std::string& what, const ImageIdPairs& pairs,
                   ImageIdPairs* passed, ChosenPairs* failed,
                   std::optional<PretestFigures>* figures) {
   figures->emplace();
-  *passed = pretester->Filter(pairs, &**figures, untested);
+  ImageIdPairs rejected;
+  *passed = pretester->Filter(pairs, &**figures, untested, &rejected);
   if ((*figures)->interrupted) {
     std::cout << colmap::StringPrintf(
                      "Pretest of %s: interrupted after %.1f s, nothing of it "
@@ -433,12 +438,6 @@ bool PretestStage(const std::string& what, const ImageIdPairs& pairs,
                      what.c_str(), (*figures)->seconds)
               << std::endl;
     return false;
-  }
-  ChosenPairs pass;
-  pass.Add(*passed);
-  ImageIdPairs rejected;
-  for (const auto& p : pairs) {
-    if (!pass.Contains(p.first, p.second)) rejected.push_back(p);
   }
   failed->Add(rejected);
   std::cout << colmap::StringPrintf(
@@ -470,8 +469,7 @@ bool PretestAndMatchStage(const std::string& stage, const std::string& what,
   if (pretester &&
       !PretestStage(what, pairs, pretester, untested, &to_match, failed, &pretest)) {
     MatchingStageFigures figures;
-    figures.name = stage;
-    figures.name[0] = static_cast<char>(std::tolower(figures.name[0]));
+    figures.name = SummaryName(stage);
     figures.pairs.interrupted = true;
     figures.pretest = pretest;
     stages->push_back(std::move(figures));
