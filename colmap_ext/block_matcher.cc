@@ -29,7 +29,7 @@ void WriteMatchedPairs(const std::vector<MatchedPair>& pairs,
 
 bool BlockMatcherOptions::Check() const {
   CHECK_OPTION_GT(feature_cache_size, 0);
-  return true;
+  return pretest.Check();
 }
 
 std::unique_ptr<BlockMatcher> MakeBlockMatcher(

@@ -11,6 +11,7 @@
 #include "base/database.h"
 #include "estimators/two_view_geometry.h"
 #include "feature/sift.h"
+#include "retrieval/pair_pretest.h"
 #include "retrieval/transitive_pairs.h"
 
 namespace colmap_ext {
@@ -26,6 +27,9 @@ struct BlockMatcherOptions {
   // float descriptors, ~0.65 KB per feature (100 images of 10,000 features:
   // 650 MB); COLMAP's matcher its own cache of this size.
   int feature_cache_size = 100;
+  // The geometric pretest a stage may ask for before each block's matching
+  // (pair_pretester.h; its max_error is SiftMatching.max_error's).
+  retrieval::PretestOptions pretest;
   bool Check() const;
 };
 

@@ -51,6 +51,29 @@ ImageIdPairs MissingPairs(const ImageIdPairs& distinct,
   return missing;
 }
 
+// `pairs` without those of `removed`, in their order.
+ImageIdPairs Without(const ImageIdPairs& pairs, const ImageIdPairs& removed) {
+  std::unordered_set<colmap::image_pair_t> ids;
+  for (const auto& [a, b] : removed) {
+    ids.insert(colmap::Database::ImagePairToPairId(a, b));
+  }
+  ImageIdPairs kept;
+  for (const auto& pair : pairs) {
+    if (!ids.count(colmap::Database::ImagePairToPairId(pair.first, pair.second))) {
+      kept.push_back(pair);
+    }
+  }
+  return kept;
+}
+
+// A block's pretest in its progress line ("" without one).
+std::string PretestText(const std::optional<PairPretester::Untested>& pretest,
+                        const size_t num_pairs, const size_t num_failed) {
+  if (!pretest) return "";
+  return colmap::StringPrintf(" (pretest: %zu of %zu pass)",
+                              num_pairs - num_failed, num_pairs);
+}
+
 }  // namespace
 
 // COLMAP ends a transaction with SQLITE3_EXEC, which only prints a failed
@@ -90,32 +113,55 @@ PairMatcher::PairMatcher(const colmap::SiftMatchingOptions& options,
       database_(database),
       stop_(std::move(stop)),
       scheduler_(scheduler),
-      job_maker_(job_maker) {
+      job_maker_(job_maker),
+      matcher_options_(matcher) {
   CHECK_GT(block_size, 0);
   CHECK_EQ(scheduler_ == nullptr, job_maker_ == nullptr);
   if (!scheduler_) matcher_ = MakeBlockMatcher(options_, matcher, database_);
 }
 
-PairMatchingSummary PairMatcher::Match(const ImageIdPairs& pairs) {
+PairMatchingSummary PairMatcher::Match(
+    const ImageIdPairs& pairs, const std::optional<PairPretester::Untested> pretest,
+    ImageIdPairs* failed) {
   PairMatchingSummary summary;
   const ImageIdPairs distinct = DistinctPairs(pairs);
-  summary.num_pairs = distinct.size();
   const ImageIdPairs todo = MissingPairs(distinct, *database_);
   summary.num_already_matched = distinct.size() - todo.size();
+  if (pretest) {
+    summary.pretest.emplace();
+    summary.pretest->num_pairs = distinct.size();
+  }
   std::vector<ImageIdPairs> blocks;
   for (size_t first = 0; first < todo.size(); first += block_size_) {
     const size_t last = std::min(todo.size(), first + block_size_);
     blocks.emplace_back(todo.begin() + first, todo.begin() + last);
   }
-  summary.interrupted = scheduler_ ? !MatchOnRanks(blocks, &summary)
-                                   : !MatchHere(blocks, &summary);
-  summary.num_verified =
-      CountVerified(distinct, *database_, options_.min_num_inliers);
+  ImageIdPairs rejected;
+  summary.interrupted =
+      scheduler_ ? !MatchOnRanks(blocks, pretest, &summary, &rejected)
+                 : !MatchHere(blocks, pretest, &summary, &rejected);
+  const ImageIdPairs asked = Without(distinct, rejected);
+  summary.num_pairs = asked.size();
+  if (summary.pretest) {
+    summary.pretest->num_passed = summary.num_already_matched +
+                                  summary.num_matched;
+    if (!summary.interrupted) {
+      CHECK_EQ(summary.pretest->num_passed, asked.size());
+    }
+  }
+  summary.num_verified = CountVerified(asked, *database_, options_.min_num_inliers);
+  if (failed) failed->insert(failed->end(), rejected.begin(), rejected.end());
   return summary;
 }
 
 bool PairMatcher::MatchHere(const std::vector<ImageIdPairs>& blocks,
-                            PairMatchingSummary* summary) {
+                            const std::optional<PairPretester::Untested> pretest,
+                            PairMatchingSummary* summary, ImageIdPairs* failed) {
+  if (pretest && !pretester_) {
+    pretester_ = std::make_unique<PairPretester>(
+        options_, matcher_options_.pretest, matcher_options_.feature_cache_size,
+        database_, stop_);
+  }
   colmap::Timer run_timer;
   run_timer.Start();
   for (size_t b = 0; b < blocks.size(); ++b) {
@@ -125,13 +171,30 @@ bool PairMatcher::MatchHere(const std::vector<ImageIdPairs>& blocks,
     std::cout << colmap::StringPrintf("Matching block [%zu/%zu]", b + 1,
                                       blocks.size())
               << std::flush;
+    ImageIdPairs to_match = blocks[b];
+    ImageIdPairs block_failed;
+    if (pretest) {
+      PretestFigures figures;
+      to_match = pretester_->Filter(blocks[b], &figures, *pretest, &block_failed);
+      summary->pretest->num_tested += figures.num_tested;
+      summary->pretest->seconds += figures.seconds;
+      if (figures.interrupted) {
+        std::cout << " interrupted in its pretest; not written" << std::endl;
+        summary->pretest->interrupted = true;
+        return false;
+      }
+      failed->insert(failed->end(), block_failed.begin(), block_failed.end());
+    }
     // As COLMAP's matchers: one transaction per block.
-    matcher_->MatchInOneTransaction(blocks[b]);
-    CheckCommitted(blocks[b], summary->num_matched);
-    summary->num_matched += blocks[b].size();
+    if (!to_match.empty()) matcher_->MatchInOneTransaction(to_match);
+    CheckCommitted(to_match, summary->num_matched);
+    summary->num_matched += to_match.size();
     summary->blocks_per_rank.resize(1);
     ++summary->blocks_per_rank[0];
-    std::cout << colmap::StringPrintf(" in %.3fs; ", timer.ElapsedSeconds())
+    std::cout << colmap::StringPrintf(" in %.3fs%s; ", timer.ElapsedSeconds(),
+                                      PretestText(pretest, blocks[b].size(),
+                                                  block_failed.size())
+                                          .c_str())
               << ProgressText(b + 1, blocks.size(), run_timer.ElapsedSeconds())
               << std::endl;
   }
@@ -141,9 +204,10 @@ bool PairMatcher::MatchHere(const std::vector<ImageIdPairs>& blocks,
 // Blocks go to the ranks in order, each to the next free one; each result is
 // committed in one transaction as it arrives (in the order they finish).
 bool PairMatcher::MatchOnRanks(const std::vector<ImageIdPairs>& blocks,
-                               PairMatchingSummary* summary) {
+                               const std::optional<PairPretester::Untested> pretest,
+                               PairMatchingSummary* summary, ImageIdPairs* failed) {
   const auto make = [&](const int b, const int rank) {
-    return job_maker_->Make(blocks[b], &held_[rank]);
+    return job_maker_->Make(blocks[b], &held_[rank], pretest);
   };
   size_t num_done = 0;
   colmap::Timer run_timer;
@@ -151,7 +215,10 @@ bool PairMatcher::MatchOnRanks(const std::vector<ImageIdPairs>& blocks,
   const auto commit = [&](const int b, const std::string& result,
                           const int rank) {
     const MatchedBlock block = DecodeMatchedBlock(result);
-    if (block.pairs.size() != blocks[b].size()) {
+    const ImageIdPairs matched = Without(blocks[b], block.failed);
+    if (block.pairs.size() != matched.size() ||
+        matched.size() + block.failed.size() != blocks[b].size() ||
+        (!pretest && !block.failed.empty())) {
       throw std::runtime_error("rank " + std::to_string(rank) +
                                " returned a block of the wrong size");
     }
@@ -159,15 +226,22 @@ bool PairMatcher::MatchOnRanks(const std::vector<ImageIdPairs>& blocks,
       colmap::DatabaseTransaction transaction(database_);
       WriteMatchedPairs(block.pairs, database_);
     }
-    CheckCommitted(blocks[b], summary->num_matched);
-    summary->num_matched += blocks[b].size();
+    CheckCommitted(matched, summary->num_matched);
+    summary->num_matched += matched.size();
+    if (pretest) {
+      summary->pretest->num_tested += block.num_tested;
+      summary->pretest->seconds += block.pretest_seconds;
+      failed->insert(failed->end(), block.failed.begin(), block.failed.end());
+    }
     auto& per_rank = summary->blocks_per_rank;
     if (per_rank.size() <= static_cast<size_t>(rank)) per_rank.resize(rank + 1);
     ++per_rank[rank];
     ++num_done;
     std::cout << colmap::StringPrintf(
-                     "Matching block [%zu/%zu] (block %d on rank %d) in %.3fs; ",
-                     num_done, blocks.size(), b + 1, rank, block.seconds)
+                     "Matching block [%zu/%zu] (block %d on rank %d) in %.3fs%s; ",
+                     num_done, blocks.size(), b + 1, rank, block.seconds,
+                     PretestText(pretest, blocks[b].size(), block.failed.size())
+                         .c_str())
               << ProgressText(num_done, blocks.size(), run_timer.ElapsedSeconds())
               << std::endl;
   };

@@ -3,13 +3,16 @@
 // ImagePairsFeatureMatcher do it (feature/matching.cc): block by block, each
 // block's matches and two-view geometries committed in one transaction, so an
 // interrupted or killed run keeps every finished block and a rerun matches
-// only the pairs that are still missing.
+// only the pairs that are still missing. A stage may ask for the geometric
+// pretest (pair_pretester.h) of each block, run just before its matching
+// where the block is matched: on this process or on the block's MPI rank.
 #pragma once
 
 #include <functional>
 #include <map>
-#include <set>
 #include <memory>
+#include <optional>
+#include <set>
 #include <type_traits>
 #include <utility>
 #include <string>
@@ -18,6 +21,7 @@
 #include "base/database.h"
 #include "colmap_ext/block_matcher.h"
 #include "colmap_ext/mpi_jobs.h"
+#include "colmap_ext/pair_pretester.h"
 #include "colmap_ext/scratch_matcher.h"
 #include "common/stop.h"
 #include "feature/matching.h"
@@ -31,12 +35,16 @@ using retrieval::ImageIdPairs;
 static_assert(std::is_same_v<colmap::image_t, uint32_t>);
 
 struct PairMatchingSummary {
-  size_t num_pairs = 0;            // distinct pairs asked for
+  // Distinct pairs asked for, less those that failed the pretest.
+  size_t num_pairs = 0;
   size_t num_already_matched = 0;  // skipped: matches and geometry existed
   size_t num_matched = 0;          // matched and committed by this call
-  size_t num_verified = 0;         // of all asked, >= min_num_inliers inliers
-  bool interrupted = false;        // stopped between blocks; rest not matched
+  size_t num_verified = 0;         // of num_pairs, >= min_num_inliers inliers
+  bool interrupted = false;        // stopped; the blocks not finished not written
   std::vector<size_t> blocks_per_rank;  // blocks matched by each MPI rank
+  // With a pretest: its figures over the blocks (candidates: the distinct
+  // pairs asked for; seconds: summed over the blocks, wherever they ran).
+  std::optional<PretestFigures> pretest;
 };
 
 // Every pair of `database` with >= min_num_inliers verified inliers.
@@ -57,18 +65,27 @@ class PairMatcher {
 
   // Matches every pair not matched yet (in this or an earlier run), honouring
   // all SiftMatching.* options, and commits COLMAP's matches and two-view
-  // geometries one block at a time. When `stop` fires it returns after the
-  // current block with `interrupted` set.
-  [[nodiscard]] PairMatchingSummary Match(const ImageIdPairs& pairs);
+  // geometries one block at a time. With `pretest`, each block is pretested
+  // first (PairPretester::Filter, with `pretest` untested) and only the
+  // pairs that pass are matched; `failed`, if given, gets the others. When
+  // `stop` fires it returns after the current block with `interrupted` set;
+  // in a block's pretest here, at once, without writing that block
+  // (pretest->interrupted).
+  [[nodiscard]] PairMatchingSummary Match(
+      const ImageIdPairs& pairs,
+      std::optional<PairPretester::Untested> pretest = std::nullopt,
+      ImageIdPairs* failed = nullptr);
 
  private:
   // Throws when a block's pairs are not in the database after its commit.
   void CheckCommitted(const ImageIdPairs& block, size_t num_committed) const;
   // Match() of the blocks on this process / on the ranks; false when stopped.
   bool MatchHere(const std::vector<ImageIdPairs>& blocks,
-                 PairMatchingSummary* summary);
+                 std::optional<PairPretester::Untested> pretest,
+                 PairMatchingSummary* summary, ImageIdPairs* failed);
   bool MatchOnRanks(const std::vector<ImageIdPairs>& blocks,
-                    PairMatchingSummary* summary);
+                    std::optional<PairPretester::Untested> pretest,
+                    PairMatchingSummary* summary, ImageIdPairs* failed);
 
   const colmap::SiftMatchingOptions options_;
   const size_t block_size_;
@@ -78,8 +95,11 @@ class PairMatcher {
   MatchingJobMaker* job_maker_;
   // Per rank, the images its scratch database holds (scratch_matcher.h).
   std::map<int, std::set<colmap::image_t>> held_;
-  // The matcher on `database`; none when the ranks match.
+  // The matcher on `database` and its pretester (made when first asked
+  // for); none when the ranks match.
   std::unique_ptr<BlockMatcher> matcher_;
+  const BlockMatcherOptions matcher_options_;
+  std::unique_ptr<PairPretester> pretester_;
 };
 
 }  // namespace colmap_ext

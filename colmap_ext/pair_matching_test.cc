@@ -75,6 +75,41 @@ TEST_P(PairMatcherTest, HonoursMinNumInliers) {
   EXPECT_EQ(summary.num_verified, 0u);
 }
 
+// A pretest stops at once on Ctrl-C: the block it is in is not written, the
+// blocks before it are kept, and a rerun pretests and matches the rest.
+TEST_P(PairMatcherTest, StopsInABlocksPretestWithoutWritingIt) {
+  const std::string path = test::MakeDatabaseWithAStranger(Name("pair_matcher_pretest_stop"));
+  colmap::Database db(path);
+  int polls = 0;
+  // One thread; polled before each block, and in its pretest before and
+  // after its pairs and before each pair (PairPretester): Ctrl-C before the
+  // second block's first pair.
+  PairMatcher matcher(test::CpuMatchingOptions(), Kind(), /*block_size=*/2, &db,
+                      [&polls] { return ++polls > 7; });
+  ImageIdPairs failed;
+  const PairMatchingSummary summary = matcher.Match(
+      {{1, 2}, {1, 4}, {2, 3}, {3, 4}}, PairPretester::Untested::kNone, &failed);
+  EXPECT_TRUE(summary.interrupted);
+  ASSERT_TRUE(summary.pretest);
+  EXPECT_TRUE(summary.pretest->interrupted);
+  EXPECT_EQ(summary.num_matched, 1u);
+  EXPECT_EQ(failed, (ImageIdPairs{{1, 4}}));
+  EXPECT_TRUE(db.ExistsMatches(1, 2));
+  EXPECT_FALSE(db.ExistsMatches(2, 3));
+  EXPECT_EQ(db.NumMatchedImagePairs(), 1u);
+  PairMatcher rerun(test::CpuMatchingOptions(), Kind(), 2, &db, nullptr);
+  failed.clear();
+  const PairMatchingSummary rest = rerun.Match(
+      {{1, 2}, {1, 4}, {2, 3}, {3, 4}}, PairPretester::Untested::kNone, &failed);
+  EXPECT_FALSE(rest.interrupted);
+  EXPECT_EQ(rest.num_already_matched, 1u);
+  EXPECT_EQ(rest.num_matched, 1u);
+  EXPECT_EQ(rest.pretest->num_tested, 3u);
+  EXPECT_EQ(rest.pretest->num_passed, 2u);
+  EXPECT_EQ(rest.num_verified, 2u);
+  EXPECT_EQ(failed, (ImageIdPairs{{1, 4}, {3, 4}}));
+}
+
 INSTANTIATE_TEST_SUITE_P(Matchers, PairMatcherTest,
                          ::testing::Values(DescriptorMatcherType::kExact,
                                            DescriptorMatcherType::kColmap));

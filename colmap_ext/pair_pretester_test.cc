@@ -1,7 +1,5 @@
 #include "colmap_ext/pair_pretester.h"
 
-#include <random>
-
 #include <gtest/gtest.h>
 
 #include "colmap_ext/test_databases.h"
@@ -9,34 +7,8 @@
 namespace colmap_ext {
 namespace {
 
-// MakeDatabase's three views of one plane (images 1-3), and image 4: the
-// same keypoints with unrelated descriptors.
-std::string DatabaseWithAStranger(const std::string& name) {
-  const std::string path = test::MakeDatabase(name);
-  colmap::Database db(path);
-  colmap::Image image;
-  image.SetName("stranger.jpg");
-  image.SetCameraId(db.ReadAllCameras().front().CameraId());
-  const colmap::image_t id = db.WriteImage(image);
-  const colmap::FeatureKeypoints keypoints = db.ReadKeypoints(1);
-  colmap::FeatureDescriptors descriptors(keypoints.size(), 128);
-  std::mt19937 rng(99);
-  std::normal_distribution<float> gauss(0, 1);
-  for (Eigen::Index i = 0; i < descriptors.rows(); ++i) {
-    Eigen::VectorXf d(128);
-    for (int k = 0; k < 128; ++k) d(k) = std::abs(gauss(rng));
-    d *= 512 / d.norm();
-    for (int k = 0; k < 128; ++k) {
-      descriptors(i, k) = static_cast<uint8_t>(std::min(255.f, std::round(d(k))));
-    }
-  }
-  db.WriteKeypoints(id, keypoints);
-  db.WriteDescriptors(id, descriptors);
-  return path;
-}
-
 TEST(PairPretester, PassesTheViewsOfOnePlaneAndNotAStranger) {
-  const std::string path = DatabaseWithAStranger("pretest_plane");
+  const std::string path = test::MakeDatabaseWithAStranger("pretest_plane");
   colmap::Database db(path);
   PairPretester pretester(test::CpuMatchingOptions(), retrieval::PretestOptions(), 10,
                           &db, nullptr);
@@ -56,7 +28,7 @@ TEST(PairPretester, PassesTheViewsOfOnePlaneAndNotAStranger) {
 }
 
 TEST(PairPretester, APairMatchedAlreadyPassesUntested) {
-  const std::string path = DatabaseWithAStranger("pretest_matched");
+  const std::string path = test::MakeDatabaseWithAStranger("pretest_matched");
   colmap::Database db(path);
   // The stranger's pair, matched and verified by an earlier run.
   colmap::FeatureMatches matches = {{0, 0}, {1, 1}};
@@ -75,7 +47,7 @@ TEST(PairPretester, APairMatchedAlreadyPassesUntested) {
 }
 
 TEST(PairPretester, WholeImagesPassUntestedWhenAsked) {
-  const std::string path = DatabaseWithAStranger("pretest_whole");
+  const std::string path = test::MakeDatabaseWithAStranger("pretest_whole");
   colmap::Database db(path);
   // 200 features per image: the default 2,000 would match them all.
   PairPretester pretester(test::CpuMatchingOptions(), retrieval::PretestOptions(), 10,
@@ -96,7 +68,7 @@ TEST(PairPretester, WholeImagesPassUntestedWhenAsked) {
 }
 
 TEST(PairPretester, StopsWhenAsked) {
-  const std::string path = DatabaseWithAStranger("pretest_stop");
+  const std::string path = test::MakeDatabaseWithAStranger("pretest_stop");
   colmap::Database db(path);
   PairPretester pretester(test::CpuMatchingOptions(), retrieval::PretestOptions(), 10,
                           &db, [] { return true; });
@@ -111,7 +83,7 @@ TEST(PairPretester, StopsWhenAsked) {
 }
 
 TEST(PairPretester, StopsBetweenPairsOfAChunk) {
-  const std::string path = DatabaseWithAStranger("pretest_stop_between");
+  const std::string path = test::MakeDatabaseWithAStranger("pretest_stop_between");
   colmap::Database db(path);
   // One thread: the first poll is before the chunk, the next before each
   // pair; Ctrl-C arrives after the first pair.
@@ -127,7 +99,7 @@ TEST(PairPretester, StopsBetweenPairsOfAChunk) {
 }
 
 TEST(PairPretester, AHigherBarFailsAPairThatPassedALowerOne) {
-  const std::string path = DatabaseWithAStranger("pretest_bar");
+  const std::string path = test::MakeDatabaseWithAStranger("pretest_bar");
   colmap::Database db(path);
   // 200 features of each view, all inliers of the shift: 200 passes, 201 not.
   retrieval::PretestOptions options;

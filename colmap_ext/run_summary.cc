@@ -99,14 +99,14 @@ void WriteStage(const MatchingStageFigures& stage, JsonWriter* json) {
       .Field("interrupted", stage.pairs.interrupted)
       .Field("seconds", stage.seconds);
   WriteArray(json, "blocks_per_rank", stage.pairs.blocks_per_rank);
-  if (stage.pretest) {
+  if (const auto& pretest = stage.pairs.pretest) {
     json->Key("pretest")
         .BeginObject()
-        .Field("candidates", stage.pretest->num_pairs)
-        .Field("tested", stage.pretest->num_tested)
-        .Field("passed", stage.pretest->num_passed)
-        .Field("interrupted", stage.pretest->interrupted)
-        .Field("seconds", stage.pretest->seconds)
+        .Field("candidates", pretest->num_pairs)
+        .Field("tested", pretest->num_tested)
+        .Field("passed", pretest->num_passed)
+        .Field("interrupted", pretest->interrupted)
+        .Field("seconds", pretest->seconds)
         .EndObject();
   }
   json->EndObject();

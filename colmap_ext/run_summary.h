@@ -18,10 +18,8 @@ namespace colmap_ext {
 
 struct MatchingStageFigures {
   std::string name;  // "matching", "expansion 1", "top-up", ...
-  PairMatchingSummary pairs;
-  double seconds = 0;  // the matching's, after the pretest
-  // The geometric pretest before the matching, when the stage had one.
-  std::optional<PretestFigures> pretest;
+  PairMatchingSummary pairs;  // with its pretest's figures, if it had one
+  double seconds = 0;  // the stage's: pretest, matching and verification
 };
 
 // One image's ranked similarities, fitted power law and cut (paper Fig. 5).

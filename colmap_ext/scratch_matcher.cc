@@ -95,6 +95,24 @@ class ByteReader {
   size_t offset_ = 0;
 };
 
+// A job's pretest as one byte: 0 none, else 1 + PairPretester::Untested.
+uint8_t EncodePretest(const std::optional<PairPretester::Untested>& pretest) {
+  return pretest ? static_cast<uint8_t>(1 + static_cast<int>(*pretest)) : 0;
+}
+
+std::optional<PairPretester::Untested> DecodePretest(const uint8_t code) {
+  switch (code) {
+    case 0:
+      return std::nullopt;
+    case 1 + static_cast<int>(PairPretester::Untested::kNone):
+      return PairPretester::Untested::kNone;
+    case 1 + static_cast<int>(PairPretester::Untested::kWholeImages):
+      return PairPretester::Untested::kWholeImages;
+    default:
+      throw std::runtime_error("a malformed matching job");
+  }
+}
+
 std::string ImageIdList(const std::set<colmap::image_t>& ids) {
   std::string list;
   for (const colmap::image_t id : ids) {
@@ -251,6 +269,13 @@ void LoadImages(const retrieval::ImageIdPairs& pairs, ByteReader* rows,
 std::string EncodeMatchedBlock(const MatchedBlock& block) {
   ByteWriter writer;
   writer.Put<double>(block.seconds);
+  writer.Put<uint32_t>(block.num_tested);
+  writer.Put<double>(block.pretest_seconds);
+  writer.Put<uint32_t>(static_cast<uint32_t>(block.failed.size()));
+  for (const auto& [a, b] : block.failed) {
+    writer.Put<uint32_t>(a);
+    writer.Put<uint32_t>(b);
+  }
   writer.Put<uint32_t>(static_cast<uint32_t>(block.pairs.size()));
   for (const MatchedPair& pair : block.pairs) {
     writer.Put<uint32_t>(pair.image_id1);
@@ -272,7 +297,22 @@ MatchedBlock DecodeMatchedBlock(const std::string& bytes) {
   ByteReader reader(bytes);
   MatchedBlock block;
   block.seconds = reader.Get<double>();
-  block.pairs.resize(reader.Get<uint32_t>());
+  block.num_tested = reader.Get<uint32_t>();
+  block.pretest_seconds = reader.Get<double>();
+  const uint32_t num_failed = reader.Get<uint32_t>();
+  if (num_failed > bytes.size() / 8) {
+    throw std::runtime_error("a malformed matching result from an MPI rank");
+  }
+  block.failed.resize(num_failed);
+  for (auto& [a, b] : block.failed) {
+    a = reader.Get<uint32_t>();
+    b = reader.Get<uint32_t>();
+  }
+  const uint32_t num_pairs = reader.Get<uint32_t>();
+  if (num_pairs > bytes.size() / 8) {
+    throw std::runtime_error("a malformed matching result from an MPI rank");
+  }
+  block.pairs.resize(num_pairs);
   for (MatchedPair& pair : block.pairs) {
     pair.image_id1 = reader.Get<uint32_t>();
     pair.image_id2 = reader.Get<uint32_t>();
@@ -319,9 +359,11 @@ void MatchingJobMaker::AppendRows(const std::string& table,
   *bytes += std::move(header).Bytes() + std::move(rows).Bytes();
 }
 
-std::string MatchingJobMaker::Make(const retrieval::ImageIdPairs& pairs,
-                                   std::set<colmap::image_t>* held) {
+std::string MatchingJobMaker::Make(
+    const retrieval::ImageIdPairs& pairs, std::set<colmap::image_t>* held,
+    const std::optional<PairPretester::Untested> pretest) {
   ByteWriter writer;
+  writer.Put<uint8_t>(EncodePretest(pretest));
   writer.Put<uint32_t>(static_cast<uint32_t>(pairs.size()));
   for (const auto& [a, b] : pairs) {
     writer.Put<uint32_t>(a);
@@ -376,16 +418,31 @@ MatchedBlock ScratchMatcher::Match(const std::string& job) {
   timer.Start();
   if (!sql_) Open();
   ByteReader reader(job);
+  const std::optional<PairPretester::Untested> pretest =
+      DecodePretest(reader.Get<uint8_t>());
   retrieval::ImageIdPairs pairs(reader.Get<uint32_t>());
   for (auto& [a, b] : pairs) {
     a = reader.Get<uint32_t>();
     b = reader.Get<uint32_t>();
   }
   LoadImages(pairs, &reader, scratch_path_, sql_.get());
-  // A new matcher per block: its cache knows the images present at setup.
-  MakeBlockMatcher(options_, matcher_, scratch_.get())->MatchInOneTransaction(pairs);
-  // Pair by pair, as COLMAP wrote them (ReadAllMatches skips empty rows).
   MatchedBlock block;
+  if (pretest) {
+    if (!pretester_) {
+      pretester_ = std::make_unique<PairPretester>(
+          options_, matcher_.pretest, matcher_.feature_cache_size, scratch_.get(),
+          /*stop=*/nullptr);
+    }
+    PretestFigures figures;
+    pairs = pretester_->Filter(pairs, &figures, *pretest, &block.failed);
+    block.num_tested = static_cast<uint32_t>(figures.num_tested);
+    block.pretest_seconds = figures.seconds;
+  }
+  // A new matcher per block: its cache knows the images present at setup.
+  if (!pairs.empty()) {
+    MakeBlockMatcher(options_, matcher_, scratch_.get())->MatchInOneTransaction(pairs);
+  }
+  // Pair by pair, as COLMAP wrote them (ReadAllMatches skips empty rows).
   for (const auto& [a, b] : pairs) {
     if (!scratch_->ExistsMatches(a, b) || !scratch_->ExistsInlierMatches(a, b)) {
       throw std::runtime_error("COLMAP's matcher left pair " + std::to_string(a) +

@@ -5,13 +5,16 @@
 // rank copies them byte for byte into a node-local scratch database in
 // COLMAP's schema, where the block matcher (block_matcher.h) matches and
 // verifies the block with every SiftMatching.* option; the results travel
-// back to rank 0, which alone writes them into the survey database. (SQLite,
+// back to rank 0, which alone writes them into the survey database. A block
+// the stage pretests (pair_pretester.h) is pretested on the rank too, from
+// the same rows, and only its passing pairs are matched. (SQLite,
 // in COLMAP's WAL mode, must not be shared across nodes: "WAL does not work
 // over a network filesystem"; COLMAP issue #527 is a database corrupted by
 // concurrent writers.)
 #pragma once
 
 #include <memory>
+#include <optional>
 #include <set>
 #include <string>
 #include <vector>
@@ -19,6 +22,7 @@
 #include "base/database.h"
 #include "colmap_ext/block_matcher.h"
 #include "colmap_ext/mpi_jobs.h"
+#include "colmap_ext/pair_pretester.h"
 #include "colmap_ext/sqlite_connection.h"
 #include "feature/sift.h"
 #include "retrieval/transitive_pairs.h"
@@ -26,8 +30,13 @@
 namespace colmap_ext {
 
 struct MatchedBlock {
-  double seconds = 0;  // matching and verification on the rank
-  std::vector<MatchedPair> pairs;
+  double seconds = 0;  // pretest, matching and verification on the rank
+  std::vector<MatchedPair> pairs;  // the block's pairs that were matched
+  // With a pretest: the pairs that failed it (not matched), how many pairs
+  // it tested and its time.
+  retrieval::ImageIdPairs failed;
+  uint32_t num_tested = 0;
+  double pretest_seconds = 0;
 };
 
 std::string EncodeMatchedBlock(const MatchedBlock& block);
@@ -38,10 +47,12 @@ MatchedBlock DecodeMatchedBlock(const std::string& bytes);
 class MatchingJobMaker {
  public:
   MatchingJobMaker(const std::string& database_path, double lock_timeout);
-  // The block and the rows of its images that `held` lacks; afterwards
-  // `held` is the block's images, as the rank's scratch database will be.
+  // The block, its pretest (none: matched whole) and the rows of its images
+  // that `held` lacks; afterwards `held` is the block's images, as the
+  // rank's scratch database will be.
   std::string Make(const retrieval::ImageIdPairs& pairs,
-                   std::set<colmap::image_t>* held);
+                   std::set<colmap::image_t>* held,
+                   std::optional<PairPretester::Untested> pretest = std::nullopt);
 
  private:
   void AppendRows(const std::string& table, const std::string& columns,
@@ -54,7 +65,8 @@ class MatchingJobMaker {
 // Any rank: matches the blocks of MatchingJobMaker::Make.
 class ScratchMatcher {
  public:
-  // Nothing is created before the first Match.
+  // Nothing is created before the first Match. A block's pretest runs to
+  // its end (the rank finishes its block on Ctrl-C).
   ScratchMatcher(const colmap::SiftMatchingOptions& options,
                  const BlockMatcherOptions& matcher);
   // Removes the scratch database.
@@ -72,6 +84,7 @@ class ScratchMatcher {
   std::string scratch_path_;
   std::unique_ptr<colmap::Database> scratch_;  // COLMAP's view of the scratch
   std::unique_ptr<SqliteConnection> sql_;      // ours, for the row copies
+  std::unique_ptr<PairPretester> pretester_;  // on the scratch, when asked
 };
 
 // The job every rank runs: a block of pairs in, its MatchedBlock out.

@@ -38,8 +38,14 @@ TEST(MatchedBlock, EncodesEveryField) {
   pair.geometry.tvec = Eigen::Vector3d::Random();
   pair.geometry.inlier_matches = {{3, 4}};
   block.pairs = {pair, MatchedPair()};
+  block.failed = {{4, 7}, {2, 9}};
+  block.num_tested = 5;
+  block.pretest_seconds = 0.5;
   const MatchedBlock decoded = DecodeMatchedBlock(EncodeMatchedBlock(block));
   EXPECT_EQ(decoded.seconds, 1.25);
+  EXPECT_EQ(decoded.failed, block.failed);
+  EXPECT_EQ(decoded.num_tested, 5u);
+  EXPECT_EQ(decoded.pretest_seconds, 0.5);
   ASSERT_EQ(decoded.pairs.size(), 2u);
   const MatchedPair& d = decoded.pairs[0];
   EXPECT_EQ(d.image_id1, 3u);
@@ -117,8 +123,8 @@ TEST(MatchingJobMaker, SendsOnlyTheImagesARankLacks) {
   const size_t same = maker.Make({{2, 1}}, &held).size();
   const size_t one_new = maker.Make({{2, 3}}, &held).size();
   EXPECT_EQ(held, (std::set<colmap::image_t>{2, 3}));
-  // The pair list and four empty row counts.
-  EXPECT_EQ(same, 4u + 8u + 4u * 4u);
+  // The pretest byte, the pair list and four empty row counts.
+  EXPECT_EQ(same, 1u + 4u + 8u + 4u * 4u);
   EXPECT_GT(one_new, same + 200u * 128u);  // one image's descriptors
   EXPECT_LT(one_new, first - 200u * 128u);  // not two
   ScratchMatcher scratch(test::CpuMatchingOptions(), BlockMatcherOptions());
@@ -126,6 +132,51 @@ TEST(MatchingJobMaker, SendsOnlyTheImagesARankLacks) {
   EXPECT_EQ(scratch.Match(maker.Make({{1, 2}}, &held)).pairs.size(), 1u);
   EXPECT_EQ(scratch.Match(maker.Make({{2, 3}}, &held)).pairs.size(), 1u);
   EXPECT_EQ(scratch.Match(maker.Make({{2, 3}}, &held)).pairs.size(), 1u);
+}
+
+// A pretested block: on a rank (the scratch path) the same pairs fail, pass
+// and are stored as when this process pretests and matches it; only the
+// passing pairs are matched, wherever it runs.
+TEST(ScratchMatcher, PretestsABlockAsThisProcessDoes) {
+  const std::string here = test::MakeDatabaseWithAStranger("scratch_pretest_here");
+  const std::string there = test::MakeDatabaseWithAStranger("scratch_pretest_there");
+  const ImageIdPairs block = {{1, 4}, {1, 2}, {2, 3}, {3, 4}};
+  ImageIdPairs failed_here;
+  {
+    colmap::Database db(here);
+    PairMatcher matcher(test::CpuMatchingOptions(), BlockMatcherOptions(), 10, &db,
+                        nullptr);
+    const PairMatchingSummary summary =
+        matcher.Match(block, PairPretester::Untested::kNone, &failed_here);
+    EXPECT_EQ(summary.num_pairs, 2u);
+    EXPECT_EQ(summary.num_matched, 2u);
+    ASSERT_TRUE(summary.pretest);
+    EXPECT_EQ(summary.pretest->num_pairs, 4u);
+    EXPECT_EQ(summary.pretest->num_tested, 4u);
+    EXPECT_EQ(summary.pretest->num_passed, 2u);
+  }
+  EXPECT_EQ(failed_here, (ImageIdPairs{{1, 4}, {3, 4}}));
+  colmap::Database db(there);
+  MatchingJobMaker maker(there, 10);
+  ScratchMatcher scratch(test::CpuMatchingOptions(), BlockMatcherOptions());
+  std::set<colmap::image_t> held;
+  const MatchedBlock result = DecodeMatchedBlock(EncodeMatchedBlock(
+      scratch.Match(maker.Make(block, &held, PairPretester::Untested::kNone))));
+  EXPECT_EQ(result.failed, failed_here);
+  EXPECT_EQ(result.num_tested, 4u);
+  ASSERT_EQ(result.pairs.size(), 2u);
+  colmap::Database a(here);
+  for (const MatchedPair& pair : result.pairs) {
+    EXPECT_EQ(AsSet(pair.matches), AsSet(a.ReadMatches(pair.image_id1, pair.image_id2)));
+  }
+  EXPECT_FALSE(a.ExistsMatches(1, 4));
+  // Images with at most pretest.num_features features (all 200 here) pass
+  // untested when the stage says so: the whole block is matched.
+  const MatchedBlock whole = scratch.Match(
+      maker.Make(block, &held, PairPretester::Untested::kWholeImages));
+  EXPECT_TRUE(whole.failed.empty());
+  EXPECT_EQ(whole.num_tested, 0u);
+  EXPECT_EQ(whole.pairs.size(), 4u);
 }
 
 // A pair with matches but no geometry (an older, interrupted run) is

@@ -65,6 +65,32 @@ inline std::string MakeDatabase(const std::string& name) {
   return path;
 }
 
+// MakeDatabase's three views of one plane (images 1-3), and image 4: the
+// same keypoints with unrelated descriptors.
+inline std::string MakeDatabaseWithAStranger(const std::string& name) {
+  const std::string path = MakeDatabase(name);
+  colmap::Database db(path);
+  colmap::Image image;
+  image.SetName("stranger.jpg");
+  image.SetCameraId(db.ReadAllCameras().front().CameraId());
+  const colmap::image_t id = db.WriteImage(image);
+  const colmap::FeatureKeypoints keypoints = db.ReadKeypoints(1);
+  colmap::FeatureDescriptors descriptors(keypoints.size(), 128);
+  std::mt19937 rng(99);
+  std::normal_distribution<float> gauss(0, 1);
+  for (Eigen::Index i = 0; i < descriptors.rows(); ++i) {
+    Eigen::VectorXf d(128);
+    for (int k = 0; k < 128; ++k) d(k) = std::abs(gauss(rng));
+    d *= 512 / d.norm();
+    for (int k = 0; k < 128; ++k) {
+      descriptors(i, k) = static_cast<uint8_t>(std::min(255.f, std::round(d(k))));
+    }
+  }
+  db.WriteKeypoints(id, keypoints);
+  db.WriteDescriptors(id, descriptors);
+  return path;
+}
+
 // Three views of a scene where every SiftMatching option can matter:
 // `n` features, their descriptors perturbed per view (so the ratio and
 // distance tests refuse some), keypoints with 1 px of noise (so max_error

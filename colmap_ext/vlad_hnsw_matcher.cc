@@ -319,14 +319,18 @@ std::string SummaryName(std::string stage) {
   return stage;
 }
 
-// One stage of matching (the retrieved pairs, or an expansion round), added
-// to `stages`; false when interrupted.
+// One stage of matching (the retrieved pairs, an expansion round, the
+// top-up), added to `stages`; false when interrupted. With `pretest`, each
+// block's pairs are pretested before their matching (PairMatcher::Match);
+// those that fail go to `failed`.
 bool MatchStage(const std::string& stage, const ImageIdPairs& pairs,
                 const int min_num_inliers, PairMatcher* matcher,
-                std::vector<MatchingStageFigures>* stages) {
+                std::vector<MatchingStageFigures>* stages,
+                const std::optional<PairPretester::Untested> pretest = std::nullopt,
+                ImageIdPairs* failed = nullptr) {
   colmap::Timer timer;
   timer.Start();
-  const PairMatchingSummary summary = matcher->Match(pairs);
+  const PairMatchingSummary summary = matcher->Match(pairs, pretest, failed);
   const double seconds = timer.ElapsedSeconds();
   PrintMatchingSummary(stage, summary, min_num_inliers, seconds);
   stages->push_back({SummaryName(stage), summary, seconds});
@@ -421,74 +425,65 @@ TopUpRanking RankingOf(const retrieval::PairRetriever& retriever,
   return ranking;
 }
 
-// The pretest of one stage's `pairs`: the passing ones in `passed`, the
-// failing ones added to `failed`, the figures in `figures`. False when
-// interrupted.
-bool PretestStage(const std::string& what, const ImageIdPairs& pairs,
-                  PairPretester* pretester, const PairPretester::Untested untested,
-                  ImageIdPairs* passed, ChosenPairs* failed,
-                  std::optional<PretestFigures>* figures) {
-  figures->emplace();
-  ImageIdPairs rejected;
-  *passed = pretester->Filter(pairs, &**figures, untested, &rejected);
-  if ((*figures)->interrupted) {
-    std::cout << colmap::StringPrintf(
-                     "Pretest of %s: interrupted after %.1f s, nothing of it "
-                     "written",
-                     what.c_str(), (*figures)->seconds)
-              << std::endl;
-    return false;
-  }
-  failed->Add(rejected);
-  std::cout << colmap::StringPrintf(
-                   "Pretest of %s: %zu of %zu pairs pass (%zu tested; the rest "
-                   "matched already%s) in %.1f s",
-                   what.c_str(), (*figures)->num_passed, pairs.size(),
-                   (*figures)->num_tested,
-                   untested == PairPretester::Untested::kWholeImages
-                       ? colmap::StringPrintf(
-                             " or of images with at most %d features, which "
-                             "the matching matches as cheaply",
-                             pretester->NumFeatures())
-                             .c_str()
-                       : "",
-                   (*figures)->seconds)
-            << std::endl;
-  return true;
-}
-
-// A stage (MatchStage) after its pretest, if any; false when interrupted.
+// A stage (MatchStage) whose blocks are pretested or not; the pairs it
+// matches (or would) are added to `chosen`, those that fail their pretest to
+// `failed`. False when interrupted.
 bool PretestAndMatchStage(const std::string& stage, const std::string& what,
-                          const ImageIdPairs& pairs, PairPretester* pretester,
+                          const ImageIdPairs& pairs, const bool pretested,
                           const PairPretester::Untested untested,
-                          const int min_num_inliers, PairMatcher* matcher,
-                          ChosenPairs* chosen, ChosenPairs* failed,
+                          const int min_num_inliers, const int num_features,
+                          PairMatcher* matcher, ChosenPairs* chosen,
+                          ChosenPairs* failed,
                           std::vector<MatchingStageFigures>* stages) {
-  ImageIdPairs to_match = pairs;
-  std::optional<PretestFigures> pretest;
-  if (pretester &&
-      !PretestStage(what, pairs, pretester, untested, &to_match, failed, &pretest)) {
-    MatchingStageFigures figures;
-    figures.name = SummaryName(stage);
-    figures.pairs.interrupted = true;
-    figures.pretest = pretest;
-    stages->push_back(std::move(figures));
-    return false;
+  ImageIdPairs rejected;
+  const bool complete =
+      MatchStage(stage, pairs, min_num_inliers, matcher, stages,
+                 pretested ? std::optional<PairPretester::Untested>(untested)
+                           : std::nullopt,
+                 &rejected);
+  ChosenPairs stage_failed;
+  stage_failed.Add(rejected);
+  ImageIdPairs passed;
+  for (const auto& pair : pairs) {
+    if (!stage_failed.Contains(pair.first, pair.second)) passed.push_back(pair);
   }
-  chosen->Add(to_match);
-  const bool complete = MatchStage(stage, to_match, min_num_inliers, matcher, stages);
-  stages->back().pretest = pretest;
+  chosen->Add(passed);
+  failed->Add(rejected);
+  const std::optional<PretestFigures>& figures = stages->back().pairs.pretest;
+  if (!figures) return complete;
+  if (figures->interrupted) {
+    std::cout << colmap::StringPrintf(
+                     "Pretest of %s: interrupted after %.1f s in a block, "
+                     "which is not written",
+                     what.c_str(), figures->seconds)
+              << std::endl;
+  } else {
+    std::cout << colmap::StringPrintf(
+                     "Pretest of %s: %zu of %zu pairs pass (%zu tested; the "
+                     "rest matched already%s) in %.1f s, block by block",
+                     what.c_str(), figures->num_passed, figures->num_pairs,
+                     figures->num_tested,
+                     untested == PairPretester::Untested::kWholeImages
+                         ? colmap::StringPrintf(
+                               " or of images with at most %d features, which "
+                               "the matching matches as cheaply",
+                               num_features)
+                               .c_str()
+                         : "",
+                     figures->seconds)
+              << std::endl;
+  }
   return complete;
 }
 
-// Matches the retrieved pairs (after their pretest), then the expansion
-// rounds, then the top-up; each stage's figures go to `stages`. False when
+// Matches the retrieved pairs (pretested), then the expansion rounds, then
+// the top-up (pretested); each stage's figures go to `stages`. False when
 // interrupted.
 bool MatchPairs(const VladHnswMatchingOptions& options, const ImageIdPairs& pairs,
                 const int min_num_inliers, const TopUpRanking& ranking,
                 colmap::Database* database, PairMatcher* matcher,
-                PairPretester* pretester,
                 std::vector<MatchingStageFigures>* stages) {
+  const int num_features = options.matching.pretest.num_features;
   // The expansion rounds' pairs are known only once the stage before them is
   // matched, so the blocks' times left are their stage's.
   colmap::PrintHeading1(
@@ -503,9 +498,10 @@ bool MatchPairs(const VladHnswMatchingOptions& options, const ImageIdPairs& pair
   // A retrieved pair of images with few features is matched as cheaply as
   // pretested; a top-up pair is always pretested, as most of them fail.
   if (!PretestAndMatchStage("Matching", "the retrieved pairs", pairs,
-                            options.pretest_retrieved ? pretester : nullptr,
+                            options.pretest_retrieved,
                             PairPretester::Untested::kWholeImages,
-                            min_num_inliers, matcher, &chosen, &failed, stages)) {
+                            min_num_inliers, num_features, matcher, &chosen,
+                            &failed, stages)) {
     return false;
   }
   for (int round = 1; round <= options.transitive_iterations; ++round) {
@@ -531,9 +527,10 @@ bool MatchPairs(const VladHnswMatchingOptions& options, const ImageIdPairs& pair
       "among their %d most similar images",
       num_weak, options.topup.min_partners, candidates.size(),
       options.topup.num_neighbors));
-  return PretestAndMatchStage("Top-up", "the top-up pairs", candidates, pretester,
-                              PairPretester::Untested::kNone, min_num_inliers,
-                              matcher, &chosen, &failed, stages);
+  return PretestAndMatchStage("Top-up", "the top-up pairs", candidates,
+                              /*pretested=*/true, PairPretester::Untested::kNone,
+                              min_num_inliers, num_features, matcher, &chosen,
+                              &failed, stages);
 }
 
 // Whether this run learns its prior gate (retrieval/footprint.h): asked for,
@@ -802,12 +799,9 @@ int Run(const MpiSession& session, const colmap::OptionManager& manager,
   }
   summary.learned_gate = learned;
   if (complete && matcher) {
-    PairPretester pretester(sift_options, options.pretest,
-                            options.matching.feature_cache_size, &database,
-                            &ScopedInterruptHandler::Interrupted);
     complete = MatchPairs(options, ToImageIds(pairs, source), min_num_inliers,
                           RankingOf(retriever, source), &database, matcher.get(),
-                          &pretester, &stages);
+                          &stages);
   }
   summary.stages = std::move(stages);
   summary.complete = complete;

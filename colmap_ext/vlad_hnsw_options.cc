@@ -15,7 +15,7 @@ bool VladHnswMatchingOptions::Check() const {
   CHECK_OPTION_GT(block_size, 0);
   CHECK_OPTION_GE(lock_timeout, 0);
   return matching.Check() && retrieval.Check() && footprint.Check() &&
-         transitive.Check() && pretest.Check() && topup.Check();
+         transitive.Check() && topup.Check();
 }
 
 namespace {
@@ -171,11 +171,11 @@ void AddVladHnswMatchingOptions(colmap::OptionManager* manager,
                             "common neighbour inliers with both; 0 triangles "
                             "alone");
   manager->AddDefaultOption("VladHnswMatching.pretest_num_features",
-                            &options->pretest.num_features,
+                            &options->matching.pretest.num_features,
                             "largest-scale features per image the pretest "
                             "matches");
   manager->AddDefaultOption("VladHnswMatching.pretest_min_inliers",
-                            &options->pretest.min_num_inliers,
+                            &options->matching.pretest.min_num_inliers,
                             "homography inliers a pair needs to pass the "
                             "pretest, >= 4");
   manager->AddDefaultOption("VladHnswMatching.pretest_retrieved",

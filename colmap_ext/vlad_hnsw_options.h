@@ -70,18 +70,19 @@ struct VladHnswMatchingOptions {
   std::string descriptor_matcher = "exact";
   // The geometric pretest (retrieval/pair_pretest.h; not in the paper): a
   // candidate's largest-scale features matched, a homography fitted; the
-  // full matching only for pairs with enough inliers. Its max_error is
-  // SiftMatching.max_error's.
-  retrieval::PretestOptions pretest;
-  // Pretest the retrieved pairs too, so that pairs bound to fail are not
-  // matched (copr: 16 of 297 pairs, none of them verified).
+  // full matching only for pairs with enough inliers; each block's just
+  // before its matching, where it is matched (on its MPI rank). Its options
+  // are matching.pretest (below). Pretest the retrieved pairs too, so that
+  // pairs bound to fail are not matched (copr: 16 of 297 pairs, none of them
+  // verified).
   bool pretest_retrieved = true;
   // Top-up after the expansion rounds (retrieval/topup_pairs.h): an image
   // with fewer than topup.min_partners verified partners (0: no top-up)
   // pretests its topup.num_neighbors most similar images by VLAD; the pairs
   // that pass are matched (copr's weakest images).
   retrieval::TopUpOptions topup;
-  // The matcher's kind (from the text above) and its feature cache.
+  // The matcher's kind (from the text above), its feature cache and the
+  // pretest's options.
   BlockMatcherOptions matching;
   // Pairs matched and committed to the database at a time, > 0: what an
   // interruption can lose at most, and how long Ctrl-C may take to stop.

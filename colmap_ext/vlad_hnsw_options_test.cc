@@ -196,8 +196,8 @@ TEST(VladHnswMatchingOptions, PretestAndTopUpAreRegisteredAndChecked) {
   colmap::OptionManager manager;
   VladHnswMatchingOptions options;
   AddVladHnswMatchingOptions(&manager, &options);
-  EXPECT_EQ(options.pretest.num_features, 2000);
-  EXPECT_EQ(options.pretest.min_num_inliers, 7);
+  EXPECT_EQ(options.matching.pretest.num_features, 2000);
+  EXPECT_EQ(options.matching.pretest.min_num_inliers, 7);
   EXPECT_TRUE(options.pretest_retrieved);
   EXPECT_EQ(options.topup.min_partners, 8);
   EXPECT_EQ(options.topup.num_neighbors, 30);
@@ -208,18 +208,18 @@ TEST(VladHnswMatchingOptions, PretestAndTopUpAreRegisteredAndChecked) {
                         "--VladHnswMatching.topup_min_partners", "0",
                         "--VladHnswMatching.topup_num_neighbors", "12"};
   manager.Parse(11, const_cast<char**>(argv));
-  EXPECT_EQ(options.pretest.num_features, 500);
-  EXPECT_EQ(options.pretest.min_num_inliers, 10);
+  EXPECT_EQ(options.matching.pretest.num_features, 500);
+  EXPECT_EQ(options.matching.pretest.min_num_inliers, 10);
   EXPECT_FALSE(options.pretest_retrieved);
   EXPECT_EQ(options.topup.min_partners, 0);  // no top-up
   EXPECT_EQ(options.topup.num_neighbors, 12);
   EXPECT_TRUE(options.Check());
-  options.pretest.min_num_inliers = 3;  // below a homography's sample
+  options.matching.pretest.min_num_inliers = 3;  // below a homography's sample
   EXPECT_FALSE(options.Check());
-  options.pretest.min_num_inliers = 7;
-  options.pretest.num_features = 0;
+  options.matching.pretest.min_num_inliers = 7;
+  options.matching.pretest.num_features = 0;
   EXPECT_FALSE(options.Check());
-  options.pretest.num_features = 2000;
+  options.matching.pretest.num_features = 2000;
   options.topup.min_partners = -1;
   EXPECT_FALSE(options.Check());
   options.topup.min_partners = 8;

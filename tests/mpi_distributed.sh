@@ -15,10 +15,13 @@ mpi() { timeout 300 mpirun --oversubscribe -np 3 "$@"; }
 MAX_FEATURES=2000 make_survey "$work" 4 10 3
 num_images=$(sqlite3 "$work/db.db" "SELECT COUNT(*) FROM images;")
 for name in single mpi killed; do cp "$work/db.db" "$work/$name.db"; done
-match_args=(--VladHnswMatching.block_size 20)
+# Pretesting 1,000 of the (at most) 2,000 features: the retrieved pairs are
+# pretested, not passed whole, so the ranks pretest their blocks.
+match_args=(--VladHnswMatching.block_size 20 --VladHnswMatching.pretest_num_features 1000)
 
 # --- The matcher ---------------------------------------------------------
-logged "$work/single.log" "$COLMAP" vlad_hnsw_matcher --database_path "$work/single.db" "${match_args[@]}"
+logged "$work/single.log" "$COLMAP" vlad_hnsw_matcher --database_path "$work/single.db" "${match_args[@]}" \
+  --VladHnswMatching.summary_path "$work/single.json"
 logged "$work/mpi.log" mpi "$COLMAP" vlad_hnsw_matcher --database_path "$work/mpi.db" "${match_args[@]}" \
   --VladHnswMatching.summary_path "$work/mpi.json"
 grep -E '^(MPI|Matching):' "$work/mpi.log" || true
@@ -38,6 +41,13 @@ echo "verified pairs: one process $n_single, MPI $n_mpi, common $n_common"
 check ">= 98 % of the verified pairs agree ($n_common of $n_max)" \
   test $((100 * n_common)) -ge $((98 * n_max))
 check "the MPI database is consistent" db_consistent "$work/mpi.db"
+# The pretest of the retrieved pairs ran block by block on the ranks and
+# decided as in one process.
+pretest_of() { json_value "$1" '[(s["pretest"]["candidates"], s["pretest"]["tested"], s["pretest"]["passed"]) for s in d["stages"] if "pretest" in s]'; }
+check "the ranks pretested the retrieved pairs ($(pretest_of "$work/mpi.json"))" \
+  test "$(json_value "$work/mpi.json" 'd["stages"][0]["pretest"]["tested"] > 0')" = true
+check "... with the one process's figures ($(pretest_of "$work/single.json"))" \
+  test "$(pretest_of "$work/mpi.json")" = "$(pretest_of "$work/single.json")"
 
 # The expansion rounds (two by default) go to the ranks too.
 check "under MPI the expansion rounds and the top-up follow the matching" \

@@ -451,9 +451,12 @@ def matcher_page(database, summary):
     t = summary.get("retrieval", {}).get("seconds", {})
     stage_rows = [[k, r3(v)] for k, v in t.items()]
     for s in stages:
-        if "pretest" in s:
-            stage_rows.append([f"{s['name']}: pretest", r3(s["pretest"]["seconds"])])
         stage_rows.append([s["name"], r3(s["seconds"])])
+        if "pretest" in s:
+            # Part of the stage's time, block by block (on several ranks the
+            # sum can exceed it).
+            stage_rows.append([f"{s['name']}: of it pretest (summed over its blocks)",
+                               r3(s["pretest"]["seconds"])])
     times = table(["stage", "seconds"], stage_rows)
     match_rows = [[s["name"], pretested(s), s["pairs"], s["already_matched"], s["matched_now"],
                    s["verified"]] for s in stages]
