@@ -3,7 +3,6 @@
 #include <omp.h>
 
 #include <future>
-#include <iostream>
 #include <unordered_set>
 
 #include "colmap_ext/exact_matcher.h"
@@ -91,8 +90,8 @@ retrieval::ImageIdPairs PairPretester::Filter(const retrieval::ImageIdPairs& pai
     return std::minmax(pairs[a].first, pairs[a].second) <
            std::minmax(pairs[b].first, pairs[b].second);
   });
-  // In chunks, so that Ctrl-C stops a long pretest; a line per chunk when
-  // there are several.
+  // In chunks of tasks for the pool (Ctrl-C is polled before each pair too).
+  // No progress lines: the caller's block line is the progress.
   constexpr size_t kChunk = 2000;
   for (size_t begin = 0; begin < to_test.size(); begin += kChunk) {
     if (stop_ && stop_()) return interrupted(begin);
@@ -119,12 +118,6 @@ retrieval::ImageIdPairs PairPretester::Filter(const retrieval::ImageIdPairs& pai
     for (auto& task : tasks) task.wait();
     for (auto& task : tasks) task.get();
     if (stop_ && stop_()) return interrupted(end);
-    if (to_test.size() > kChunk) {
-      std::cout << colmap::StringPrintf("  pretested %zu of %zu pairs in %.1f s",
-                                        end, to_test.size(),
-                                        timer.ElapsedSeconds())
-                << std::endl;
-    }
   }
   retrieval::ImageIdPairs passed;
   for (size_t k = 0; k < pairs.size(); ++k) {
