@@ -29,3 +29,7 @@ add_test(NAME model_stats_test
 # hand-made nadir cameras.
 add_test(NAME footprint_overlap_test
   COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/footprint_overlap_test.py)
+# quality_report.py's match-graph layout for surveys without priors, on
+# hand-made blocks.
+add_test(NAME quality_report_test
+  COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/quality_report_test.py)

@@ -159,31 +159,80 @@ def similarity_align(src, dst):
     return lambda p: tuple(s * sum(r[i][j] * p[j] for j in range(3)) + t[i] for i in range(3))
 
 
-def spring_layout(nodes, edges, iterations=60):
-    """Deterministic positions for a graph without priors: a circle, relaxed
-    by a few rounds of attraction along edges (O(edges) per round)."""
+def graph_layout(nodes, edges, max_work=100_000_000):
+    """Deterministic positions for a graph without priors: its spectral
+    embedding, the two slowest non-constant modes of the lazy random walk on
+    the graph (the Laplacian's Fiedler vector and the next). A survey's
+    match graph is a mesh over the ground, and these two modes lay it out
+    like a map up to a rotation and stretch (a strip stays a strip).
+    Power iteration from the nodes' order (images are usually named in
+    flight order), orthogonal to the constant and to each other in the
+    degree-weighted inner product; O(edges) per iteration, the iterations
+    capped so a graph of millions of edges still takes seconds. Nodes of
+    other components than the largest are placed on a ring around it."""
+    nodes = list(nodes)
     n = len(nodes)
-    pos = {v: [math.cos(2 * math.pi * k / n), math.sin(2 * math.pi * k / n)]
-           for k, v in enumerate(nodes)}
-    for _ in range(iterations):
-        force = {v: [0.0, 0.0] for v in nodes}
-        for u, v in edges:
-            dx = pos[v][0] - pos[u][0]
-            dy = pos[v][1] - pos[u][1]
-            for i, d in enumerate((dx, dy)):
-                force[u][i] += 0.05 * d
-                force[v][i] -= 0.05 * d
-        for v in nodes:
-            pos[v][0] += force[v][0]
-            pos[v][1] += force[v][1]
-        # keep the spread: rescale to the unit box
-        xs = [p[0] for p in pos.values()]
-        ys = [p[1] for p in pos.values()]
-        sx = (max(xs) - min(xs)) or 1.0
-        sy = (max(ys) - min(ys)) or 1.0
-        for v in nodes:
-            pos[v] = [(pos[v][0] - min(xs)) / sx * 2 - 1, (pos[v][1] - min(ys)) / sy * 2 - 1]
-    return {v: (p[0], p[1], 0.0) for v, p in pos.items()}
+    if n == 0:
+        return {}
+    neighbours = {v: [] for v in nodes}
+    for u, v in edges:
+        if u in neighbours and v in neighbours and u != v:
+            neighbours[u].append(v)
+            neighbours[v].append(u)
+    # The largest connected component.
+    seen, best = set(), []
+    for v in nodes:
+        if v in seen:
+            continue
+        component, stack = [], [v]
+        seen.add(v)
+        while stack:
+            u = stack.pop()
+            component.append(u)
+            for w in neighbours[u]:
+                if w not in seen:
+                    seen.add(w)
+                    stack.append(w)
+        if len(component) > len(best):
+            best = component
+    index = {v: k for k, v in enumerate(nodes)}
+    best.sort(key=index.get)
+    # Regularised (every node also tied weakly to all, with the mean degree
+    # as weight): without it the slowest modes sit on the few images with
+    # one or two partners and the rest collapses to a point.
+    tau = sum(len(neighbours[v]) for v in best) / max(1, len(best))
+    degree = {v: len(neighbours[v]) + tau for v in best}
+    total = sum(degree.values()) or 1
+
+    def centred(x):
+        # Without the constant mode (degree-weighted mean), unit D-norm.
+        mean = sum(x[v] * degree[v] for v in best) / total
+        x = {v: x[v] - mean for v in best}
+        norm = math.sqrt(sum(x[v] * x[v] * degree[v] for v in best)) or 1.0
+        return {v: x[v] / norm for v in best}
+
+    def step(x):
+        mean = sum(x.values()) / len(x)
+        return {v: 0.5 * x[v] + 0.5 * (sum(x[w] for w in neighbours[v]) + tau * mean)
+                / degree[v] for v in best}
+
+    m = len(best)
+    xs = centred({v: k / max(1, m - 1) for k, v in enumerate(best)})
+    ys = centred({v: math.sin(2.7 * k + 0.3) for k, v in enumerate(best)})
+    iterations = int(max(20, min(500, max_work // max(1, 2 * (total + m)))))
+    for _ in range(iterations if m > 2 else 0):
+        xs = centred(step(xs))
+        ys = step(ys)
+        along = sum(ys[v] * xs[v] * degree[v] for v in best)
+        ys = centred({v: ys[v] - along * xs[v] for v in best})
+    pos = {v: (xs[v], ys[v], 0.0) for v in best} if m > 1 else {best[0]: (0.0, 0.0, 0.0)}
+    rest = [v for v in nodes if v not in pos]
+    if rest:
+        radius = 1.5 * max(max(abs(p[0]), abs(p[1])) for p in pos.values()) or 1.0
+        for k, v in enumerate(rest):
+            angle = 2 * math.pi * k / len(rest)
+            pos[v] = (radius * math.cos(angle), radius * math.sin(angle), 0.0)
+    return pos
 
 
 # ---------------------------------------------------------------- SVG
@@ -352,7 +401,7 @@ def graph_plot(title, images, geometries, positions, colors=None, rings=()):
     ids = sorted(images)
     if positions is None:
         edges = [p for p, n in sorted(geometries.items()) if n >= 15]
-        positions = spring_layout(ids, edges)
+        positions = graph_layout(ids, edges)
         title += " (graph layout: no priors)"
     xs = [positions[i][0] for i in ids if i in positions]
     ys = [positions[i][1] for i in ids if i in positions]
