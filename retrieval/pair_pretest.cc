@@ -4,6 +4,7 @@
 #include <numeric>
 
 #include "estimators/homography_matrix.h"
+#include "feature/utils.h"
 // GCC 12 sees Eigen members of COLMAP's RANSAC report as maybe uninitialized.
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
@@ -30,23 +31,17 @@ PretestFeatures SelectPretestFeatures(const colmap::FeatureKeypoints& keypoints,
                                       const int num_features) {
   CHECK_EQ(keypoints.size(), static_cast<size_t>(descriptors.rows()));
   CHECK_GT(num_features, 0);
-  std::vector<float> scales(keypoints.size());
-  for (size_t i = 0; i < keypoints.size(); ++i) {
-    scales[i] = keypoints[i].ComputeScale();
-  }
-  std::vector<int> order(keypoints.size());
-  std::iota(order.begin(), order.end(), 0);
-  std::stable_sort(order.begin(), order.end(),
-                   [&scales](int a, int b) { return scales[a] > scales[b]; });
-  order.resize(std::min(order.size(), static_cast<size_t>(num_features)));
-  ByteMatrix top(static_cast<Eigen::Index>(order.size()), descriptors.cols());
+  // COLMAP's own choice, as its matchers' and vocab tree's max_num_features.
+  colmap::FeatureKeypoints top_keypoints = keypoints;
+  colmap::FeatureDescriptors top_descriptors = descriptors;
+  colmap::ExtractTopScaleFeatures(&top_keypoints, &top_descriptors,
+                                  static_cast<size_t>(num_features));
   std::vector<Eigen::Vector2d> points;
-  points.reserve(order.size());
-  for (size_t k = 0; k < order.size(); ++k) {
-    top.row(static_cast<Eigen::Index>(k)) = descriptors.row(order[k]);
-    points.emplace_back(keypoints[order[k]].x, keypoints[order[k]].y);
+  points.reserve(top_keypoints.size());
+  for (const colmap::FeatureKeypoint& keypoint : top_keypoints) {
+    points.emplace_back(keypoint.x, keypoint.y);
   }
-  return {std::move(points), MatchableDescriptors(top)};
+  return {std::move(points), MatchableDescriptors(top_descriptors)};
 }
 
 int PretestInliers(const DescriptorMatchingOptions& matching,

@@ -38,9 +38,9 @@ struct PretestFeatures {
   MatchableDescriptors descriptors;
 };
 
-// The `num_features` features of largest scale
-// (colmap::FeatureKeypoint::ComputeScale), in decreasing scale; equal
-// scales in keypoint order. `descriptors` has one row per keypoint.
+// The `num_features` features of largest scale, chosen by COLMAP's
+// colmap::ExtractTopScaleFeatures (feature/utils.h; all of them when there
+// are no more). `descriptors` has one row per keypoint.
 PretestFeatures SelectPretestFeatures(const colmap::FeatureKeypoints& keypoints,
                                       const colmap::FeatureDescriptors& descriptors,
                                       int num_features);

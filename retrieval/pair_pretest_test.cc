@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <random>
+#include <set>
 
 namespace colmap_ext {
 namespace retrieval {
@@ -54,27 +55,20 @@ PretestFeatures Select(const Image& image, int num_features) {
   return SelectPretestFeatures(image.keypoints, image.descriptors, num_features);
 }
 
-TEST(SelectPretestFeatures, KeepsTheLargestScalesInOrder) {
+TEST(SelectPretestFeatures, KeepsTheLargestScales) {
   std::mt19937 rng(1);
   const Image image = RandomImage(&rng, 50);  // scale 1 + index
   const PretestFeatures top = Select(image, 10);
   ASSERT_EQ(top.points.size(), 10u);
   EXPECT_EQ(top.descriptors.NumRows(), 10);
-  for (int k = 0; k < 10; ++k) {
-    EXPECT_FLOAT_EQ(static_cast<float>(top.points[k].x()), image.keypoints[49 - k].x);
-    EXPECT_FLOAT_EQ(static_cast<float>(top.points[k].y()), image.keypoints[49 - k].y);
+  // The keypoints 40-49.
+  std::set<std::pair<double, double>> chosen, largest;
+  for (const Eigen::Vector2d& p : top.points) chosen.emplace(p.x(), p.y());
+  for (int i = 40; i < 50; ++i) {
+    largest.emplace(image.keypoints[i].x, image.keypoints[i].y);
   }
+  EXPECT_EQ(chosen, largest);
   EXPECT_EQ(Select(image, 200).points.size(), 50u);
-}
-
-TEST(SelectPretestFeatures, EqualScalesKeepTheKeypointOrder) {
-  Image image;
-  image.descriptors.setZero(3, 128);
-  for (int i = 0; i < 3; ++i) image.keypoints.emplace_back(i, 0.f, 2.f, 0.f);
-  const PretestFeatures top = Select(image, 2);
-  ASSERT_EQ(top.points.size(), 2u);
-  EXPECT_EQ(top.points[0].x(), 0);
-  EXPECT_EQ(top.points[1].x(), 1);
 }
 
 TEST(PretestInliers, SharedGroundPassesAndUnrelatedImagesDoNot) {
