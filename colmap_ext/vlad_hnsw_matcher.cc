@@ -523,10 +523,15 @@ bool MatchPairs(const VladHnswMatchingOptions& options, const ImageIdPairs& pair
       },
       &num_weak);
   colmap::PrintHeading1(colmap::StringPrintf(
-      "Top-up: %d image(s) with fewer than %d verified partners; %zu new pairs "
-      "among their %d most similar images",
-      num_weak, options.topup.min_partners, candidates.size(),
-      options.topup.num_neighbors));
+      "Top-up: %d image(s) with fewer than %d verified partners%s; %zu new "
+      "pairs among their %d most similar images",
+      num_weak, options.topup.min_partners,
+      options.topup.partner_ratio > 0
+          ? colmap::StringPrintf(" and than %.2f x their partners' median",
+                                 options.topup.partner_ratio)
+                .c_str()
+          : "",
+      candidates.size(), options.topup.num_neighbors));
   return PretestAndMatchStage("Top-up", "the top-up pairs", candidates,
                               /*pretested=*/true, PairPretester::Untested::kNone,
                               min_num_inliers, num_features, matcher, &chosen,

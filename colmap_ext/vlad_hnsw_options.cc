@@ -185,6 +185,10 @@ void AddVladHnswMatchingOptions(colmap::OptionManager* manager,
                             &options->topup.min_partners,
                             "images with fewer verified partners pretest more "
                             "VLAD neighbours; 0 off");
+  manager->AddDefaultOption("VladHnswMatching.topup_partner_ratio",
+                            &options->topup.partner_ratio,
+                            "...and fewer than this share of their partners' "
+                            "median count, 0..1; 0 off");
   manager->AddDefaultOption("VladHnswMatching.topup_num_neighbors",
                             &options->topup.num_neighbors,
                             "VLAD neighbours a weak image pretests");

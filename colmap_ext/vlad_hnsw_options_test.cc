@@ -130,7 +130,7 @@ TEST(VladHnswMatchingOptions, LearnedGateOptionsAreRegisteredParsedAndChecked) {
                         "--VladHnswMatching.prior_reach_margin", "1.2",
                         "--VladHnswMatching.prior_footprint_min_images", "3",
                         "--VladHnswMatching.prior_footprint_min_samples", "9"};
-  manager.Parse(11, const_cast<char**>(argv));
+  manager.Parse(13, const_cast<char**>(argv));
   ASSERT_TRUE(ParseModes(&options));
   EXPECT_TRUE(options.footprint.learn);
   EXPECT_EQ(options.footprint.core_spacings, 1.5);
@@ -201,18 +201,21 @@ TEST(VladHnswMatchingOptions, PretestAndTopUpAreRegisteredAndChecked) {
   EXPECT_TRUE(options.pretest_retrieved);
   EXPECT_EQ(options.topup.min_partners, 8);
   EXPECT_EQ(options.topup.num_neighbors, 30);
+  EXPECT_EQ(options.topup.partner_ratio, 0.75);
   const char* argv[] = {"colmap",
+                        "--VladHnswMatching.topup_partner_ratio", "0.5",
                         "--VladHnswMatching.pretest_num_features", "500",
                         "--VladHnswMatching.pretest_min_inliers", "10",
                         "--VladHnswMatching.pretest_retrieved", "0",
                         "--VladHnswMatching.topup_min_partners", "0",
                         "--VladHnswMatching.topup_num_neighbors", "12"};
-  manager.Parse(11, const_cast<char**>(argv));
+  manager.Parse(13, const_cast<char**>(argv));
   EXPECT_EQ(options.matching.pretest.num_features, 500);
   EXPECT_EQ(options.matching.pretest.min_num_inliers, 10);
   EXPECT_FALSE(options.pretest_retrieved);
   EXPECT_EQ(options.topup.min_partners, 0);  // no top-up
   EXPECT_EQ(options.topup.num_neighbors, 12);
+  EXPECT_EQ(options.topup.partner_ratio, 0.5);
   EXPECT_TRUE(options.Check());
   options.matching.pretest.min_num_inliers = 3;  // below a homography's sample
   EXPECT_FALSE(options.Check());
@@ -224,6 +227,9 @@ TEST(VladHnswMatchingOptions, PretestAndTopUpAreRegisteredAndChecked) {
   EXPECT_FALSE(options.Check());
   options.topup.min_partners = 8;
   options.topup.num_neighbors = 0;
+  EXPECT_FALSE(options.Check());
+  options.topup.num_neighbors = 30;
+  options.topup.partner_ratio = 1.5;
   EXPECT_FALSE(options.Check());
 }
 

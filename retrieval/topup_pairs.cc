@@ -15,6 +15,8 @@ using colmap::__CheckOptionOpImpl;
 
 bool TopUpOptions::Check() const {
   CHECK_OPTION_GE(min_partners, 0);
+  CHECK_OPTION_GE(partner_ratio, 0);
+  CHECK_OPTION_LE(partner_ratio, 1);
   CHECK_OPTION_GT(num_neighbors, 0);
   return true;
 }
@@ -26,18 +28,29 @@ ImageIdPairs TopUpCandidates(
     const std::function<bool(uint32_t, uint32_t)>& tried,
     int* num_weak_images) {
   CHECK(options.Check());
-  std::unordered_map<uint32_t, int> partners;
+  std::unordered_map<uint32_t, std::vector<uint32_t>> partners;
   for (const VerifiedPair& pair : verified) {
     if (pair.image_id1 == pair.image_id2) continue;
-    ++partners[pair.image_id1];
-    ++partners[pair.image_id2];
+    partners[pair.image_id1].push_back(pair.image_id2);
+    partners[pair.image_id2].push_back(pair.image_id1);
   }
+  const auto count = [&partners](const uint32_t image) {
+    const auto it = partners.find(image);
+    return it == partners.end() ? size_t{0} : it->second.size();
+  };
   std::unordered_set<uint32_t> weak;
   for (const uint32_t image : images) {
-    const auto it = partners.find(image);
-    if ((it == partners.end() ? 0 : it->second) < options.min_partners) {
-      weak.insert(image);
+    const size_t n = count(image);
+    if (static_cast<int>(n) >= options.min_partners) continue;
+    if (n > 0 && options.partner_ratio > 0) {
+      std::vector<size_t> theirs;
+      for (const uint32_t other : partners.at(image)) theirs.push_back(count(other));
+      std::sort(theirs.begin(), theirs.end());
+      const double median = 0.5 * static_cast<double>(theirs[(theirs.size() - 1) / 2] +
+                                                      theirs[theirs.size() / 2]);
+      if (static_cast<double>(n) >= options.partner_ratio * median) continue;
     }
+    weak.insert(image);
   }
   ImageIdPairs candidates;
   std::set<std::pair<uint32_t, uint32_t>> seen;

@@ -18,8 +18,15 @@ namespace retrieval {
 
 struct TopUpOptions {
   // Images with fewer verified partners than this are weak, >= 0 (0: none
-  // is).
+  // is) ...
   int min_partners = 8;
+  // ... if they also have fewer than this share of the median count of
+  // their partners' own partners, in [0, 1] (0: min_partners alone). An
+  // image in a strip has fewer partners than one in a block, as have its
+  // neighbours: it is not weak, only the survey is narrow there (a
+  // corridor's images but its two ends; copr's three weak images have 6-7
+  // partners whose partners have 11.5-12).
+  double partner_ratio = 0.75;
   // A pair with a weak image is a candidate when either image has the other
   // among its this many most similar images by VLAD, > 0 (as the pairs of
   // a fixed top-N retrieval), unless it was tried already.
@@ -31,8 +38,8 @@ struct TopUpOptions {
 // The top-up candidates, each pair once (first < second), in the order of
 // `images` and then of each one's ranking. `ranked(image, count)` gives an
 // image's `count` most similar images, best first; `tried(a, b)` whether a
-// pair was matched or chosen already. `num_weak_images`, if given, counts
-// the weak images.
+// pair was matched or chosen already. An image without partners is weak
+// (min_partners > 0). `num_weak_images`, if given, counts the weak images.
 ImageIdPairs TopUpCandidates(
     const std::vector<uint32_t>& images, const std::vector<VerifiedPair>& verified,
     const TopUpOptions& options,

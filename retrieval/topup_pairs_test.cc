@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <map>
 
 namespace colmap_ext {
@@ -36,10 +37,12 @@ bool Verified(uint32_t a, uint32_t b) {
   return false;
 }
 
-TopUpOptions Options(int min_partners, int num_neighbors) {
+// min_partners alone decides (partner_ratio 0) unless a ratio is given.
+TopUpOptions Options(int min_partners, int num_neighbors, double partner_ratio = 0) {
   TopUpOptions options;
   options.min_partners = min_partners;
   options.num_neighbors = num_neighbors;
+  options.partner_ratio = partner_ratio;
   return options;
 }
 
@@ -99,10 +102,71 @@ TEST(TopUpCandidates, EveryImageBelowAHighBarAndEachPairOnce) {
   EXPECT_EQ(candidates, (ImageIdPairs{{1, 4}, {1, 5}, {2, 5}, {2, 4}, {3, 5}, {4, 5}}));
 }
 
+// A strip of 12 images, each verified with the next three: partners 3, 4,
+// 5 at the ends, 6 in the middle; all below 8.
+std::vector<VerifiedPair> Strip() {
+  std::vector<VerifiedPair> verified;
+  for (uint32_t a = 1; a <= 12; ++a) {
+    for (uint32_t b = a + 1; b <= std::min<uint32_t>(12, a + 3); ++b) {
+      verified.push_back({a, b, 100});
+    }
+  }
+  return verified;
+}
+
+bool Has(const ImageIdPairs& pairs, uint32_t a, uint32_t b) {
+  return std::find(pairs.begin(), pairs.end(), std::make_pair(a, b)) != pairs.end();
+}
+
+TEST(TopUpCandidates, InAStripOnlyImagesWeakerThanTheirPartnersAreWeak) {
+  std::vector<uint32_t> images;
+  for (uint32_t i = 1; i <= 12; ++i) images.push_back(i);
+  const auto ranked = [&images](uint32_t, int) { return images; };
+  const auto tried = [](uint32_t a, uint32_t b) {
+    return std::max(a, b) - std::min(a, b) <= 3;
+  };
+  int num_weak = -1;
+  // min_partners alone: every image is weak, every untried pair (4 or more
+  // apart: 8 + 7 + ... + 1) a candidate.
+  const ImageIdPairs all =
+      TopUpCandidates(images, Strip(), Options(8, 12), ranked, tried, &num_weak);
+  EXPECT_EQ(all.size(), 36u);
+  EXPECT_EQ(num_weak, 12);
+  EXPECT_TRUE(Has(all, 5, 9));
+  // Image 1: 3 partners whose own are 4, 5, 6 (median 5); 2: 4 (3, 5, 6, 6:
+  // 5.5); 3: 5 (3, 4, 6, 6, 6: 6); 4: 6 (3, 4, 5, 6, 6, 6: 5.5). At 0.75
+  // images 1 (3 < 3.75), 2 (4 < 4.125) and their mirrors 12 and 11 are
+  // weak, 3 (5 >= 4.5) and the rest are not: the pairs of 1, 2, 11, 12.
+  const ImageIdPairs ends =
+      TopUpCandidates(images, Strip(), Options(8, 12, 0.75), ranked, tried, &num_weak);
+  EXPECT_EQ(num_weak, 4);
+  EXPECT_EQ(ends.size(), 8u + 7u + 5u + 6u);
+  EXPECT_FALSE(Has(ends, 5, 9));
+  for (const auto& [a, b] : ends) {
+    EXPECT_TRUE(a <= 2 || b >= 11) << a << "-" << b;
+  }
+  // At 0.5 none is: 1 has 3 >= 2.5, 2 has 4 >= 2.75.
+  EXPECT_TRUE(TopUpCandidates(images, Strip(), Options(8, 12, 0.5), ranked, tried,
+                              &num_weak)
+                  .empty());
+  EXPECT_EQ(num_weak, 0);
+}
+
+TEST(TopUpCandidates, AnImageWithoutPartnersIsWeakAtAnyRatio) {
+  int num_weak = -1;
+  EXPECT_EQ(TopUpCandidates(kImages, Graph(), Options(1, 1, 1.0), Ranked, Verified,
+                            &num_weak),
+            (ImageIdPairs{{4, 5}}));
+  EXPECT_EQ(num_weak, 1);
+}
+
 TEST(TopUpOptions, Check) {
   EXPECT_TRUE(Options(0, 1).Check());
   EXPECT_FALSE(Options(-1, 1).Check());
   EXPECT_FALSE(Options(8, 0).Check());
+  EXPECT_TRUE(Options(8, 1, 1.0).Check());
+  EXPECT_FALSE(Options(8, 1, -0.1).Check());
+  EXPECT_FALSE(Options(8, 1, 1.5).Check());
 }
 
 }  // namespace
