@@ -3,8 +3,10 @@
 # matcher on one features-only database with each combination of the two,
 # every run's matched pairs scored against exhaustive matching of the same
 # features (tools/pair_metrics.py strong: pairs, precision = share that
-# verify, strong-partner recall@5 and @10), with the run's time and its
-# pretest's share of it.
+# verify, strong-partner recall@5 and @10), with the run's time, its
+# pretest's share of it and the top-up's weak images and candidates; and the
+# defaults with the top-up's weak images by count alone
+# (topup_partner_ratio 0, the rule before 2026-12-22).
 #
 # usage: scripts/bench_pretest.sh FEATURES_DB EXHAUSTIVE_DB [WORKDIR]
 # env: COLMAP_OURS (build/colmap), EXTRA_ARGS (options for every run, e.g.
@@ -32,22 +34,26 @@ run defaults
 run no_pretest "${off_pretest[@]}"
 run no_topup "${off_topup[@]}"
 run neither "${off_pretest[@]}" "${off_topup[@]}"
+run no_ratio --VladHnswMatching.topup_partner_ratio 0
 
 echo
 echo "Features: $db ($(sqlite3 "$db" 'SELECT COUNT(*) FROM images;') images); truth: $exhaustive"
-printf '| %-40s | %6s | %9s | %8s | %9s | %8s | %11s |\n' \
-  run pairs precision "recall@5" "recall@10" "time (s)" "pretest (s)"
-printf '|%s|%s|%s|%s|%s|%s|%s|\n' "$(printf -- '-%.0s' {1..42})" \
-  -------- ----------- ---------- ----------- ---------- -------------
+printf '| %-40s | %6s | %9s | %8s | %9s | %8s | %11s | %16s |\n' \
+  run pairs precision "recall@5" "recall@10" "time (s)" "pretest (s)" "weak / candidates"
+printf '|%s|%s|%s|%s|%s|%s|%s|%s|\n' "$(printf -- '-%.0s' {1..42})" \
+  -------- ----------- ---------- ----------- ---------- ------------- ------------------
 row() {  # row LABEL NAME
-  local n p r5 r10 pretest
+  local n p r5 r10 pretest weak
   read -r n p r5 r10 <<<"$($metrics strong "$work/$2.pairs" "$exhaustive" 5 10)"
   pretest=$(python3 -c "import json; d = json.load(open('$work/$2.json')); print(f\"{sum(s['pretest']['seconds'] for s in d['stages'] if 'pretest' in s):.1f}\")")
-  printf '| %-40s | %6s | %9s | %8s | %9s | %8s | %11s |\n' \
-    "$1" "$n" "$p" "$r5" "$r10" "$(seconds "$2")" "$pretest"
+  weak=$(grep -oP '^Top-up: \K[0-9]+(?= image)' "$work/$2.log" || echo -)
+  weak="$weak / $(grep -oP '^Top-up: .*; \K[0-9]+(?= new pairs)' "$work/$2.log" || echo -)"
+  printf '| %-40s | %6s | %9s | %8s | %9s | %8s | %11s | %16s |\n' \
+    "$1" "$n" "$p" "$r5" "$r10" "$(seconds "$2")" "$pretest" "$weak"
 }
 row "defaults (pretest, top-up)" defaults
 row "top-up only (pretest_retrieved 0)" no_pretest
 row "pretest only (topup_min_partners 0)" no_topup
 row "neither (the defaults of 2026-12-20)" neither
+row "defaults, topup_partner_ratio 0" no_ratio
 echo "Times: the whole matcher (retrieval, pretest, matching, expansion, top-up), one run at a time."
