@@ -457,6 +457,13 @@ bool PretestAndMatchStage(const std::string& stage, const std::string& what,
                      "which is not written",
                      what.c_str(), figures->seconds)
               << std::endl;
+  } else if (!complete) {
+    std::cout << colmap::StringPrintf(
+                     "Pretest of %s: interrupted between blocks; %zu of %zu "
+                     "pairs passed so far (%zu tested) in %.1f s",
+                     what.c_str(), figures->num_passed, figures->num_pairs,
+                     figures->num_tested, figures->seconds)
+              << std::endl;
   } else {
     std::cout << colmap::StringPrintf(
                      "Pretest of %s: %zu of %zu pairs pass (%zu tested; the "
