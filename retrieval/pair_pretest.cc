@@ -1,8 +1,5 @@
 #include "retrieval/pair_pretest.h"
 
-#include <algorithm>
-#include <numeric>
-
 #include "estimators/homography_matrix.h"
 #include "feature/utils.h"
 // GCC 12 sees Eigen members of COLMAP's RANSAC report as maybe uninitialized.
@@ -26,22 +23,20 @@ bool PretestOptions::Check() const {
   return true;
 }
 
-PretestFeatures SelectPretestFeatures(const colmap::FeatureKeypoints& keypoints,
-                                      const colmap::FeatureDescriptors& descriptors,
+PretestFeatures SelectPretestFeatures(colmap::FeatureKeypoints keypoints,
+                                      colmap::FeatureDescriptors descriptors,
                                       const int num_features) {
   CHECK_EQ(keypoints.size(), static_cast<size_t>(descriptors.rows()));
   CHECK_GT(num_features, 0);
   // COLMAP's own choice, as its matchers' and vocab tree's max_num_features.
-  colmap::FeatureKeypoints top_keypoints = keypoints;
-  colmap::FeatureDescriptors top_descriptors = descriptors;
-  colmap::ExtractTopScaleFeatures(&top_keypoints, &top_descriptors,
+  colmap::ExtractTopScaleFeatures(&keypoints, &descriptors,
                                   static_cast<size_t>(num_features));
   std::vector<Eigen::Vector2d> points;
-  points.reserve(top_keypoints.size());
-  for (const colmap::FeatureKeypoint& keypoint : top_keypoints) {
+  points.reserve(keypoints.size());
+  for (const colmap::FeatureKeypoint& keypoint : keypoints) {
     points.emplace_back(keypoint.x, keypoint.y);
   }
-  return {std::move(points), MatchableDescriptors(top_descriptors)};
+  return {std::move(points), MatchableDescriptors(descriptors)};
 }
 
 int PretestInliers(const DescriptorMatchingOptions& matching,

@@ -40,9 +40,10 @@ struct PretestFeatures {
 
 // The `num_features` features of largest scale, chosen by COLMAP's
 // colmap::ExtractTopScaleFeatures (feature/utils.h; all of them when there
-// are no more). `descriptors` has one row per keypoint.
-PretestFeatures SelectPretestFeatures(const colmap::FeatureKeypoints& keypoints,
-                                      const colmap::FeatureDescriptors& descriptors,
+// are no more), which selects in place: pass freshly read features by value.
+// `descriptors` has one row per keypoint.
+PretestFeatures SelectPretestFeatures(colmap::FeatureKeypoints keypoints,
+                                      colmap::FeatureDescriptors descriptors,
                                       int num_features);
 
 // The homography inliers between the two images' pretest features; 0 with
