@@ -51,7 +51,16 @@ ImageIdPairs MissingPairs(const ImageIdPairs& distinct,
   return missing;
 }
 
-// `pairs` without those of `removed`, in their order.
+// A block's pretest in its progress line ("" without one).
+std::string PretestText(const std::optional<PairPretester::Untested>& pretest,
+                        const size_t num_pairs, const size_t num_failed) {
+  if (!pretest) return "";
+  return colmap::StringPrintf(" (pretest: %zu of %zu pass)",
+                              num_pairs - num_failed, num_pairs);
+}
+
+}  // namespace
+
 ImageIdPairs Without(const ImageIdPairs& pairs, const ImageIdPairs& removed) {
   std::unordered_set<colmap::image_pair_t> ids;
   for (const auto& [a, b] : removed) {
@@ -65,16 +74,6 @@ ImageIdPairs Without(const ImageIdPairs& pairs, const ImageIdPairs& removed) {
   }
   return kept;
 }
-
-// A block's pretest in its progress line ("" without one).
-std::string PretestText(const std::optional<PairPretester::Untested>& pretest,
-                        const size_t num_pairs, const size_t num_failed) {
-  if (!pretest) return "";
-  return colmap::StringPrintf(" (pretest: %zu of %zu pass)",
-                              num_pairs - num_failed, num_pairs);
-}
-
-}  // namespace
 
 // COLMAP ends a transaction with SQLITE3_EXEC, which only prints a failed
 // COMMIT (a full disk, an I/O error) and goes on: check that it held.

@@ -47,6 +47,9 @@ struct PairMatchingSummary {
   std::optional<PretestFigures> pretest;
 };
 
+// `pairs` without those of `removed` (in either order), in their order.
+ImageIdPairs Without(const ImageIdPairs& pairs, const ImageIdPairs& removed);
+
 // Every pair of `database` with >= min_num_inliers verified inliers.
 std::vector<retrieval::VerifiedPair> ReadVerifiedPairs(
     const colmap::Database& database, int min_num_inliers);

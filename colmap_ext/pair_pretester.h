@@ -43,8 +43,6 @@ class PairPretester {
     kWholeImages,
   };
 
-  int NumFeatures() const { return options_.num_features; }
-
   // The pairs of `pairs` that pass, in their order, and the figures;
   // `failed`, if given, gets the others, in their order. A pair whose
   // matches and two-view geometry are in the database already (an earlier,

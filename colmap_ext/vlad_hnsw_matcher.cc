@@ -441,13 +441,7 @@ bool PretestAndMatchStage(const std::string& stage, const std::string& what,
                  pretested ? std::optional<PairPretester::Untested>(untested)
                            : std::nullopt,
                  &rejected);
-  ChosenPairs stage_failed;
-  stage_failed.Add(rejected);
-  ImageIdPairs passed;
-  for (const auto& pair : pairs) {
-    if (!stage_failed.Contains(pair.first, pair.second)) passed.push_back(pair);
-  }
-  chosen->Add(passed);
+  chosen->Add(Without(pairs, rejected));
   failed->Add(rejected);
   const std::optional<PretestFigures>& figures = stages->back().pairs.pretest;
   if (!figures) return complete;
