@@ -1,9 +1,10 @@
 colmap_ext_add_library(colmap_ext_commands
   SOURCES atomic_file.cc block_matcher.cc colmap_matcher.cc exact_matcher.cc pair_pretester.cc command_util.cc commands.cc database_check.cc
           database_content_check.cc database_feature_source.cc sqlite_connection.cc
-          interrupt.cc json_writer.cc mapping_workspace.cc model_output.cc mpi_jobs.cc
+          interrupt.cc json_writer.cc learned_gate_round.cc mapping_workspace.cc matching_stages.cc
+          model_output.cc mpi_jobs.cc
           mpi_session.cc pair_matching.cc parallel_mapper_command.cc quality_report.cc
-          run_summary.cc scratch_matcher.cc
+          retrieval_log.cc run_summary.cc scratch_matcher.cc
           parallel_mapper_options.cc view_graph_reader.cc vlad_hnsw_matcher.cc
           vlad_hnsw_options.cc
   LINK colmap_ext_retrieval colmap_ext_parallel_sfm SQLite::SQLite3

@@ -106,4 +106,15 @@ std::vector<retrieval::PositionPrior> DatabaseFeatureSource::PositionPriors(
   return priors;
 }
 
+retrieval::ImageIdPairs ToImageIds(const retrieval::ImageIndexPairs& pairs,
+                                   const DatabaseFeatureSource& source) {
+  retrieval::ImageIdPairs ids;
+  ids.reserve(pairs.size());
+  for (const auto& p : pairs) {
+    ids.emplace_back(source.Image(p.first).ImageId(),
+                     source.Image(p.second).ImageId());
+  }
+  return ids;
+}
+
 }  // namespace colmap_ext

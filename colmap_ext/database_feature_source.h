@@ -7,7 +7,9 @@
 
 #include "base/database.h"
 #include "retrieval/feature_source.h"
+#include "retrieval/pair_retriever.h"
 #include "retrieval/position_priors.h"
+#include "retrieval/transitive_pairs.h"
 
 namespace colmap_ext {
 
@@ -40,5 +42,9 @@ class DatabaseFeatureSource : public retrieval::FeatureSource {
   std::vector<colmap::Image> images_;
   std::vector<std::string> skipped_;
 };
+
+// `pairs` of `source`'s image indices as pairs of COLMAP image ids.
+retrieval::ImageIdPairs ToImageIds(const retrieval::ImageIndexPairs& pairs,
+                                   const DatabaseFeatureSource& source);
 
 }  // namespace colmap_ext
