@@ -2,18 +2,16 @@
 
 #include <filesystem>
 #include <fstream>
-#include <regex>
 #include <iostream>
 #include <memory>
-#include <optional>
-#include <sstream>
 #include <stdexcept>
 
-#include "base/database.h"
 #include "colmap_ext/atomic_file.h"
+#include "colmap_ext/cluster_jobs.h"
 #include "colmap_ext/command_util.h"
 #include "colmap_ext/database_check.h"
 #include "colmap_ext/interrupt.h"
+#include "colmap_ext/mapping_setup.h"
 #include "colmap_ext/mapping_workspace.h"
 #include "colmap_ext/model_output.h"
 #include "colmap_ext/mpi_jobs.h"
@@ -21,8 +19,6 @@
 #include "colmap_ext/parallel_mapper_options.h"
 #include "colmap_ext/quality_report.h"
 #include "colmap_ext/run_summary.h"
-#include "colmap_ext/view_graph_reader.h"
-#include "common/progress.h"
 #include "util/misc.h"
 #include "util/timer.h"
 
@@ -30,13 +26,6 @@ namespace colmap_ext {
 namespace {
 
 namespace fs = std::filesystem;
-
-
-std::string WorkspacePath(const ParallelMapperCommandOptions& options) {
-  return options.workspace_path.empty()
-             ? (fs::path(options.output_path) / "workspace").string()
-             : options.workspace_path;
-}
 
 // Refuses an output folder with other content unless told to overwrite or
 // resuming; the workspace and the staging folder that a killed run leaves
@@ -57,30 +46,6 @@ void PrepareOutput(const std::string& output_path, const bool allow_models,
     }
   }
   fs::create_directories(output_path);
-}
-
-// The options that change the partition or the cluster models, one
-// "section.name=value" per line: COLMAP's (its ini, without the paths and
-// the thread count) and ours of OptionScope::kStoredResults (those of the
-// merge, the refinement and the report act after the workspace's stages,
-// so a rerun with other values of them reuses every cluster).
-std::string ResultOptionsText(const colmap::OptionManager& manager,
-                              const OptionRegistry& ours) {
-  const std::string tmp =
-      TemporarySibling((fs::temp_directory_path() / "parallel_mapper.ini").string());
-  manager.Write(tmp);
-  const std::regex ignored("(database_path|image_path|Mapper\\.num_threads)=.*");
-  std::ifstream file(tmp);
-  std::string line, section, text;
-  while (std::getline(file, line)) {
-    if (!line.empty() && line[0] == '[') {
-      section = line.substr(1, line.size() - 2) + ".";
-    } else if (!std::regex_match(section + line, ignored)) {
-      text += section + line + "\n";
-    }
-  }
-  fs::remove(tmp);
-  return text + ours.StoredResultsText();
 }
 
 // COLMAP's mapper discards models smaller than Mapper.min_model_size, so
@@ -133,7 +98,6 @@ void PrintReport(const parallel_sfm::ParallelMapperReport& report,
             << std::endl;
 }
 
-// COLMAP's options (OptionManager::Write), then ours, which it does not know.
 // report_path (default output_path)/report.html, with a copy of the summary
 // when that is another folder.
 void WriteReport(const ParallelMapperCommandOptions& options,
@@ -156,177 +120,13 @@ void WriteReport(const ParallelMapperCommandOptions& options,
   }
 }
 
+// COLMAP's options (OptionManager::Write), then ours, which it does not know.
 void WriteProjectIni(const colmap::OptionManager& manager,
                      const OptionRegistry& ours, const std::string& path) {
   manager.Write(path);
   std::ofstream file(path, std::ios::app);
   file << ours.IniSections();
   if (!file) throw std::runtime_error("cannot write " + path);
-}
-
-DatabaseViewGraph ReadGraph(const colmap::OptionManager& manager,
-                            const ParallelMapperCommandOptions& options) {
-  colmap::PrintHeading1("Reading the view graph");
-  DatabaseViewGraph view_graph = [&] {
-    colmap::Database database(*manager.database_path);
-    return ReadViewGraph(database, options.mapper.view_graph);
-  }();
-  std::cout << "  " << view_graph.image_names.size() << " images, "
-            << view_graph.graph.Edges().size() << " edges (of "
-            << view_graph.num_verified_pairs << " verified pairs)" << std::endl;
-  if (view_graph.graph.Edges().empty()) {
-    throw std::runtime_error(
-        "the database has no image pairs with >= " +
-        std::to_string(options.mapper.view_graph.min_num_inliers) +
-        " verified inliers; run a matcher first (e.g. colmap vlad_hnsw_matcher)");
-  }
-  return view_graph;
-}
-
-std::string MappingFingerprintOf(const DatabaseViewGraph& view_graph,
-                                 const colmap::OptionManager& manager,
-                                 const OptionRegistry& registry) {
-  return MappingFingerprint(view_graph.image_names, view_graph.graph,
-                            ResultOptionsText(manager, registry));
-}
-
-// A cluster job's result, as text: reused, images, registered, models, s.
-std::string EncodeClusterStage(
-    const parallel_sfm::ParallelMapper::ClusterStageResult& r) {
-  return colmap::StringPrintf("%d %zu %zu %zu %.3f", r.reused ? 1 : 0,
-                              r.stats.num_images, r.stats.num_registered,
-                              r.stats.num_models, r.stats.seconds);
-}
-
-// A cluster job's result as rank 0 reads it back.
-struct ClusterStageText {
-  bool reused = false;
-  size_t images = 0, registered = 0, models = 0;
-  double seconds = 0;
-};
-
-ClusterStageText DecodeClusterStage(const std::string& result) {
-  std::istringstream in(result);
-  int reused = 0;
-  ClusterStageText r;
-  in >> reused >> r.images >> r.registered >> r.models >> r.seconds;
-  r.reused = reused != 0;
-  return r;
-}
-
-// `progress`: the [done/total] clusters and the time left (common/progress.h).
-void PrintClusterStage(const int cluster, const ClusterStageText& r,
-                       const int rank, const std::string& progress) {
-  std::cout << colmap::StringPrintf(
-                   "Cluster %d on rank %d: %s%zu images, %zu registered in %zu "
-                   "model(s), %.1fs%s; ",
-                   cluster + 1, rank, r.reused ? "reused, " : "", r.images,
-                   r.registered, r.models, r.seconds,
-                   r.models == 0 ? "  -- FAILED to reconstruct" : "")
-            << progress << std::endl;
-}
-
-// The view graph, the workspace and a mapper on them: what each rank maps
-// clusters with. Rank 0 makes the workspace (`overwrite` clears it); the other
-// ranks open the one rank 0 made.
-struct MappingSetup {
-  DatabaseViewGraph view_graph;
-  std::unique_ptr<MappingWorkspace> workspace;
-  std::unique_ptr<parallel_sfm::ParallelMapper> mapper;
-};
-
-MappingSetup SetUpMapping(const colmap::OptionManager& manager,
-                          const OptionRegistry& registry,
-                          const ParallelMapperCommandOptions& options,
-                          const bool overwrite) {
-  MappingSetup setup{ReadGraph(manager, options), nullptr, nullptr};
-  setup.workspace = std::make_unique<MappingWorkspace>(
-      WorkspacePath(options),
-      MappingFingerprintOf(setup.view_graph, manager, registry),
-      setup.view_graph.image_names, overwrite);
-  setup.mapper = std::make_unique<parallel_sfm::ParallelMapper>(
-      options.mapper, *manager.mapper, *manager.image_path,
-      *manager.database_path, setup.view_graph.image_names,
-      &ScopedInterruptHandler::Interrupted, setup.workspace.get());
-  return setup;
-}
-
-// A rank other than 0: maps the clusters it is sent, set up at its first job.
-class ClusterJobs {
- public:
-  ClusterJobs(const colmap::OptionManager& manager,
-              const OptionRegistry& registry,
-              const ParallelMapperCommandOptions& options)
-      : manager_(manager), registry_(registry), options_(options) {}
-
-  std::string operator()(const std::string& data) {
-    if (!setup_) {
-      setup_ = SetUpMapping(manager_, registry_, options_, /*overwrite=*/false);
-    }
-    return EncodeClusterStage(setup_->mapper->RunClusterStage(std::stoi(data)));
-  }
-
- private:
-  const colmap::OptionManager& manager_;
-  const OptionRegistry& registry_;
-  const ParallelMapperCommandOptions& options_;
-  std::optional<MappingSetup> setup_;
-};
-
-// Maps the clusters of the (stored) partition on all ranks, largest first,
-// each stored in the workspace by the rank that mapped it; returns where each
-// cluster came from.
-std::vector<ClusterOrigin> MapClustersOnRanks(
-    const parallel_sfm::ViewGraph& graph, parallel_sfm::ParallelMapper* mapper,
-    MpiJobScheduler* scheduler) {
-  const std::vector<parallel_sfm::Cluster> clusters = mapper->PartitionScene(graph);
-  std::vector<size_t> sizes;
-  for (const auto& cluster : clusters) sizes.push_back(cluster.images.size());
-  const std::vector<int> order = parallel_sfm::LargestFirst(sizes);
-  std::vector<ClusterOrigin> origins(clusters.size());
-  colmap::PrintHeading1("Mapping the clusters on the MPI ranks");
-  // The time left: the images mapped so far at the rate so far; a cluster
-  // reused from the workspace is no work of this run.
-  size_t images_total = 0;
-  for (const size_t size : sizes) images_total += size;
-  ProgressMeter progress(order.size(), images_total);
-  const bool finished = scheduler->Run(
-      static_cast<int>(order.size()),
-      [&](const int job, int) { return std::to_string(order[job]); },
-      [&](const int job, const std::string& result, const int rank) {
-        const ClusterStageText stage = DecodeClusterStage(result);
-        progress.Finish(sizes[order[job]], stage.reused);
-        PrintClusterStage(order[job], stage, rank,
-                          progress.Count() + " " + progress.Text());
-        origins[order[job]] = {rank, stage.reused};
-      },
-      &ScopedInterruptHandler::Interrupted);
-  const MpiJobStats& stats = scheduler->Stats();
-  std::cout << colmap::StringPrintf(
-                   "MPI: %zu clusters in %.1fs; rank 0 busy %.1fs (the models "
-                   "travel through the workspace folder)",
-                   stats.num_jobs, stats.seconds, stats.busy_seconds)
-            << std::endl;
-  if (!finished) throw Stopped();
-  return origins;
-}
-
-int ServeMapping(const MpiSession& session, const colmap::OptionManager& manager,
-                 const OptionRegistry& registry,
-                 const ParallelMapperCommandOptions& options) {
-  ScopedInterruptHandler interrupt_handler;
-  // Rank 0 checks the database; the others read it too (the view graph, each
-  // cluster's matches) and must wait for locks as it does.
-  UseColmapConnectionSettings(options.lock_timeout);
-  ClusterJobs jobs(manager, registry, options);
-  ServeMpiJobs(session, [&jobs](const std::string& data) {
-    try {
-      return jobs(data);
-    } catch (const Stopped&) {
-      throw std::runtime_error("interrupted");
-    }
-  });
-  return EXIT_SUCCESS;
 }
 
 int Run(const MpiSession& session, const colmap::OptionManager& manager,
