@@ -81,29 +81,9 @@ $metrics retriever "$work/vocab_retriever.log" "$top_k" >"$work/vocab.pairs"
   --VocabTreeMatching.num_images $((top_k + 1)) --SiftMatching.use_gpu 0
 $metrics truth "$exhaustive" 0 >"$work/exhaustive.pairs"  # every pair
 
-# The exhaustive database restricted to the pairs in PAIRS.
-subset_db() {
-  python3 - "$exhaustive" "$2" "$1" <<'PY'
-import shutil, sqlite3, sys
-src, pairs_path, dst = sys.argv[1:]
-shutil.copy(src, dst)
-con = sqlite3.connect(dst)
-ids = dict((n, i) for i, n in con.execute("SELECT image_id, name FROM images"))
-keep = set()
-for line in open(pairs_path):
-    a, b = line.split()
-    i, j = sorted((ids[a], ids[b]))
-    keep.add(i * 2147483647 + j)
-con.execute("CREATE TEMP TABLE keep(pair_id INTEGER PRIMARY KEY)")
-con.executemany("INSERT INTO keep VALUES (?)", ((k,) for k in keep))
-for table in ("matches", "two_view_geometries"):
-    con.execute(f"DELETE FROM {table} WHERE pair_id NOT IN (SELECT pair_id FROM keep)")
-con.commit()
-PY
-}
 map_pairs() {  # map_pairs NAME: prints "registered error centre_rms_truth centre_rms_exhaustive"
   local name=$1 model reg err rms_t="-" rms_e="-"
-  subset_db "$work/map_$name.db" "$work/$name.pairs"
+  subset_db "$exhaustive" "$work/$name.pairs" "$work/map_$name.db"
   rm -rf "$work/map_$name"; mkdir -p "$work/map_$name"
   "$ours" mapper --database_path "$work/map_$name.db" --image_path "$images" \
     --output_path "$work/map_$name" >"$work/map_$name.log" 2>&1 || true

@@ -43,6 +43,30 @@ largest_model() {
   echo "$best"
 }
 
+# subset_db SOURCE_DB PAIRS DEST_DB: a copy of SOURCE_DB whose matches and
+# two-view geometries are cut down to the pairs of image names in PAIRS (a
+# match list), so that models of the two differ by the pairs alone (a pair's
+# matches do not depend on the other pairs).
+subset_db() {
+  python3 - "$1" "$2" "$3" <<'PY'
+import shutil, sqlite3, sys
+src, pairs_path, dst = sys.argv[1:]
+shutil.copy(src, dst)
+con = sqlite3.connect(dst)
+ids = dict((n, i) for i, n in con.execute("SELECT image_id, name FROM images"))
+keep = set()
+for line in open(pairs_path):
+    a, b = line.split()
+    i, j = sorted((ids[a], ids[b]))
+    keep.add(i * 2147483647 + j)
+con.execute("CREATE TEMP TABLE keep(pair_id INTEGER PRIMARY KEY)")
+con.executemany("INSERT INTO keep VALUES (?)", ((k,) for k in keep))
+for table in ("matches", "two_view_geometries"):
+    con.execute(f"DELETE FROM {table} WHERE pair_id NOT IN (SELECT pair_id FROM keep)")
+con.commit()
+PY
+}
+
 # Helpers of the benchmark scripts: they use the caller's $work (output
 # folder) and $db (the features-only database the runs copy).
 # require_features_only: exits unless $db has no matches yet.
