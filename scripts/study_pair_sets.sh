@@ -58,12 +58,9 @@ for seed in $seeds; do
     echo "[study] seed $seed: rendering $strips x $stations stations" >&2
     rm -rf "$work/survey" "$work/features.tmp"*
     # shellcheck disable=SC2086  # the options are words
-    "$simulator" --output "$work/survey" --strips "$strips" --stations_per_strip "$stations" \
-      --seed "$seed" --gps_noise "${GPS_NOISE:-5}" ${SIMULATOR_ARGS:-} >"$work/simulator.log"
-    "$ours" feature_extractor --database_path "$work/features.tmp" \
-      --image_path "$work/survey/images" --SiftExtraction.use_gpu 0 \
-      --ImageReader.single_camera 1 --SiftExtraction.max_num_features "$features" \
-      >"$work/feature_extractor.log" 2>&1
+    render_survey "$ours" "$simulator" "$work" "$work/features.tmp" "$features" \
+      --strips "$strips" --stations_per_strip "$stations" --seed "$seed" \
+      --gps_noise "${GPS_NOISE:-5}" ${SIMULATOR_ARGS:-}
     mv "$work/features.tmp" "$work/features.db"
   fi
   db=$work/features.db

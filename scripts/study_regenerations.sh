@@ -23,6 +23,7 @@ seeds=${SEEDS:-41 42 43 44 45}
 strips=${STRIPS:-10} stations=${STATIONS:-30} features=${FEATURES:-1500}
 colmap=${COLMAP_OURS:-$root/build/colmap}
 simulator=$root/build/tools/survey_simulator/survey_simulator
+source "$root/tools/common.sh"
 mkdir -p "$work"
 
 for seed in $seeds; do
@@ -31,12 +32,9 @@ for seed in $seeds; do
   if [[ ! -f $dir/db.db ]]; then
     echo "[study] seed $seed: rendering $strips x $stations images" >&2
     rm -rf "$dir/survey" "$dir/db.tmp"*
-    "$simulator" --output "$dir/survey" --strips "$strips" --stations_per_strip "$stations" \
-      --seed "$seed" >"$dir/simulator.log"
-    echo "[study] seed $seed: features, then vlad_hnsw_matcher (defaults)" >&2
-    "$colmap" feature_extractor --database_path "$dir/db.tmp" --image_path "$dir/survey/images" \
-      --SiftExtraction.use_gpu 0 --ImageReader.single_camera 1 \
-      --SiftExtraction.max_num_features "$features" >"$dir/feature_extractor.log" 2>&1
+    render_survey "$colmap" "$simulator" "$dir" "$dir/db.tmp" "$features" \
+      --strips "$strips" --stations_per_strip "$stations" --seed "$seed"
+    echo "[study] seed $seed: vlad_hnsw_matcher (defaults)" >&2
     "$colmap" vlad_hnsw_matcher --database_path "$dir/db.tmp" >"$dir/matcher.log" 2>&1
     mv "$dir/db.tmp" "$dir/db.db"
   fi

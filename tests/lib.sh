@@ -73,12 +73,8 @@ finish() {
 make_survey() {
   local dir=$1 strips=$2 stations=$3 seed=$4
   shift 4
-  "$SURVEY_SIMULATOR" --output "$dir/survey" --strips "$strips" \
-    --stations_per_strip "$stations" --seed "$seed" "$@" >"$dir/simulator.log"
-  "$COLMAP" feature_extractor --database_path "$dir/db.db" \
-    --image_path "$dir/survey/images" --SiftExtraction.use_gpu 0 \
-    --ImageReader.single_camera 1 --SiftExtraction.max_num_features "${MAX_FEATURES:-8192}" \
-    >"$dir/feature_extractor.log" 2>&1
+  render_survey "$COLMAP" "$SURVEY_SIMULATOR" "$dir" "$dir/db.db" "${MAX_FEATURES:-8192}" \
+    --strips "$strips" --stations_per_strip "$stations" --seed "$seed" "$@"
 }
 
 # verified_pairs DB [MIN_INLIERS]: pair ids with >= MIN_INLIERS (15)

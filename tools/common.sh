@@ -43,6 +43,19 @@ largest_model() {
   echo "$best"
 }
 
+# render_survey COLMAP SIMULATOR DIR DB MAX_FEATURES SIMULATOR_OPTIONS...:
+# renders a survey into DIR/survey (images/, truth/, truth_pairs.txt) with
+# tools/survey_simulator and extracts SIFT features into DB (CPU, one camera,
+# at most MAX_FEATURES per image); the logs go to DIR.
+render_survey() {
+  local colmap=$1 simulator=$2 dir=$3 db=$4 features=$5
+  shift 5
+  "$simulator" --output "$dir/survey" "$@" >"$dir/simulator.log"
+  "$colmap" feature_extractor --database_path "$db" --image_path "$dir/survey/images" \
+    --SiftExtraction.use_gpu 0 --ImageReader.single_camera 1 \
+    --SiftExtraction.max_num_features "$features" >"$dir/feature_extractor.log" 2>&1
+}
+
 # subset_db SOURCE_DB PAIRS DEST_DB: a copy of SOURCE_DB whose matches and
 # two-view geometries are cut down to the pairs of image names in PAIRS (a
 # match list), so that models of the two differ by the pairs alone (a pair's
