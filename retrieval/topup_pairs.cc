@@ -6,6 +6,7 @@
 #include <unordered_set>
 
 #include "util/logging.h"
+#include "util/math.h"
 
 namespace colmap_ext {
 namespace retrieval {
@@ -45,10 +46,9 @@ ImageIdPairs TopUpCandidates(
     if (n > 0 && options.partner_ratio > 0) {
       std::vector<size_t> theirs;
       for (const uint32_t other : partners.at(image)) theirs.push_back(count(other));
-      std::sort(theirs.begin(), theirs.end());
-      const double median = 0.5 * static_cast<double>(theirs[(theirs.size() - 1) / 2] +
-                                                      theirs[theirs.size() / 2]);
-      if (static_cast<double>(n) >= options.partner_ratio * median) continue;
+      if (static_cast<double>(n) >= options.partner_ratio * colmap::Median(theirs)) {
+        continue;
+      }
     }
     weak.insert(image);
   }

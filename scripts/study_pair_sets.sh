@@ -78,7 +78,6 @@ for seed in $seeds; do
   if [[ ! -f $work/ours.pairs ]]; then
     echo "[study] seed $seed: our matcher (defaults)" >&2
     ours_matcher ours_tmp "$db"
-    settle "$work/ours_tmp.db"
     mv "$work/ours_tmp.pairs" "$work/ours.pairs"
   fi
   if [[ ! -f $work/ours_cut.db ]]; then
