@@ -19,7 +19,12 @@
 #      MAPPER_SEEDS="1 2 3" to run mapper again with each of these
 #      --random_seed values (COLMAP's RANSAC draws; the default seed is 0):
 #      mapper's spread over its random draws, rows "mapper_seedN",
-#      OURS_SEEDS="1 2" the same for parallel_mapper (rows "parallel_seedN")
+#      OURS_SEEDS="1 2" the same for parallel_mapper (rows "parallel_seedN"),
+#      MAPPER_INIT_PAIRS="12,13 30,31" to run mapper again from each of these
+#      initial image pairs (--Mapper.init_image_id1/2; rows "mapper_initA_B"),
+#      or MAPPER_INIT_PAIRS=N for the first N of init_pairs' candidates from
+#      which mapper registers >= 90 % of its images: its spread over the one arbitrary choice
+#      it makes, where it starts
 # The last column sums the merges of parallel_mapper's summary.json: points
 # of the merged-in models kept / fused with the same keypoints' point /
 # dropped (conflicting tracks).
@@ -55,6 +60,35 @@ run_seeds() {
 }
 # seed_runs PREFIX "SEEDS": the names of those runs.
 seed_runs() { local seed; for seed in $2; do echo "$1$seed"; done; }
+# init_pairs: candidate initial pairs "A,B" for mapper, best first: the
+# verified pairs with the most inliers among those whose images are no
+# earlier candidate's and no neighbour (image id +-1) of one; mapper's own
+# pair (from its log) is not taken. A pair id is id1 * 2147483647 + id2
+# (COLMAP's database.cc).
+init_pairs() {
+  local own
+  own=$(grep -oP 'Initializing with image pair #\K[0-9]+ and #[0-9]+' "$work/mapper.log" 2>/dev/null |
+        head -1 | sed 's/ and #/,/') || true
+  sqlite3 "$db" "SELECT pair_id / 2147483647, pair_id % 2147483647 FROM two_view_geometries
+                 WHERE config >= 2 ORDER BY rows DESC;" | python3 -c '
+import sys
+used = set(int(x) for x in sys.argv[1].split(",")) if sys.argv[1] else set()
+for line in sys.stdin:
+    a, b = (int(x) for x in line.split("|"))
+    if {a - 1, a, a + 1, b - 1, b, b + 1} & used:
+        continue
+    print(f"{a},{b}")
+    used |= {a, b}' "$own"
+}
+# registered DIR: the images of the largest model under DIR (0 if none).
+registered() {
+  local m
+  m=$(largest_model "$stock" "$1")
+  [[ -n "$m" ]] || { echo 0; return; }
+  "$stock" model_analyzer --path "$m" 2>&1 | grep -oP 'Registered images: \K[0-9]+' || echo 0
+}
+# init_runs "PAIRS": the names of the mapper runs from these initial pairs.
+init_runs() { local p; for p in $1; do echo "mapper_init${p/,/_}"; done; }
 
 [[ -z "${SKIP_MAPPER:-}" ]] && { echo "[bench] mapper" >&2; run mapper "$stock" mapper \
   --database_path "$db" --image_path "$images" --output_path "$work/mapper"; }
@@ -62,6 +96,30 @@ seed_runs() { local seed; for seed in $2; do echo "$1$seed"; done; }
   --database_path "$db" --image_path "$images" --output_path "$work/mapper_again"; }
 run_seeds mapper_seed "${MAPPER_SEEDS:-}" "$stock" mapper --database_path "$db" \
   --image_path "$images"
+# Mapper from other initial pairs: the ones given, or the first N
+# candidates from which it reconstructs at least 90 % of the images that
+# mapper registers (of the database's if mapper did not run): a pair it
+# cannot start from (too narrow a baseline) or that stays a model of its
+# own fails in seconds and is no row. One model each
+# (COLMAP 3.8 starts every further model from the same given pair).
+requested=${MAPPER_INIT_PAIRS:-} init_pairs=""
+candidates=$requested
+needed=$(registered "$work/mapper")
+(( needed > 0 )) || needed=$(sqlite3 "$db" 'SELECT COUNT(*) FROM images;')
+[[ "$requested" =~ ^[0-9]+$ ]] && candidates=$(init_pairs)
+for pair in $candidates; do
+  [[ "$requested" =~ ^[0-9]+$ ]] && (( $(wc -w <<<"$init_pairs") >= requested )) && break
+  name=$(init_runs "$pair")
+  echo "[bench] mapper from the initial pair ${pair/,/ and }" >&2
+  run "$name" "$stock" mapper --database_path "$db" --image_path "$images" \
+    --output_path "$work/$name" --Mapper.init_image_id1 "${pair%,*}" \
+    --Mapper.init_image_id2 "${pair#*,}" --Mapper.multiple_models 0
+  if (( $(registered "$work/$name") * 10 >= needed * 9 )); then
+    init_pairs+=" $pair"
+  else
+    rm -rf "${work:?}/$name" "$work/$name.time" "$work/$name.log"
+  fi
+done
 [[ -z "${SKIP_HIERARCHICAL:-}" ]] && { echo "[bench] hierarchical_mapper" >&2
 run hierarchical "$stock" hierarchical_mapper --database_path "$db" \
   --image_path "$images" --output_path "$work/hierarchical" \
@@ -111,7 +169,8 @@ centre_label="centre RMS"
 printf '| %-34s | %8s | %6s | %10s | %8s | %6s | %8s | %10s | %s |\n' method "time (s)" models registered points track "error px" "$centre_label" "merge kept/fused/dropped"
 printf '|%s|\n' "$(printf -- '-%.0s' {1..140})"
 # shellcheck disable=SC2046  # the run names are words
-for run in mapper mapper_again $(seed_runs mapper_seed "${MAPPER_SEEDS:-}") hierarchical \
+for run in mapper mapper_again $(seed_runs mapper_seed "${MAPPER_SEEDS:-}") \
+    $(init_runs "$init_pairs") hierarchical \
     parallel $(seed_runs parallel_seed "${OURS_SEEDS:-}") parallel_noba parallel_variant; do
   [[ -f "$work/$run.time" ]] || continue
   m=$(largest_model "$stock" "$work/$run")
