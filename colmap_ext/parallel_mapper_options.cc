@@ -85,6 +85,11 @@ void AddRefinementOptions(OptionRegistry* m,
                       &r.max_images_direct_solver,
                       "final BAs: direct sparse solver up to this many images",
                       kLater);
+  m->AddDefaultOption("ParallelMapping.colmap_refinement_max_images",
+                      &r.colmap_refinement_max_images,
+                      "models up to this many images: COLMAP's squared "
+                      "all-points refinement instead; 0: none",
+                      kLater);
   m->AddDefaultOption("ParallelMapping.tie_max_reproj_error",
                       &r.tie_points.max_reproj_error,
                       "tie points: max mean reprojection error (px)", kLater);

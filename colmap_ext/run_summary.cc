@@ -176,6 +176,7 @@ void WriteModels(const MapperSummary& s, JsonWriter* json) {
     if (i < report.refinements.size()) {
       const auto& r = report.refinements[i];
       json->Key("final_refinement").BeginObject()
+          .Field("schedule", r.colmap_refinement ? "colmap" : "tie_points")
           .Field("tie_adjustment",
                  parallel_sfm::TieAdjustmentText(r.tie_adjustment.outcome))
           .Field("iterations", r.tie_adjustment.iterations)

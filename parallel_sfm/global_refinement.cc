@@ -296,10 +296,28 @@ colmap::BundleAdjustmentConfig GlobalBundleAdjustmentConfig(
   return config;
 }
 
+bool GlobalRefinementOptions::TakesColmapRefinement(
+    const size_t num_reg_images) const {
+  return colmap_refinement_max_images > 0 &&
+         num_reg_images <= static_cast<size_t>(colmap_refinement_max_images);
+}
+
+GlobalRefinementOptions GlobalRefinementOptions::ForModel(
+    const size_t num_reg_images) const {
+  GlobalRefinementOptions options = *this;
+  if (TakesColmapRefinement(num_reg_images)) {
+    options.all_points = true;
+    options.cauchy_scale = 0;
+    options.function_tolerance = 0;
+  }
+  return options;
+}
+
 bool GlobalRefinementOptions::Check() const {
   CHECK_OPTION_GE(cauchy_scale, 0.0);
   CHECK_OPTION_GE(function_tolerance, 0.0);
   CHECK_OPTION_GE(max_images_direct_solver, 0);
+  CHECK_OPTION_GE(colmap_refinement_max_images, 0);
   return tie_points.Check();
 }
 
@@ -371,13 +389,17 @@ TieAdjustmentResult AdjustOnTiePoints(
 }
 
 RefinementSummary RefineGlobally(
-    const GlobalRefinementOptions& options,
+    const GlobalRefinementOptions& model_options,
     const colmap::IncrementalMapperOptions& mapper_options,
     const colmap::DatabaseCache& database_cache,
     colmap::Reconstruction* reconstruction, const RefinementMonitor& monitor) {
   colmap::Timer timer;
   timer.Start();
   RefinementSummary summary;
+  const size_t num_reg_images = reconstruction->NumRegImages();
+  const GlobalRefinementOptions options = model_options.ForModel(num_reg_images);
+  summary.colmap_refinement =
+      model_options.TakesColmapRefinement(num_reg_images);
   UpdatePointErrors(reconstruction);
   summary.num_points_before = reconstruction->NumPoints3D();
   summary.reproj_error_before = reconstruction->ComputeMeanReprojectionError();

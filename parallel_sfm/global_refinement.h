@@ -20,7 +20,9 @@
 //     COLMAP's mapper's own global refinement: BA of all cameras and
 //     points, track completion, filter, until few observations change.
 // All BAs are COLMAP's global BA under a Cauchy loss, with the direct sparse
-// solver up to a larger number of images (RefinementBundleOptions).
+// solver up to a larger number of images (RefinementBundleOptions). A small
+// model (GlobalRefinementOptions::colmap_refinement_max_images) takes step
+// 5 with COLMAP's squared loss, run to convergence: its mapper's objective.
 #pragma once
 
 #include <functional>
@@ -69,8 +71,24 @@ struct GlobalRefinementOptions {
   // gradients' inexact steps stop short), peak 5,017 against 4,776 MiB
   // (docs/benchmarks.md, 2026-12-21). Not measured above 3,000 images.
   int max_images_direct_solver = 10000;
+  // Models of up to this many registered images (>= 0; 0: none) are
+  // refined as COLMAP's mapper ends instead: all_points, a squared loss and
+  // no function tolerance in every BA of the refinement, whatever the three
+  // options above say. On the real sets that puts the cameras within
+  // mapper's spread over its initial pair (brighton 0.0005 units from
+  // mapper's model against 0.0003-0.0022, copr 0.0004 against
+  // 0.0003-0.0006; the tie-point schedule 0.0078 and 0.0020); on a flat
+  // block without ground control it bends the block as the block grows
+  // (300 images: 1.04x mapper's distance to the truth on the mean, the
+  // tie-point schedule 0.75x; 1,000 images 0.086 against 0.037 m)
+  // (docs/benchmarks.md, 2026-12-23).
+  int colmap_refinement_max_images = 100;
   TiePointOptions tie_points;
 
+  // These options as they apply to a model of `num_reg_images` images.
+  [[nodiscard]] GlobalRefinementOptions ForModel(size_t num_reg_images) const;
+  // Whether a model of `num_reg_images` takes COLMAP's refinement.
+  [[nodiscard]] bool TakesColmapRefinement(size_t num_reg_images) const;
   [[nodiscard]] bool Check() const;
 };
 
@@ -97,6 +115,9 @@ struct RefinementStep {
 };
 
 struct RefinementSummary {
+  // The model took COLMAP's refinement
+  // (GlobalRefinementOptions::colmap_refinement_max_images).
+  bool colmap_refinement = false;
   size_t num_points_before = 0;
   size_t num_tie_points = 0;  // of the last tie-point BA
   size_t num_points_after = 0;

@@ -223,6 +223,36 @@ colmap::Reconstruction MergedWithOneClustersCamera(
   return model;
 }
 
+// The tie-point schedule whatever the model's size (the test models are
+// small enough for COLMAP's refinement by default).
+GlobalRefinementOptions TiePointSchedule() {
+  GlobalRefinementOptions options;
+  options.colmap_refinement_max_images = 0;
+  return options;
+}
+
+TEST(GlobalRefinementOptions, SmallModelsTakeColmapsRefinement) {
+  GlobalRefinementOptions options;
+  options.colmap_refinement_max_images = 100;
+  const GlobalRefinementOptions small = options.ForModel(100);
+  EXPECT_TRUE(options.TakesColmapRefinement(100));
+  EXPECT_TRUE(small.all_points);
+  EXPECT_EQ(small.cauchy_scale, 0);
+  EXPECT_EQ(small.function_tolerance, 0);
+  EXPECT_EQ(small.max_images_direct_solver, options.max_images_direct_solver);
+  const GlobalRefinementOptions large = options.ForModel(101);
+  EXPECT_FALSE(options.TakesColmapRefinement(101));
+  EXPECT_EQ(large.all_points, options.all_points);
+  EXPECT_EQ(large.cauchy_scale, options.cauchy_scale);
+  EXPECT_EQ(large.function_tolerance, options.function_tolerance);
+  options.colmap_refinement_max_images = 0;
+  EXPECT_FALSE(options.TakesColmapRefinement(0));
+  EXPECT_FALSE(options.TakesColmapRefinement(2));
+  EXPECT_TRUE(options.Check());
+  options.colmap_refinement_max_images = -1;
+  EXPECT_FALSE(options.Check());
+}
+
 TEST(RefineGlobally, KeepsThePointsOfTheClusterWhoseCameraTheMergeDropped) {
   const int rows = 3, cols = 6;
   const testing::SyntheticScene scene(rows, cols, 5000, 7);
@@ -234,7 +264,33 @@ TEST(RefineGlobally, KeepsThePointsOfTheClusterWhoseCameraTheMergeDropped) {
   ASSERT_GT(far_off, num_points / 5) << "the test needs points beyond the limits";
 
   const RefinementSummary summary = RefineGlobally(
+      TiePointSchedule(), colmap::IncrementalMapperOptions(), cache, &model);
+  EXPECT_FALSE(summary.colmap_refinement);
+  EXPECT_EQ(summary.all_points_rounds, 0);
+  EXPECT_EQ(summary.tie_rounds, 2);
+  EXPECT_NEAR(model.Camera(1).Params(3), 0, 1e-3);
+  EXPECT_LT(summary.reproj_error_after, 0.05);
+  EXPECT_GE(model.NumPoints3D(), num_points);
+  EXPECT_EQ(summary.points_dropped_reprojection, 0);
+}
+
+// The same merged model of 18 images with the defaults: COLMAP's
+// refinement (one tie-point BA, then all points, squared, to convergence)
+// keeps those points too.
+TEST(RefineGlobally, ASmallModelTakesColmapsRefinementAndKeepsThePoints) {
+  const int rows = 3, cols = 6;
+  const testing::SyntheticScene scene(rows, cols, 5000, 7);
+  colmap::DatabaseCache cache;
+  colmap::Reconstruction model = MergedWithOneClustersCamera(scene, cols, &cache);
+  const size_t num_points = model.NumPoints3D();
+  ASSERT_TRUE(GlobalRefinementOptions().TakesColmapRefinement(model.NumRegImages()));
+
+  const RefinementSummary summary = RefineGlobally(
       GlobalRefinementOptions(), colmap::IncrementalMapperOptions(), cache, &model);
+  EXPECT_TRUE(summary.colmap_refinement);
+  EXPECT_EQ(summary.tie_rounds, 1);
+  EXPECT_GE(summary.all_points_rounds, 1);
+  EXPECT_EQ(summary.all_points_adjustment.outcome, TieAdjustment::kConverged);
   EXPECT_NEAR(model.Camera(1).Params(3), 0, 1e-3);
   EXPECT_LT(summary.reproj_error_after, 0.05);
   EXPECT_GE(model.NumPoints3D(), num_points);
@@ -251,7 +307,7 @@ class MonitoredRefinement : public ::testing::Test {
     };
   }
   RefinementSummary Refine() {
-    return RefineGlobally(GlobalRefinementOptions(),
+    return RefineGlobally(TiePointSchedule(),
                           colmap::IncrementalMapperOptions(), cache_, &model_,
                           monitor_);
   }

@@ -328,7 +328,7 @@ void ParallelMapper::RefineModels(std::vector<colmap::Reconstruction>* models) {
   if (models->empty()) return;
   colmap::Timer timer;
   timer.Start();
-  colmap::PrintHeading1("Final global bundle adjustment on tie points");
+  colmap::PrintHeading1("Final global bundle adjustment");
   colmap::DatabaseCache cache;
   {
     colmap::Database database(database_path_);
@@ -362,7 +362,15 @@ void ParallelMapper::RefineModels(std::vector<colmap::Reconstruction>* models) {
                      s.points_dropped_angle,
                      mapper_options_.Mapper().filter_min_tri_angle)
               << std::endl;
-    if (options_.refinement.all_points) {
+    if (s.colmap_refinement) {
+      std::cout << colmap::StringPrintf(
+                       "  COLMAP's refinement (all points, squared loss, to "
+                       "convergence), as for every model of up to %d images "
+                       "(ParallelMapping.colmap_refinement_max_images)",
+                       options_.refinement.colmap_refinement_max_images)
+                << std::endl;
+    }
+    if (s.all_points_rounds > 0) {
       std::cout << "  Global refinement on all points: "
                 << s.all_points_rounds << " rounds, the last BA "
                 << TieAdjustmentText(s.all_points_adjustment.outcome) << "; "

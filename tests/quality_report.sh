@@ -55,8 +55,8 @@ check "mapper summary = model_analyzer: $registered registered, $points points, 
 page=$work/sparse/report.html
 check "mapper page: the model figures of model_analyzer" \
   grep -q "<td>$registered</td><td>$num_images</td><td>$points</td>" "$page"
-check "mapper page: the merges and the final refinement, with how far it moved the cameras" \
-  python3 -c "import sys; t = open('$page').read(); sys.exit(not ('<h2>Merges</h2>' in t and '<h2>Final refinement</h2>' in t and 'converged' in t and 'camera centres moved' in t))"
+check "mapper page: the merges and the final refinement, its schedule (COLMAP's for a survey this small) and how far it moved the cameras" \
+  python3 -c "import sys; t = open('$page').read(); sys.exit(not ('<h2>Merges</h2>' in t and '<h2>Final refinement</h2>' in t and 'converged' in t and 'all points, squared' in t and 'camera centres moved' in t))"
 check "mapper summary: each cluster's reprojection error, the refinement's camera shift" \
   test "$(json_value "$summary" 'all(0 < c["mean_reprojection_error"] < 2 for c in d["clusters"]) and d["models"][0]["final_refinement"]["camera_shift_max"] >= d["models"][0]["final_refinement"]["camera_shift_rms"] > 0')" = true
 check "mapper page: the camera-centre difference to the GPS priors" grep -q "images with priors; RMS difference" "$page"

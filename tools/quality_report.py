@@ -640,11 +640,14 @@ def mapper_page(database, model_root, summary):
     for k, m in enumerate(summary.get("models", [])):
         r = m.get("final_refinement")
         if r:
-            refine.append([k, r["tie_adjustment"], r["points_before"], r["tie_points"], r["points_after"],
+            schedule = {"colmap": "COLMAP's (all points, squared)"}.get(r.get("schedule"), "tie points")
+            refine.append([k, schedule, r["tie_adjustment"], r.get("all_points_adjustment", "not run"),
+                           r["points_before"], r["tie_points"], r["points_after"],
                            f"{r['reprojection_error_before']:.4f}", f"{r['reprojection_error_after']:.4f}",
                            f"{r.get('camera_shift_rms', 0):.4g} / {r.get('camera_shift_max', 0):.4g}",
                            r3(r["seconds"])])
-    sections.append(("Final refinement", table(["model", "tie-point BA", "points before", "tie points",
+    sections.append(("Final refinement", table(["model", "schedule", "tie-point BA", "all-points BA",
+                                                "points before", "tie points",
                                                 "points after", "error before (px)", "error after (px)",
                                                 "camera centres moved, RMS / max (model units)", "seconds"],
                                                refine) if refine else "<p>Not run.</p>"))
