@@ -77,10 +77,10 @@ struct GlobalRefinementOptions {
   // options above say. On the real sets that puts the cameras within
   // mapper's spread over its initial pair (brighton 0.0005 units from
   // mapper's model against 0.0003-0.0022, copr 0.0004 against
-  // 0.0003-0.0006; the tie-point schedule 0.0078 and 0.0020); on a flat
-  // block without ground control it bends the block as the block grows
-  // (300 images: 1.04x mapper's distance to the truth on the mean, the
-  // tie-point schedule 0.75x; 1,000 images 0.086 against 0.037 m)
+  // 0.0003-0.0006; the tie-point schedule 0.0078 and 0.0020). On generated
+  // flat blocks it follows mapper's distance to the truth (90 images 0.94x
+  // on the mean, 300 images 1.04x; the tie-point schedule 0.49x and 0.75x)
+  // and bends the block as it grows (1,000 images 0.086 against 0.037 m)
   // (docs/benchmarks.md, 2026-12-23).
   int colmap_refinement_max_images = 100;
   TiePointOptions tie_points;
