@@ -85,7 +85,7 @@ registered() {
   local m
   m=$(largest_model "$stock" "$1")
   [[ -n "$m" ]] || { echo 0; return; }
-  "$stock" model_analyzer --path "$m" 2>&1 | grep -oP 'Registered images: \K[0-9]+' || echo 0
+  num_registered "$stock" "$m"
 }
 # init_runs "PAIRS": the names of the mapper runs from these initial pairs.
 init_runs() { local p; for p in $1; do echo "mapper_init${p/,/_}"; done; }
@@ -102,20 +102,20 @@ run_seeds mapper_seed "${MAPPER_SEEDS:-}" "$stock" mapper --database_path "$db" 
 # cannot start from (too narrow a baseline) or that stays a model of its
 # own fails in seconds and is no row. One model each
 # (COLMAP 3.8 starts every further model from the same given pair).
-requested=${MAPPER_INIT_PAIRS:-} init_pairs=""
+requested=${MAPPER_INIT_PAIRS:-} started=""
 candidates=$requested
 needed=$(registered "$work/mapper")
 (( needed > 0 )) || needed=$(sqlite3 "$db" 'SELECT COUNT(*) FROM images;')
 [[ "$requested" =~ ^[0-9]+$ ]] && candidates=$(init_pairs)
 for pair in $candidates; do
-  [[ "$requested" =~ ^[0-9]+$ ]] && (( $(wc -w <<<"$init_pairs") >= requested )) && break
+  [[ "$requested" =~ ^[0-9]+$ ]] && (( $(wc -w <<<"$started") >= requested )) && break
   name=$(init_runs "$pair")
   echo "[bench] mapper from the initial pair ${pair/,/ and }" >&2
   run "$name" "$stock" mapper --database_path "$db" --image_path "$images" \
     --output_path "$work/$name" --Mapper.init_image_id1 "${pair%,*}" \
     --Mapper.init_image_id2 "${pair#*,}" --Mapper.multiple_models 0
   if (( $(registered "$work/$name") * 10 >= needed * 9 )); then
-    init_pairs+=" $pair"
+    started+=" $pair"
   else
     rm -rf "${work:?}/$name" "$work/$name.time" "$work/$name.log"
   fi
@@ -170,7 +170,7 @@ printf '| %-34s | %8s | %6s | %10s | %8s | %6s | %8s | %10s | %s |\n' method "ti
 printf '|%s|\n' "$(printf -- '-%.0s' {1..140})"
 # shellcheck disable=SC2046  # the run names are words
 for run in mapper mapper_again $(seed_runs mapper_seed "${MAPPER_SEEDS:-}") \
-    $(init_runs "$init_pairs") hierarchical \
+    $(init_runs "$started") hierarchical \
     parallel $(seed_runs parallel_seed "${OURS_SEEDS:-}") parallel_noba parallel_variant; do
   [[ -f "$work/$run.time" ]] || continue
   m=$(largest_model "$stock" "$work/$run")

@@ -239,7 +239,7 @@ for d in $(delays 11 5 0 "$pm_span"); do
   fi
   reused=$(json_value "$work/pm/summary.json" 'len([c for c in d["clusters"] if c["reused"]])')
   [[ $reused -eq $finished ]] || { ok=0; fail "kill $tried: $finished clusters were finished, $reused reused"; }
-  registered=$("$COLMAP" model_analyzer --path "$work/pm/0" 2>&1 | grep -oP 'Registered images: \K[0-9]+' || echo 0)
+  registered=$(num_registered "$COLMAP" "$work/pm/0")
   [[ $registered -eq $num_images ]] || { ok=0; fail "kill $tried: $registered of $num_images registered after the rerun"; }
   [[ ! -e $work/pm/.colmap_ext-staging ]] || { ok=0; fail "kill $tried: staging folder left after the rerun"; }
   same_model "$work/pm/0" "$work/pm_ref/0" || { ok=0; fail "kill $tried: the rerun's model differs from the uninterrupted run's"; }

@@ -78,8 +78,8 @@ cp "$work/survey/images/"*.jpg "$work/other/images/"
   --output_path "$work/two" --ParallelMapping.max_cluster_size 12 \
   --ParallelMapping.image_overlap 6 >"$work/two.log" 2>&1
 grep -E '^  Model' "$work/two.log" || true
-reg0=$("$COLMAP" model_analyzer --path "$work/two/0" 2>&1 | grep -oP 'Registered images: \K[0-9]+' || echo 0)
-reg1=$("$COLMAP" model_analyzer --path "$work/two/1" 2>&1 | grep -oP 'Registered images: \K[0-9]+' || echo 0)
+reg0=$(num_registered "$COLMAP" "$work/two/0")
+reg1=$(num_registered "$COLMAP" "$work/two/1")
 check "a disconnected view graph gives one model per part (40 + 12: $reg0 + $reg1)" \
   test "$reg0" -eq 40 -a "$reg1" -eq 12
 

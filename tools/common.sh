@@ -31,13 +31,19 @@ center_rms() { aligned_stats "$1" "$2" "$3" rms; }
 # the block's centre, a bowl or dome as a trend); "- 0" if the alignment fails.
 center_rings() { aligned_stats "$1" "$2" "$3" rings "${4:-5}"; }
 
+# num_registered COLMAP MODEL_DIR: the registered images of the model
+# (model_analyzer), 0 if it cannot be read.
+num_registered() {
+  "$1" model_analyzer --path "$2" 2>&1 | grep -oP 'Registered images: \K[0-9]+' || echo 0
+}
+
 # largest_model COLMAP DIR: the model folder under DIR with the most
 # registered images (empty if none).
 largest_model() {
   local colmap=$1 best="" best_n=-1 n m
   for m in "$2"/*/; do
     [[ -f "$m/cameras.bin" ]] || continue
-    n=$("$colmap" model_analyzer --path "$m" 2>&1 | grep -oP 'Registered images: \K[0-9]+' || echo 0)
+    n=$(num_registered "$colmap" "$m")
     if (( n > best_n )); then best=$m best_n=$n; fi
   done
   echo "$best"
