@@ -4,7 +4,7 @@ colmap_ext_add_library(colmap_ext_commands
           interrupt.cc json_writer.cc learned_gate_round.cc mapping_setup.cc mapping_workspace.cc matching_stages.cc
           model_output.cc mpi_jobs.cc
           mpi_session.cc pair_matching.cc parallel_mapper_command.cc quality_report.cc
-          retrieval_log.cc run_summary.cc scratch_matcher.cc
+          retrieval_log.cc run_paths.cc run_summary.cc scratch_matcher.cc
           parallel_mapper_options.cc view_graph_reader.cc vlad_hnsw_matcher.cc
           vlad_hnsw_options.cc
   LINK colmap_ext_retrieval colmap_ext_parallel_sfm SQLite::SQLite3
@@ -34,6 +34,8 @@ colmap_ext_add_test(vlad_hnsw_options_test SOURCES vlad_hnsw_options_test.cc
 colmap_ext_add_test(atomic_file_test SOURCES atomic_file_test.cc
                     LINK colmap_ext_commands)
 colmap_ext_add_test(model_output_test SOURCES model_output_test.cc
+                    LINK colmap_ext_commands)
+colmap_ext_add_test(run_paths_test SOURCES run_paths_test.cc
                     LINK colmap_ext_commands)
 colmap_ext_add_test(database_check_test SOURCES database_check_test.cc
                     LINK colmap_ext_commands)

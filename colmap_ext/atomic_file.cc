@@ -31,16 +31,20 @@ std::string TemporarySibling(const std::string& path) {
   return path + ".tmp-" + std::to_string(::getpid());
 }
 
+bool IsTemporarySiblingName(const std::string& name) {
+  const size_t mark = name.rfind(".tmp-");
+  return mark != std::string::npos && mark != 0 && mark + 5 != name.size() &&
+         name.find_first_not_of("0123456789", mark + 5) == std::string::npos;
+}
+
 size_t RemoveTemporarySiblings(const std::string& folder) {
   std::error_code error;
   if (!fs::is_directory(folder, error)) return 0;
   std::vector<fs::path> leftovers;
   for (const auto& entry : fs::directory_iterator(folder)) {
-    const std::string name = entry.path().filename().string();
-    const size_t mark = name.rfind(".tmp-");
-    if (mark == std::string::npos || mark == 0 || mark + 5 == name.size()) continue;
-    if (name.find_first_not_of("0123456789", mark + 5) != std::string::npos) continue;
-    leftovers.push_back(entry.path());
+    if (IsTemporarySiblingName(entry.path().filename().string())) {
+      leftovers.push_back(entry.path());
+    }
   }
   for (const fs::path& path : leftovers) fs::remove_all(path);
   if (!leftovers.empty()) SyncToDisk(folder);

@@ -24,6 +24,9 @@ void SyncToDisk(const std::string& path);
 // A temporary name beside `path` that no other process uses: `path`.tmp-PID.
 std::string TemporarySibling(const std::string& path);
 
+// True for a file name made by TemporarySibling (NAME.tmp-PID).
+bool IsTemporarySiblingName(const std::string& name);
+
 // Removes the entries of `folder` named like a TemporarySibling (NAME.tmp-PID,
 // files or folders): what runs killed while writing there left half-written.
 // Call it only when no other process writes in `folder`. Returns how many it

@@ -17,6 +17,11 @@ bool ReportOptionCheck(const bool valid, const std::string& section,
   return valid;
 }
 
+bool OptionRule(const bool holds, const std::string& message) {
+  if (!holds) std::cerr << "ERROR: " << message << std::endl;
+  return holds;
+}
+
 namespace {
 
 std::mutex g_exit_note_mutex;

@@ -15,6 +15,10 @@ constexpr int kExitInterrupted = 130;
 bool ReportOptionCheck(bool valid, const std::string& section,
                        const std::string& command);
 
+// For a rule between options (CHECK_OPTION would print the C++ expression):
+// false, after "ERROR: <message>", when !holds.
+[[nodiscard]] bool OptionRule(bool holds, const std::string& message);
+
 // While alive, an exit of the process through exit() -- COLMAP's SQLite
 // wrapper exits on any SQLite error, e.g. a lock held longer than the busy
 // timeout or a full disk -- prints "ERROR: <note>" after COLMAP's message.

@@ -1,5 +1,9 @@
 #include "colmap_ext/database_check.h"
 
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
 #include <filesystem>
 #include <iostream>
 #include <map>
@@ -120,6 +124,27 @@ void CheckSchema(const std::string& path, const std::set<std::string>& tables,
   }
 }
 
+// Before any connection opens the file (SQLite would open a write-protected
+// file read-only without a word, and leave -wal / -shm files behind it):
+// the file and its folder, where SQLite creates -wal and -shm, writable.
+void CheckWritePermissions(const std::string& path) {
+  namespace fs = std::filesystem;
+  if (::access(path.c_str(), W_OK) != 0) {
+    throw std::runtime_error(
+        "database " + path + " is read-only (" + std::strerror(errno) +
+        "); matching writes its matches into it: make it writable (chmod u+w " +
+        path + ") or work on a writable copy");
+  }
+  const fs::path folder = fs::absolute(path).parent_path();
+  if (::access(folder.c_str(), W_OK | X_OK) != 0) {
+    throw std::runtime_error(
+        "the folder " + folder.string() + " of database " + path +
+        " is read-only (" + std::strerror(errno) + "); SQLite creates " +
+        path + "-wal and " + path + "-shm beside the database while writing: "
+        "make the folder writable or copy the database to a writable folder");
+  }
+}
+
 // A write transaction begun and rolled back: no byte of the file changes.
 void CheckWritable(const std::string& path, SqliteConnection* db,
                    const double timeout) {
@@ -144,6 +169,7 @@ void CheckColmapDatabase(const std::string& path,
                          const DatabaseCheckOptions& options) {
   CheckExists(path);
   const bool write = options.access == DatabaseAccess::kWrite;
+  if (write) CheckWritePermissions(path);
   SqliteConnection db(path, write, options.lock_timeout);
   const std::set<std::string> tables = ReadTables(path, &db, options.lock_timeout);
   CheckSchema(path, tables, &db);

@@ -5,6 +5,7 @@
 #include <fstream>
 #include <iomanip>
 #include <iostream>
+#include <regex>
 #include <sstream>
 #include <stdexcept>
 
@@ -35,6 +36,13 @@ class Fnv1a {
   uint64_t hash_ = 14695981039346656037ULL;
 };
 
+std::string ReadFormat(const fs::path& manifest) {
+  std::ifstream file(manifest);
+  std::string format;
+  std::getline(file, format);
+  return format;
+}
+
 std::string ReadFingerprint(const fs::path& manifest) {
   std::ifstream file(manifest);
   std::string format, key, value;
@@ -42,6 +50,14 @@ std::string ReadFingerprint(const fs::path& manifest) {
   file >> key >> value;
   if (format != kFormat || key != "fingerprint") return "";
   return value;
+}
+
+// The names a workspace writes beside its manifest.
+bool IsWorkspaceEntry(const fs::path& entry) {
+  std::string name = entry.filename().string();
+  if (IsTemporarySiblingName(name)) name = name.substr(0, name.rfind(".tmp-"));
+  static const std::regex own("manifest\\.txt|partition\\.txt|cluster_[0-9]+");
+  return std::regex_match(name, own);
 }
 
 std::string ClusterFolder(const std::string& path, const int index) {
@@ -66,6 +82,29 @@ std::string MappingFingerprint(const std::vector<std::string>& image_names,
   return hash.Hex();
 }
 
+void CheckWorkspaceFolder(const std::string& path) {
+  if (!fs::exists(fs::symlink_status(path))) return;
+  const std::string what = "--ParallelMapping.workspace_path " + path;
+  const std::string todo =
+      ": parallel_mapper keeps its finished stages in a folder of its own "
+      "(by default OUTPUT/workspace). Pass a new or empty folder as "
+      "--ParallelMapping.workspace_path, or move that away";
+  if (!fs::is_directory(path)) throw std::runtime_error(what + " is a file" + todo);
+  const fs::path manifest = fs::path(path) / "manifest.txt";
+  bool empty = true;
+  for (const auto& entry : fs::directory_iterator(path)) {
+    empty = false;
+    if (!IsWorkspaceEntry(entry.path())) {
+      throw std::runtime_error(what + " holds " + entry.path().string() +
+                               ", which parallel_mapper did not write" + todo);
+    }
+  }
+  if (!empty && (!fs::is_regular_file(manifest) || ReadFormat(manifest) != kFormat)) {
+    throw std::runtime_error(what + " is not empty and has no parallel_mapper "
+                             "workspace manifest" + todo);
+  }
+}
+
 MappingWorkspace::MappingWorkspace(std::string path, std::string fingerprint,
                                    std::vector<std::string> image_names,
                                    const bool overwrite)
@@ -76,8 +115,9 @@ MappingWorkspace::MappingWorkspace(std::string path, std::string fingerprint,
     vertex_of_[image_names_[v]] = static_cast<int>(v);
   }
   const fs::path manifest = fs::path(path_) / "manifest.txt";
-  if (!fs::exists(path_)) return;
-  if (overwrite) {
+  CheckWorkspaceFolder(path_);
+  if (!fs::exists(path_) || fs::is_empty(path_)) return;
+  if (overwrite) {  // a workspace of ours and nothing else (checked above)
     fs::remove_all(path_);
     return;
   }

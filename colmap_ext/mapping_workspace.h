@@ -24,11 +24,18 @@ std::string MappingFingerprint(const std::vector<std::string>& image_names,
                                const parallel_sfm::ViewGraph& graph,
                                const std::string& options_text);
 
+// Throws std::runtime_error saying what is there and what to do when `path`
+// exists and is not a folder parallel_mapper may use as its workspace: a
+// file, or a folder holding anything but a workspace manifest and what the
+// workspace writes beside it. A missing or empty folder passes. Reads only.
+void CheckWorkspaceFolder(const std::string& path);
+
 class MappingWorkspace : public parallel_sfm::StageStore {
  public:
   // A workspace at `path` for inputs with `fingerprint`; `image_names[v]`
-  // names graph vertex v. Nothing is written until the first Save. A
-  // workspace of other inputs is discarded when `overwrite`, else refused
+  // names graph vertex v. Nothing is written until the first Save. A folder
+  // that is not a workspace is refused (CheckWorkspaceFolder). A workspace of
+  // other inputs is discarded when `overwrite`, else refused
   // (std::runtime_error saying what to do); with `overwrite` an existing
   // workspace is always discarded (recompute).
   MappingWorkspace(std::string path, std::string fingerprint,

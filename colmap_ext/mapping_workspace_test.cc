@@ -1,6 +1,7 @@
 #include "colmap_ext/mapping_workspace.h"
 
 #include <filesystem>
+#include <fstream>
 #include <stdexcept>
 
 #include <gtest/gtest.h>
@@ -68,6 +69,59 @@ TEST(MappingWorkspace, OtherInputsAreRefusedUnlessOverwriting) {
   MappingWorkspace fresh(path, "f2", kNames, true);
   EXPECT_FALSE(fresh.HasEarlierRun());
   EXPECT_FALSE(fresh.LoadPartition());
+}
+
+// The message a workspace at `path` is refused with, or "" when it is used.
+std::string WorkspaceRefusal(const std::string& path, const bool overwrite) {
+  try {
+    MappingWorkspace(path, "f1", kNames, overwrite);
+  } catch (const std::runtime_error& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(MappingWorkspace, AFolderThatIsNotOursIsNeverRemoved) {
+  const std::string path = FreshPath("ws_foreign");
+  fs::create_directories(path + "/photos");
+  std::ofstream(path + "/notes.txt") << "mine";
+  for (const bool overwrite : {false, true}) {
+    const std::string message = WorkspaceRefusal(path, overwrite);
+    EXPECT_NE(message.find("did not write"), std::string::npos) << message;
+    EXPECT_EQ(message.find("--overwrite"), std::string::npos) << message;
+  }
+  EXPECT_TRUE(fs::exists(path + "/notes.txt"));
+  EXPECT_TRUE(fs::exists(path + "/photos"));
+}
+
+TEST(MappingWorkspace, AFileIsRefusedAndAnEmptyFolderUsed) {
+  const std::string file = FreshPath("ws_file");
+  std::ofstream(file) << "mine";
+  EXPECT_NE(WorkspaceRefusal(file, true).find("is a file"), std::string::npos);
+  EXPECT_TRUE(fs::is_regular_file(file));
+  const std::string empty = FreshPath("ws_empty");
+  fs::create_directories(empty);
+  EXPECT_EQ(WorkspaceRefusal(empty, false), "");
+}
+
+TEST(MappingWorkspace, OurNamesWithoutAManifestAreRefused) {
+  const std::string path = FreshPath("ws_no_manifest");
+  fs::create_directories(path + "/cluster_0");
+  EXPECT_NE(WorkspaceRefusal(path, true).find("no parallel_mapper workspace manifest"),
+            std::string::npos);
+  EXPECT_TRUE(fs::exists(path + "/cluster_0"));
+}
+
+TEST(MappingWorkspace, OverwriteKeepsAForeignFileInOurWorkspace) {
+  const std::string path = FreshPath("ws_ours_plus");
+  MappingWorkspace(path, "f1", kNames, false).SavePartition(TwoClusters());
+  std::ofstream(path + "/notes.txt") << "mine";
+  EXPECT_NE(WorkspaceRefusal(path, true).find("notes.txt"), std::string::npos);
+  EXPECT_TRUE(fs::exists(path + "/notes.txt"));
+  EXPECT_TRUE(fs::exists(path + "/partition.txt"));
+  fs::remove(path + "/notes.txt");
+  EXPECT_EQ(WorkspaceRefusal(path, true), "");
+  EXPECT_FALSE(fs::exists(path));
 }
 
 TEST(MappingFingerprint, ChangesWithEdgesAndOptions) {

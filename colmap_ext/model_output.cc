@@ -94,9 +94,59 @@ std::string StagingFolder(const std::string& output_path) {
 
 bool IsModelFolder(const std::string& path) {
   const fs::path dir(path);
-  return fs::is_directory(dir) &&
-         std::regex_match(dir.filename().string(), std::regex("[0-9]+")) &&
-         (fs::exists(dir / "cameras.bin") || fs::exists(dir / "cameras.txt"));
+  if (!fs::is_directory(dir) ||
+      !std::regex_match(dir.filename().string(), std::regex("[0-9]+")) ||
+      !(fs::exists(dir / "cameras.bin") || fs::exists(dir / "cameras.txt"))) {
+    return false;
+  }
+  static const std::regex model_file(
+      "(cameras|images|points3D)\\.(bin|txt)|project\\.ini");
+  for (const auto& entry : fs::directory_iterator(dir)) {
+    if (!entry.is_regular_file() ||
+        !std::regex_match(entry.path().filename().string(), model_file)) {
+      return false;
+    }
+  }
+  return true;
+}
+
+bool IsOwnFileOrMissing(const std::string& path, const std::string& command) {
+  if (!fs::exists(fs::symlink_status(path))) return true;
+  if (!fs::is_regular_file(fs::symlink_status(path))) return false;
+  std::ifstream file(path, std::ios::binary);
+  std::string head(4096, '\0');
+  file.read(head.data(), static_cast<std::streamsize>(head.size()));
+  head.resize(static_cast<size_t>(file.gcount()));
+  return head.find("\"command\":\"" + command + "\"") != std::string::npos ||
+         head.find("\"command\": \"" + command + "\"") != std::string::npos ||
+         head.find("<title>" + command + " quality report</title>") !=
+             std::string::npos;
+}
+
+bool HoldsEarlierOutput(const std::string& output_path, const std::string& skip) {
+  if (!fs::is_directory(output_path)) return false;
+  bool earlier = false;
+  for (const auto& entry : fs::directory_iterator(output_path)) {
+    std::error_code error;  // false when `skip` does not exist yet
+    if (fs::equivalent(entry.path(), skip, error)) continue;
+    const std::string name = entry.path().filename().string();
+    const bool numbered = std::regex_match(name, std::regex("[0-9]+"));
+    const bool own_file = name == "summary.json" || name == "report.html";
+    if (!numbered && !own_file) continue;
+    if (numbered ? IsModelFolder(entry.path().string())
+                 : IsOwnFileOrMissing(entry.path().string(), "parallel_mapper")) {
+      earlier = true;
+      continue;
+    }
+    throw std::runtime_error(
+        "output_path " + output_path + " holds " + entry.path().string() +
+        (numbered ? ", which is not a COLMAP model or holds other files beside "
+                    "one"
+                  : ", which parallel_mapper did not write") +
+        "; the run would write its own " + name + " there. Move it away or "
+        "choose another --output_path");
+  }
+  return earlier;
 }
 
 void WriteModelsAtomically(

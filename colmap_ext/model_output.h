@@ -20,8 +20,22 @@ void WriteCheckedModel(const colmap::Reconstruction& model,
 // The staging folder inside output_path (a killed run may leave it behind).
 std::string StagingFolder(const std::string& output_path);
 
-// True for output_path/N holding a COLMAP model.
+// True for output_path/N holding a COLMAP model and nothing else: its
+// cameras, images and points3D files (binary or text) and a project.ini.
 bool IsModelFolder(const std::string& path);
+
+// True when `path` does not exist, or is a file that `command`'s summary or
+// quality report wrote (it names the command near its start).
+bool IsOwnFileOrMissing(const std::string& path, const std::string& command);
+
+// What output_path holds under the names a run writes there (N/,
+// summary.json, report.html; `skip` -- the workspace -- aside): true when it
+// holds an earlier run's models or files, which a run with --overwrite 1
+// replaces. Throws std::runtime_error naming the entry when one of those
+// names holds something parallel_mapper did not write (a folder that is no
+// model or holds other files beside one, a foreign summary.json): no option
+// replaces it. Other entries are left alone.
+bool HoldsEarlierOutput(const std::string& output_path, const std::string& skip);
 
 // Writes models[i] to output_path/i in COLMAP's binary format, plus what
 // `write_extra(folder)` writes there (e.g. project.ini). Each is written to

@@ -73,5 +73,39 @@ TEST(WriteModelsAtomically, FailureBeforeTheSwapLeavesTheOutputAsItWas) {
   EXPECT_FALSE(fs::exists(StagingFolder(out.string())));
 }
 
+TEST(IsModelFolder, OnlyAModelsFiles) {
+  const fs::path out = FreshFolder("models_only");
+  WriteMarker(out / "0", "model");
+  EXPECT_TRUE(IsModelFolder((out / "0").string()));
+  std::ofstream(out / "0" / "project.ini") << "[x]\n";
+  EXPECT_TRUE(IsModelFolder((out / "0").string()));
+  std::ofstream(out / "0" / "notes.txt") << "mine";
+  EXPECT_FALSE(IsModelFolder((out / "0").string()));
+  WriteMarker(out / "model", "named");
+  EXPECT_FALSE(IsModelFolder((out / "model").string()));
+}
+
+TEST(HoldsEarlierOutput, ModelsAndOwnFilesButNoForeignOnes) {
+  const fs::path out = FreshFolder("models_earlier");
+  EXPECT_FALSE(HoldsEarlierOutput(out.string(), ""));
+  std::ofstream(out / "notes.txt") << "the user's, under no name we write";
+  fs::create_directories(out / "workspace" / "x");
+  EXPECT_FALSE(HoldsEarlierOutput(out.string(), (out / "workspace").string()));
+  WriteMarker(out / "0", "model");
+  std::ofstream(out / "summary.json") << "{\"command\":\"parallel_mapper\"}";
+  EXPECT_TRUE(HoldsEarlierOutput(out.string(), (out / "workspace").string()));
+  std::ofstream(out / "summary.json") << "{\"mine\": 1}";
+  EXPECT_THROW(HoldsEarlierOutput(out.string(), ""), std::runtime_error);
+  fs::remove(out / "summary.json");
+  std::ofstream(out / "0" / "dense.txt") << "mine";
+  try {
+    (void)HoldsEarlierOutput(out.string(), "");
+    ADD_FAILURE() << "a model folder with other files passed";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("not a COLMAP model"), std::string::npos);
+    EXPECT_EQ(std::string(e.what()).find("--overwrite"), std::string::npos);
+  }
+}
+
 }  // namespace
 }  // namespace colmap_ext

@@ -18,6 +18,7 @@
 #include "colmap_ext/mpi_session.h"
 #include "colmap_ext/parallel_mapper_options.h"
 #include "colmap_ext/quality_report.h"
+#include "colmap_ext/run_paths.h"
 #include "colmap_ext/run_summary.h"
 #include "util/misc.h"
 #include "util/timer.h"
@@ -27,23 +28,48 @@ namespace {
 
 namespace fs = std::filesystem;
 
-// Refuses an output folder with other content unless told to overwrite or
-// resuming; the workspace and the staging folder that a killed run leaves
-// behind do not count (the latter is removed).
+// Before any work: every path the run writes (colmap_ext/run_paths.h), the
+// workspace folder (a workspace of ours, or new), and whatever output_path
+// and the report folder hold under the names the run writes.
+void CheckPaths(const colmap::OptionManager& manager,
+                const ParallelMapperCommandOptions& options) {
+  if (!fs::is_directory(*manager.image_path)) {
+    throw std::runtime_error("--image_path " + *manager.image_path +
+                             " is not a folder; pass the images' folder");
+  }
+  const std::string workspace = WorkspacePath(options);
+  RunPaths paths{*manager.database_path,
+                 *manager.image_path,
+                 {{"--output_path", options.output_path, PathKind::kFolder},
+                  {"--ParallelMapping.workspace_path", workspace,
+                   PathKind::kFolder, /*cleared_by_command=*/true}}};
+  const bool own_report_folder =
+      !options.report_path.empty() &&
+      !IsSamePath(options.report_path, options.output_path);
+  if (own_report_folder) {
+    paths.outputs.push_back(
+        {"--ParallelMapping.report_path", options.report_path, PathKind::kFolder});
+  }
+  CheckRunPaths(paths);
+  CheckWorkspaceFolder(workspace);
+  (void)HoldsEarlierOutput(options.output_path, workspace);
+  if (own_report_folder) {
+    CheckReportFolder(options.report_path, "--ParallelMapping.report_path",
+                      "parallel_mapper");
+  }
+}
+
+// Refuses an output folder with an earlier run's models unless told to
+// overwrite or resuming; removes the staging folder that a killed run leaves
+// behind. Entries under other names than the run writes are left alone.
 void PrepareOutput(const std::string& output_path, const bool allow_models,
                    const std::string& workspace_path) {
-  if (fs::exists(output_path) && !fs::is_directory(output_path)) {
-    throw std::runtime_error("output_path " + output_path + " is not a folder");
-  }
   fs::remove_all(StagingFolder(output_path));
-  if (fs::exists(output_path) && !allow_models) {
-    for (const auto& entry : fs::directory_iterator(output_path)) {
-      std::error_code error;  // false when the workspace does not exist yet
-      if (fs::equivalent(entry.path(), workspace_path, error)) continue;
-      throw std::runtime_error("output_path " + output_path +
-                               " is not empty; choose an empty folder or pass "
-                               "--overwrite 1 to replace its models");
-    }
+  if (HoldsEarlierOutput(output_path, workspace_path) && !allow_models) {
+    throw std::runtime_error(
+        "output_path " + output_path + " holds the models of an earlier run "
+        "(of other inputs, or without its workspace); pass --overwrite 1 to "
+        "replace them, or choose another --output_path");
   }
   fs::create_directories(output_path);
 }
@@ -154,6 +180,7 @@ int Run(const MpiSession& session, const colmap::OptionManager& manager,
               << " thread(s) each; rank 0 partitions, merges and refines"
               << std::endl;
   }
+  CheckPaths(manager, options);
   DatabaseCheckOptions check;
   check.lock_timeout = options.lock_timeout;
   check.check_keypoint_values = true;
@@ -163,10 +190,6 @@ int Run(const MpiSession& session, const colmap::OptionManager& manager,
       "parallel_mapper stopped on the SQLite error above; no model was "
       "written to " + options.output_path + ". 'database is locked': another program "
       "held the database longer than --ParallelMapping.lock_timeout.");
-  if (!fs::is_directory(*manager.image_path)) {
-    throw std::runtime_error("image_path " + *manager.image_path +
-                             " is not a folder; pass the images' folder");
-  }
   CheckClusterSizeIsWorkable(options, *manager.mapper);
   const MappingSetup setup =
       SetUpMapping(manager, registry, options, options.overwrite);
@@ -263,6 +286,7 @@ int RunParallelMapper(int argc, char** argv) {
   manager.AddMapperOptions();
   OptionRegistry registry(&manager);
   AddParallelMapperOptions(&registry, &options);
+  if (!CheckDatabaseArgument(argc, argv)) return EXIT_FAILURE;
   manager.Parse(argc, argv);
   if (!ParseModes(&options) ||
       !ReportOptionCheck(options.Check(), "ParallelMapping", "parallel_mapper")) {

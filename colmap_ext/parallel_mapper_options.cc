@@ -2,6 +2,7 @@
 
 #include <iostream>
 
+#include "colmap_ext/command_util.h"
 #include "colmap_ext/mode_option.h"
 
 namespace colmap_ext {
@@ -10,7 +11,11 @@ using colmap::__CheckOptionImpl;
 using colmap::__CheckOptionOpImpl;
 
 bool ParallelMapperCommandOptions::Check() const {
-  CHECK_OPTION(!output_path.empty());
+  if (!OptionRule(!output_path.empty(),
+                  "parallel_mapper needs --output_path, the folder for the "
+                  "models (created when missing)")) {
+    return false;
+  }
   CHECK_OPTION_GE(lock_timeout, 0);
   if (stage != "all" && stage != "partition" && stage != "cluster" &&
       stage != "merge") {
@@ -18,7 +23,12 @@ bool ParallelMapperCommandOptions::Check() const {
               << "' is not one of: all, partition, cluster, merge" << std::endl;
     return false;
   }
-  CHECK_OPTION(stage != "cluster" || cluster_index >= 0);
+  if (!OptionRule(stage != "cluster" || cluster_index >= 0,
+                  "--ParallelMapping.stage cluster maps one cluster: pass "
+                  "--ParallelMapping.cluster_index K (0 to the number of "
+                  "clusters - 1, as the partition stage printed)")) {
+    return false;
+  }
   return mapper.Check();
 }
 

@@ -1,7 +1,11 @@
 #include "colmap_ext/quality_report.h"
 
 #include <cstdlib>
+#include <filesystem>
+#include <stdexcept>
 #include <iostream>
+
+#include "colmap_ext/model_output.h"
 
 namespace colmap_ext {
 namespace {
@@ -20,6 +24,19 @@ std::string ShellQuoted(const std::string& text) {
 }
 
 }  // namespace
+
+void CheckReportFolder(const std::string& folder, const std::string& option,
+                       const std::string& command) {
+  for (const char* name : {"summary.json", "report.html"}) {
+    const std::string path = (std::filesystem::path(folder) / name).string();
+    if (!IsOwnFileOrMissing(path, command)) {
+      throw std::runtime_error(option + " " + folder + " holds " + path +
+                               ", which " + command + " did not write and its "
+                               "report would replace; move it away or choose "
+                               "another folder");
+    }
+  }
+}
 
 std::string QualityReportTool() { return COLMAP_EXT_REPORT_TOOL; }
 

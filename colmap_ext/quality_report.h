@@ -15,6 +15,12 @@ namespace colmap_ext {
 // false, after a WARNING naming the command to rerun by hand, on failure.
 bool WriteQualityReport(const std::vector<std::string>& args);
 
+// Before the run: throws std::runtime_error naming `option` when `folder`
+// holds a summary.json or report.html that `command` did not write (the
+// report would replace it).
+void CheckReportFolder(const std::string& folder, const std::string& option,
+                       const std::string& command);
+
 // The report script this build runs.
 std::string QualityReportTool();
 

@@ -30,6 +30,15 @@ void ReportPriors(const VladHnswMatchingOptions& options,
     return;
   }
   const int without = summary->num_images - summary->num_usable;
+  if (!summary->active && 2 * summary->num_usable >= summary->num_images &&
+      summary->median_spacing <= 0) {
+    std::cout << "Priors: the " << summary->num_usable
+              << " usable position priors lie at fewer than 3 distinct "
+                 "positions, too few to measure the survey's spacing: pairs "
+                 "from VLAD alone"
+              << std::endl;
+    return;
+  }
   if (!summary->active) {
     std::cout << "Priors: " << summary->num_usable << " of "
               << summary->num_images

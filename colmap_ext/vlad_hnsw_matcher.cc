@@ -19,6 +19,7 @@
 #include "colmap_ext/pair_matching.h"
 #include "colmap_ext/quality_report.h"
 #include "colmap_ext/retrieval_log.h"
+#include "colmap_ext/run_paths.h"
 #include "colmap_ext/run_summary.h"
 #include "colmap_ext/scratch_matcher.h"
 #include "colmap_ext/vlad_hnsw_options.h"
@@ -65,7 +66,8 @@ void CheckEnoughImages(const DatabaseFeatureSource& source,
 }
 
 // Reads the codebook file when it exists; the retriever trains otherwise.
-bool LoadCodebook(const std::string& path, retrieval::PairRetriever* retriever) {
+bool LoadCodebook(const std::string& path, const int num_words,
+                  retrieval::PairRetriever* retriever) {
   if (path.empty() || !std::filesystem::exists(path)) return false;
   retrieval::Codebook codebook = retrieval::Codebook::Read(path);
   if (codebook.Dimension() != 128) {
@@ -73,6 +75,15 @@ bool LoadCodebook(const std::string& path, retrieval::PairRetriever* retriever) 
                      std::to_string(codebook.Dimension()) +
                      ", SIFT descriptors have 128; pass another "
                      "--VladHnswMatching.codebook_path to train a new one");
+  }
+  if (codebook.NumWords() != num_words) {
+    throw std::runtime_error(
+        "codebook " + path + " has " + std::to_string(codebook.NumWords()) +
+        " words, but --VladHnswMatching.num_words is " +
+        std::to_string(num_words) + "; pass --VladHnswMatching.num_words " +
+        std::to_string(codebook.NumWords()) + " to reuse it, or another "
+        "--VladHnswMatching.codebook_path to train " +
+        std::to_string(num_words) + " words into");
   }
   std::cout << "Codebook: read " << codebook.NumWords() << " words from "
             << path << std::endl;
@@ -90,19 +101,48 @@ void SetPriors(const VladHnswMatchingOptions& options,
   const retrieval::PriorGateSummary* summary = retriever->PriorSummary();
   if (options.retrieval.priors.use == retrieval::PriorUse::kOn &&
       !summary->active) {
+    const std::string why =
+        summary->num_usable < 2
+            ? std::to_string(summary->num_usable) + " of " +
+                  std::to_string(summary->num_images) +
+                  " images have a usable position prior (at least 2 needed)"
+            : "the " + std::to_string(summary->num_usable) +
+                  " usable priors lie at fewer than 3 distinct positions, too "
+                  "few to measure the survey's spacing";
     throw std::runtime_error(
-        "--VladHnswMatching.use_priors on, but " +
-        std::to_string(summary->num_usable) + " of " +
-        std::to_string(summary->num_images) +
-        " images have a usable position prior (at least 2 needed); give "
-        "the images GPS (EXIF, or the database's prior_tx/ty/tz) or use "
-        "--VladHnswMatching.use_priors auto or off");
+        "--VladHnswMatching.use_priors on, but " + why +
+        "; give the images GPS (EXIF, or the database's prior_tx/ty/tz) or "
+        "use --VladHnswMatching.use_priors auto or off");
   }
 }
 
 void SaveCodebook(const std::string& path, const retrieval::Codebook& codebook) {
   WriteFileAtomically(path, [&](std::ostream& file) { codebook.Write(&file); });
   std::cout << "Codebook: written to " << path << std::endl;
+}
+
+// COLMAP's matches_importer reads a match list line by line, splits it at
+// the first space and trims each name, and skips lines that begin with '#':
+// a name it would read otherwise cannot be written.
+void CheckNamesFitMatchList(const std::string& match_list_path,
+                            const DatabaseFeatureSource& source) {
+  if (match_list_path.empty()) return;
+  int num_bad = 0;
+  std::string first;
+  for (int i = 0; i < source.NumImages(); ++i) {
+    const std::string& name = source.Image(i).Name();
+    const bool bad = name.find_first_of(" \t\r\n\v\f") != std::string::npos ||
+                     (!name.empty() && name.front() == '#');
+    if (bad && num_bad++ == 0) first = name;
+  }
+  if (num_bad == 0) return;
+  throw std::runtime_error(
+      std::to_string(num_bad) + " image name(s) (first: '" + first +
+      "') hold white space or begin with '#', which the match list of "
+      "--VladHnswMatching.match_list_path cannot hold: colmap "
+      "matches_importer splits each line at its first space and skips lines "
+      "that begin with '#'. Rename those images (and extract their features "
+      "again), or leave match_list_path empty and match into the database");
 }
 
 void WriteMatchList(const std::string& path,
@@ -192,6 +232,18 @@ MatcherSummary RetrievalFigures(const DatabaseFeatureSource& source,
   return summary;
 }
 
+// Every file the run writes, for the check before any work.
+RunPaths MatcherPaths(const std::string& database_path,
+                      const VladHnswMatchingOptions& options) {
+  const std::string section = "--VladHnswMatching.";
+  return {database_path,
+          "",
+          {{section + "codebook_path", options.codebook_path, PathKind::kFile},
+           {section + "match_list_path", options.match_list_path, PathKind::kFile},
+           {section + "summary_path", options.summary_path, PathKind::kFile},
+           {section + "report_path", options.report_path, PathKind::kFolder}}};
+}
+
 DatabaseCheckOptions CheckOptions(const VladHnswMatchingOptions& options) {
   DatabaseCheckOptions check;
   check.access = options.retrieval_only ? DatabaseAccess::kRead
@@ -235,29 +287,39 @@ int Run(const MpiSession& session, const colmap::OptionManager& manager,
               << " thread(s) each; rank 0 retrieves and writes the database"
               << std::endl;
   }
+  CheckRunPaths(MatcherPaths(*manager.database_path, options));
+  if (!options.report_path.empty()) {
+    CheckReportFolder(options.report_path, "--VladHnswMatching.report_path",
+                      "vlad_hnsw_matcher");
+  }
   CheckColmapDatabaseTimed(*manager.database_path, CheckOptions(options));
   colmap::Database database(*manager.database_path);
   DatabaseFeatureSource source(&database);
   WarnAboutSkippedImages(source);
   CheckEnoughImages(source, options.retrieval);
+  CheckNamesFitMatchList(options.match_list_path, source);
 
-  colmap::PrintHeading1("VLAD + HNSW match-pair retrieval");
   retrieval::PairRetriever retriever(FirstRoundOptions(options), &source,
                                      &ScopedInterruptHandler::Interrupted);
   retriever.SetProgress(RetrievalProgressLines());
-  const bool had_codebook = LoadCodebook(options.codebook_path, &retriever);
+  const bool had_codebook =
+      LoadCodebook(options.codebook_path,
+                   options.retrieval.codebook.num_words, &retriever);
   SetPriors(options, source, &retriever);
+  colmap::PrintHeading1("VLAD + HNSW match-pair retrieval");
   retrieval::ImageIndexPairs pairs = retriever.Run();
   if (!had_codebook && !options.codebook_path.empty()) {
     SaveCodebook(options.codebook_path, retriever.GetCodebook());
   }
 
   const ScopedExitNote note(
-      "matching stopped on the SQLite error above; every block committed "
-      "before it is kept. 'database is locked': another program held the "
-      "database longer than --VladHnswMatching.lock_timeout; 'disk is full': "
-      "free space beside the database. Then run the same command again: it "
-      "matches only the missing pairs.");
+      "matching stopped on the SQLite error above, which names its cause; "
+      "every block committed before it is kept. 'database is locked': "
+      "another program held the database longer than "
+      "--VladHnswMatching.lock_timeout; 'disk is full': free space beside "
+      "the database; 'readonly database': the database or its folder was "
+      "made read-only during the run, make it writable. Then run the same "
+      "command again: it matches only the missing pairs.");
   const int min_num_inliers = sift_options.min_num_inliers;
   std::unique_ptr<MatchingJobMaker> job_maker;
   if (scheduler) {
@@ -285,6 +347,14 @@ int Run(const MpiSession& session, const colmap::OptionManager& manager,
   MatcherSummary summary =
       RetrievalFigures(source, retriever, had_codebook, pairs, session);
   PrintRetrievalSummary(summary, retriever.GetCodebook().Dimension());
+  if (pairs.empty()) {
+    std::cerr << "WARNING: the retrieval kept no image pair"
+              << (options.retrieval_only ? "" : "; nothing is matched")
+              << ". Check the priors line above; --VladHnswMatching.use_priors "
+                 "off or --VladHnswMatching.selection fixed keep pairs by VLAD "
+                 "alone."
+              << std::endl;
+  }
   if (options.retrieval_only && options.transitive_iterations > 0) {
     std::cout << "retrieval_only: the match list holds the retrieved pairs; the "
               << options.transitive_iterations
@@ -328,6 +398,7 @@ int RunVladHnswMatcher(int argc, char** argv) {
   manager.AddDatabaseOptions();
   manager.AddMatchingOptions();
   AddVladHnswMatchingOptions(&manager, &options);
+  if (!CheckDatabaseArgument(argc, argv)) return EXIT_FAILURE;
   manager.Parse(argc, argv);
   if (!ParseModes(&options) ||
       !ReportOptionCheck(options.Check(), "VladHnswMatching",

@@ -1,5 +1,6 @@
 #include "colmap_ext/vlad_hnsw_options.h"
 
+#include "colmap_ext/command_util.h"
 #include "colmap_ext/mode_option.h"
 
 namespace colmap_ext {
@@ -8,10 +9,21 @@ using colmap::__CheckOptionImpl;
 using colmap::__CheckOptionOpImpl;
 
 bool VladHnswMatchingOptions::Check() const {
-  CHECK_OPTION(!retrieval_only || !match_list_path.empty());
+  if (!OptionRule(!retrieval_only || !match_list_path.empty(),
+                  "--VladHnswMatching.retrieval_only 1 writes the retrieved "
+                  "pairs only to a match list: pass "
+                  "--VladHnswMatching.match_list_path FILE")) {
+    return false;
+  }
   CHECK_OPTION_GE(transitive_iterations, 0);
   // The report shows the matching; a retrieval-only run has none.
-  CHECK_OPTION(!retrieval_only || report_path.empty());
+  if (!OptionRule(!retrieval_only || report_path.empty(),
+                  "--VladHnswMatching.report_path shows the matching, which "
+                  "--VladHnswMatching.retrieval_only 1 does not run: leave "
+                  "report_path empty (summary_path still writes the "
+                  "retrieval's figures)")) {
+    return false;
+  }
   CHECK_OPTION_GT(block_size, 0);
   CHECK_OPTION_GE(lock_timeout, 0);
   return matching.Check() && retrieval.Check() && footprint.Check() &&

@@ -77,8 +77,10 @@ Codebook Codebook::Read(const std::string& path) {
   file.read(reinterpret_cast<char*>(&dim), sizeof(dim));
   if (!file || std::memcmp(magic, kMagic, sizeof(kMagic)) != 0) {
     throw std::runtime_error(path +
-                             " is not a colmap_ext codebook file; delete it "
-                             "or pass another --VladHnswMatching.codebook_path");
+                             " is not a colmap_ext codebook file (an existing "
+                             "codebook_path is read as one); pass another "
+                             "--VladHnswMatching.codebook_path: a codebook this "
+                             "command wrote, or a new file to train one into");
   }
   if (version != kVersion) {
     throw std::runtime_error(

@@ -89,6 +89,9 @@ int AdaptiveCutoff(const std::vector<double>& ranked_scores,
   mean /= m;
   double var = 0;
   for (int x = 1; x <= m; ++x) var += (fit(x) - mean) * (fit(x) - mean);
+  // A flat fit (fewer than two neighbours with a positive score, as in a
+  // survey of two or three images) separates nothing: keep them all.
+  if (var <= 0) return m;
   const double line = mean + std_multiplier * std::sqrt(var / m);
   // Scores of neighbours sorted by distance never increase, so those above
   // the line form a prefix.

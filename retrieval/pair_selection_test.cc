@@ -62,6 +62,13 @@ TEST(PairSelection, AdaptiveFollowsTheHeadLength) {
   EXPECT_LE(short_head, 8);
 }
 
+TEST(PairSelection, AFlatFitKeepsEveryNeighbour) {
+  // Two or three images: one or two neighbours, nothing to separate.
+  EXPECT_EQ(AdaptiveCutoff({1.0}, 1.0), 1);
+  EXPECT_EQ(AdaptiveCutoff({1.0, 0.0}, 1.0), 2);
+  EXPECT_EQ(AdaptiveCutoff({}, 1.0), 0);
+}
+
 TEST(PairSelection, LargerMultiplierKeepsFewer) {
   const auto scores = HeadAndTail(30, 270, 3);
   EXPECT_GE(AdaptiveCutoff(scores, 0.5), AdaptiveCutoff(scores, 1.0));

@@ -111,7 +111,9 @@ PriorGate::PriorGate(const PriorOptions& options,
   ComputeRadii(options);
   summary_.num_usable =
       static_cast<int>(std::count(usable_.begin(), usable_.end(), 1));
-  const bool enough = summary_.num_usable >= 2;
+  // A gate needs the survey's spacing, which needs 3 distinct positions (2
+  // priors, or all at one place, have none: every gate would be 0 m).
+  const bool enough = summary_.num_usable >= 2 && summary_.median_spacing > 0;
   summary_.active =
       enough && (options.use == PriorUse::kOn ||
                  (options.use == PriorUse::kAuto &&

@@ -50,21 +50,23 @@ check "... under their section" grep -qx "\[ParallelMapping\]" "$work/sparse/0/p
 check "... and COLMAP's --random_seed, as colmap mapper writes it" \
   grep -qx "random_seed=0" "$work/sparse/0/project.ini"
 
-# An output folder with models of another run (no workspace of these inputs).
+# An output folder with models of another run (no workspace of these inputs),
+# beside a file of the user's that no run writes.
 mkdir -p "$work/foreign"
 cp -r "$work/sparse/0" "$work/foreign/0"
-touch "$work/foreign/0/from_the_other_run"  # gone once the model is replaced
+echo "the user's" >"$work/foreign/notes.txt"
 status=0
 pm --output_path "$work/foreign" >"$work/again.log" 2>&1 || status=$?
-check "a non-empty output folder is refused" test "$status" -ne 0
-check "... with a message naming it" grep -q "is not empty" "$work/again.log"
+check "an output folder with an earlier run's models is refused" test "$status" -ne 0
+check "... with a message naming them and --overwrite" \
+  grep -q "holds the models of an earlier run; pass --overwrite 1" "$work/again.log"
 check "--overwrite 1 replaces the models" pm --output_path "$work/foreign" --overwrite 1 \
   >"$work/overwrite.log" 2>&1
 check "... and maps afresh (no cluster reused)" \
   test "$(json_value "$work/foreign/summary.json" 'not any(c["reused"] for c in d["clusters"]) and not d["partition_reused"]')" = true
 check "... writing a new model in place of the old one" \
-  bash -c "! test -e '$work/foreign/0/from_the_other_run' &&
-           '$COLMAP' model_analyzer --path '$work/foreign/0' 2>&1 | grep -q 'Registered images: $num_images'"
+  bash -c "'$COLMAP' model_analyzer --path '$work/foreign/0' 2>&1 | grep -q 'Registered images: $num_images'"
+check "... and leaving the user's file alone" grep -qx "the user's" "$work/foreign/notes.txt"
 
 # Two surveys that share nothing: one model per connected part.
 # The same world 5 km away: no view overlaps the first survey.
