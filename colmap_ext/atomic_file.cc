@@ -37,12 +37,16 @@ bool IsTemporarySiblingName(const std::string& name) {
          name.find_first_not_of("0123456789", mark + 5) == std::string::npos;
 }
 
-size_t RemoveTemporarySiblings(const std::string& folder) {
+size_t RemoveTemporarySiblings(
+    const std::string& folder,
+    const std::function<bool(const std::string& name)>& is_own) {
   std::error_code error;
   if (!fs::is_directory(folder, error)) return 0;
   std::vector<fs::path> leftovers;
   for (const auto& entry : fs::directory_iterator(folder)) {
-    if (IsTemporarySiblingName(entry.path().filename().string())) {
+    const std::string name = entry.path().filename().string();
+    if (IsTemporarySiblingName(name) &&
+        (!is_own || is_own(name.substr(0, name.rfind(".tmp-"))))) {
       leftovers.push_back(entry.path());
     }
   }

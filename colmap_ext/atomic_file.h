@@ -28,9 +28,12 @@ std::string TemporarySibling(const std::string& path);
 bool IsTemporarySiblingName(const std::string& name);
 
 // Removes the entries of `folder` named like a TemporarySibling (NAME.tmp-PID,
-// files or folders): what runs killed while writing there left half-written.
-// Call it only when no other process writes in `folder`. Returns how many it
-// removed (0 when `folder` does not exist).
-size_t RemoveTemporarySiblings(const std::string& folder);
+// files or folders) whose NAME `is_own` accepts (all when it is empty): what
+// runs killed while writing there left half-written. Call it only when no
+// other process writes in `folder`. Returns how many it removed (0 when
+// `folder` does not exist).
+size_t RemoveTemporarySiblings(
+    const std::string& folder,
+    const std::function<bool(const std::string& name)>& is_own = nullptr);
 
 }  // namespace colmap_ext

@@ -97,5 +97,17 @@ TEST(RemoveTemporarySiblings, RemovesOnlyHalfWrittenEntries) {
   EXPECT_EQ(RemoveTemporarySiblings((dir / "missing").string()), 0u);
 }
 
+TEST(RemoveTemporarySiblings, OnlyOfTheNamesItIsToldAreOwn) {
+  const fs::path dir = FreshFolder("atomic_own_leftovers");
+  for (const char* name : {"summary.json.tmp-12", "notes.txt.tmp-12"}) {
+    std::ofstream(dir / name) << "x";
+  }
+  EXPECT_EQ(RemoveTemporarySiblings(
+                dir.string(),
+                [](const std::string& name) { return name == "summary.json"; }),
+            1u);
+  EXPECT_TRUE(fs::exists(dir / "notes.txt.tmp-12"));
+}
+
 }  // namespace
 }  // namespace colmap_ext

@@ -123,6 +123,11 @@ bool IsOwnFileOrMissing(const std::string& path, const std::string& command) {
              std::string::npos;
 }
 
+bool IsOutputName(const std::string& name) {
+  return name == "summary.json" || name == "report.html" ||
+         std::regex_match(name, std::regex("[0-9]+"));
+}
+
 bool HoldsEarlierOutput(const std::string& output_path, const std::string& skip) {
   if (!fs::is_directory(output_path)) return false;
   bool earlier = false;
@@ -130,9 +135,8 @@ bool HoldsEarlierOutput(const std::string& output_path, const std::string& skip)
     std::error_code error;  // false when `skip` does not exist yet
     if (fs::equivalent(entry.path(), skip, error)) continue;
     const std::string name = entry.path().filename().string();
+    if (!IsOutputName(name)) continue;
     const bool numbered = std::regex_match(name, std::regex("[0-9]+"));
-    const bool own_file = name == "summary.json" || name == "report.html";
-    if (!numbered && !own_file) continue;
     if (numbered ? IsModelFolder(entry.path().string())
                  : IsOwnFileOrMissing(entry.path().string(), "parallel_mapper")) {
       earlier = true;

@@ -28,6 +28,10 @@ bool IsModelFolder(const std::string& path);
 // quality report wrote (it names the command near its start).
 bool IsOwnFileOrMissing(const std::string& path, const std::string& command);
 
+// True for the names a run writes in output_path: N (a model), summary.json,
+// report.html.
+bool IsOutputName(const std::string& name);
+
 // What output_path holds under the names a run writes there (N/,
 // summary.json, report.html; `skip` -- the workspace -- aside): true when it
 // holds an earlier run's models or files, which a run with --overwrite 1

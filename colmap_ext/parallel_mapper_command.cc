@@ -206,7 +206,8 @@ int Run(const MpiSession& session, const colmap::OptionManager& manager,
   // by stage cluster: a batch scheduler runs those jobs side by side.
   if (options.stage != "cluster") {
     const size_t removed = RemoveTemporarySiblings(workspace.Path()) +
-                           RemoveTemporarySiblings(options.output_path);
+                           RemoveTemporarySiblings(options.output_path,
+                                                   IsOutputName);
     if (removed > 0) {
       std::cout << "Workspace: removed " << removed
                 << " half-written file(s) or folder(s) left by a killed run"

@@ -59,7 +59,7 @@ status=0
 pm --output_path "$work/foreign" >"$work/again.log" 2>&1 || status=$?
 check "an output folder with an earlier run's models is refused" test "$status" -ne 0
 check "... with a message naming them and --overwrite" \
-  grep -q "holds the models of an earlier run; pass --overwrite 1" "$work/again.log"
+  grep -q "holds the models of an earlier run.*pass --overwrite 1" "$work/again.log"
 check "--overwrite 1 replaces the models" pm --output_path "$work/foreign" --overwrite 1 \
   >"$work/overwrite.log" 2>&1
 check "... and maps afresh (no cluster reused)" \

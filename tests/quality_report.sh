@@ -72,8 +72,10 @@ svgs = re.findall(r'<svg.*?</svg>', t, re.S)
 sys.exit(not (len(svgs) >= 4 and 'http' not in t.replace('http://www.w3.org/2000/svg', '') and '<script' not in t))"
 done
 
-# A report that cannot be written is a warning; the run still succeeds.
+# A report folder that cannot be made is refused before any matching (a
+# report that fails later, in the script, is a warning: the matches stay).
 cp "$work/db.db" "$work/other.db"
+before=$(sha "$work/other.db")
 touch "$work/not_a_folder"
 if "$COLMAP" vlad_hnsw_matcher --database_path "$work/other.db" \
      --VladHnswMatching.report_path "$work/not_a_folder/report" >"$work/bad_report.log" 2>&1; then
@@ -81,8 +83,9 @@ if "$COLMAP" vlad_hnsw_matcher --database_path "$work/other.db" \
 else
   status=$?
 fi
-check "an unwritable report_path warns and the matcher still succeeds (exit $status)" \
-  test "$status" = 0 -a "$(grep -c 'WARNING: no quality report' "$work/bad_report.log")" = 1
+check "a report_path under a file is refused before matching (exit $status)" \
+  bash -c "test $status = 1 && grep -q 'ERROR: --VladHnswMatching.report_path .* is a file, not a folder' '$work/bad_report.log' &&
+           ! grep -q '^Matching' '$work/bad_report.log' && test '$before' = \"\$(sha256sum '$work/other.db' | cut -d' ' -f1)\""
 
 # Deterministic: the same inputs twice give the same page.
 $tool mapper "$work/db.db" "$work/sparse" "$summary" "$work/again.html" >/dev/null

@@ -45,6 +45,16 @@ struct FlightPlanOptions {
   // World position (m) of the first station; surveys far apart share no view.
   double origin_x = 0;
   double origin_y = 0;
+  // "grid" (lawn-mower strips) or "orbit" (each strip a circle of
+  // stations_per_strip stations, orbit_radius around the first station's
+  // ground point, the cameras aimed at it; strip s flies at altitude x
+  // (1 + 0.25 s)).
+  std::string pattern = "grid";
+  // Orbit radius (m), > 0.
+  double orbit_radius = 80;
+  // > 0: a second grid flight over the same site at this height (m), its
+  // strips numbered after the first's and spaced by its own footprint.
+  double second_altitude = 0;
   // "nadir" (one camera) or "oblique" (nadir + 4 cameras tilted by
   // oblique_tilt_deg forward, backward, left and right).
   std::string rig = "nadir";

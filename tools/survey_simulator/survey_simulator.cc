@@ -48,6 +48,9 @@ bool Parse(int argc, char** argv, Options* o) {
   add("strips", po::value(&o->plan.num_strips)->default_value(o->plan.num_strips), "flight lines");
   add("stations_per_strip", po::value(&o->plan.stations_per_strip)->default_value(o->plan.stations_per_strip), "camera stations per flight line");
   add("rig", po::value(&o->plan.rig)->default_value(o->plan.rig), "nadir or oblique (nadir + 4 tilted cameras)");
+  add("pattern", po::value(&o->plan.pattern)->default_value(o->plan.pattern), "grid (strips) or orbit (each strip a circle around the first station, cameras aimed at its ground point)");
+  add("orbit_radius", po::value(&o->plan.orbit_radius)->default_value(o->plan.orbit_radius), "orbit: circle radius (m)");
+  add("second_altitude", po::value(&o->plan.second_altitude)->default_value(o->plan.second_altitude), "> 0: a second grid flight over the site at this height (m)");
   add("oblique_tilt", po::value(&o->plan.oblique_tilt_deg)->default_value(o->plan.oblique_tilt_deg), "tilt of the oblique cameras (degrees)");
   add("altitude", po::value(&o->plan.altitude)->default_value(o->plan.altitude), "flying height above z = 0 (m)");
   add("forward_overlap", po::value(&o->plan.forward_overlap)->default_value(o->plan.forward_overlap), "nadir overlap along a strip");

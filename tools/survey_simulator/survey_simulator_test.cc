@@ -97,6 +97,49 @@ TEST(FlightPlan, ObliqueRigTilts) {
   EXPECT_EQ(views[3].center, views[0].center);  // one station, one position
 }
 
+TEST(FlightPlan, OrbitAimsAtItsCentre) {
+  FlightPlanOptions plan;
+  plan.pattern = "orbit";
+  plan.num_strips = 2;
+  plan.stations_per_strip = 12;
+  plan.orbit_radius = 60;
+  plan.origin_x = 10;
+  plan.attitude_noise_deg = 0;
+  plan.position_noise = 0;
+  const std::vector<View> views = MakeFlightPlan(plan, CameraOptions());
+  ASSERT_EQ(views.size(), 24u);
+  const Eigen::Vector3d target(10, 0, 0);
+  for (const View& v : views) {
+    EXPECT_NEAR((v.center - target).head<2>().norm(), 60, 1e-9) << v.name;
+    EXPECT_NEAR(v.ViewingDirection().dot((target - v.center).normalized()), 1, 1e-9);
+    EXPECT_NEAR(v.rotation_to_world.col(0).z(), 0, 1e-9);  // horizon level
+    EXPECT_NEAR(v.rotation_to_world.determinant(), 1, 1e-9);
+  }
+  EXPECT_NEAR(views[12].center.z(), 1.25 * plan.altitude, 1e-9);  // second ring
+  std::set<std::string> names;
+  for (const View& v : views) names.insert(v.name);
+  EXPECT_EQ(names.size(), views.size());
+}
+
+TEST(FlightPlan, SecondFlightCoversTheSiteFromItsHeight) {
+  FlightPlanOptions plan;
+  plan.num_strips = 4;
+  plan.stations_per_strip = 10;
+  plan.second_altitude = 200;
+  plan.attitude_noise_deg = 0;
+  plan.position_noise = 0;
+  const std::vector<View> views = MakeFlightPlan(plan, CameraOptions());
+  ASSERT_EQ(views.size(), 40u + 2 * 5);
+  Eigen::Vector2d low(0, 0), high(0, 0);
+  for (int i = 0; i < 40; ++i) low += views[i].center.head<2>() / 40;
+  for (size_t i = 40; i < views.size(); ++i) {
+    EXPECT_DOUBLE_EQ(views[i].center.z(), 200);
+    EXPECT_GE(views[i].strip, 4);
+    high += views[i].center.head<2>() / 10;
+  }
+  EXPECT_LT((low - high).norm(), 1e-6);  // one site
+}
+
 TEST(SurveyOutput, TruthModelHoldsThePosesUsed) {
   FlightPlanOptions plan;
   plan.num_strips = 2;
