@@ -1,30 +1,36 @@
 #!/usr/bin/env bash
 # The survey matrix (issue 40): each kind of survey users fly, rendered by
 # tools/survey_simulator (plus the real sets of ../shared/datasets when
-# present), matched exhaustively by stock COLMAP for the truth, then each
-# method's pairs scored against it, from one run, in one table:
-#   matched    pairs the method matched (ours: retrieved, expansion, top-up,
-#              failed ones too; the others: the pairs they would match)
-#   precision  share of them with >= 15 verified inliers under exhaustive
-#              matching
+# present), every pair matched for the truth, then each method's pairs
+# scored against it, from one run, in one table:
+#   matched    pairs the method matched (ours: every pair in the matches
+#              table, retrieved, expansion and top-up, failed ones too; the
+#              others: the pairs they would match)
+#   precision  share of them with >= 15 verified inliers in the truth
 #   strong-10  share of the union of each image's 10 partners with the most
-#              exhaustive inliers that were matched
-#   recall     share of all exhaustive pairs with >= 15 inliers matched
-#   time       ours: the whole matcher (retrieval, matching, verification);
-#              exhaustive_matcher: its whole run; vocab tree: building the
-#              tree and retrieving (its matching is not run); spatial: its
-#              rule on the priors (not timed)
-#   mapped     stock mapper on the exhaustive database cut to the method's
-#              pairs: registered images, against mapper on every pair
+#              inliers in the truth that were matched
+#   recall     share of all pairs with >= 15 inliers in the truth matched
+#   time (s)   ours: the whole matcher (retrieval, matching, verification);
+#              every pair: our exact matcher on all pairs (the truth: the
+#              matches of COLMAP's brute-force matcher, verified by COLMAP),
+#              or stock exhaustive_matcher's run with STOCK_EXHAUSTIVE=1
+#              (about ten times longer); vocab tree: its retrieval
+#              (vocab_tree_retriever) with one tree trained once on the first
+#              row's features, as a user takes a tree trained elsewhere;
+#              spatial: its rule on the priors, not timed
+#   mapped     stock mapper on the truth cut to the method's pairs:
+#              registered images, against mapper on every pair
 #
 # usage: scripts/bench_pair_matrix.sh [WORKDIR]
 # env: ROWS (all rows, or a list of row names), CACHE (the features and the
-#      exhaustive truth of each row, kept between runs outside the
-#      repository; default /var/cache/colmap_ext/pair_matrix), MAX_FEATURES
-#      (4096, generated rows), MAP ("defaults priors_off": the methods whose
-#      pairs stock mapper maps; "" for none), VOCAB_WORDS (16384),
-#      COLMAP_STOCK (/usr/bin/colmap), COLMAP_OURS (build/colmap),
-#      SURVEY_SIMULATOR (build/tools/survey_simulator/survey_simulator)
+#      truth of each row, kept between runs outside the repository; default
+#      /var/cache/colmap_ext/pair_matrix), MAX_FEATURES (4096, generated
+#      rows), STOCK_EXHAUSTIVE (0; 1 also times stock exhaustive_matcher on
+#      each row, once per cache entry), MAP ("defaults": the methods whose
+#      pairs stock mapper maps, of defaults priors_off paper vocab spatial;
+#      "" for none), VOCAB_WORDS (16384), COLMAP_STOCK (/usr/bin/colmap),
+#      COLMAP_OURS (build/colmap), SURVEY_SIMULATOR
+#      (build/tools/survey_simulator/survey_simulator)
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 work=${1:-$(mktemp -d)}
@@ -34,7 +40,7 @@ simulator=${SURVEY_SIMULATOR:-$root/build/tools/survey_simulator/survey_simulato
 cache=${CACHE:-/var/cache/colmap_ext/pair_matrix}
 max_features=${MAX_FEATURES:-4096}
 vocab_words=${VOCAB_WORDS:-16384}
-to_map=${MAP-defaults priors_off}
+to_map=${MAP-defaults}
 metrics="python3 $root/tools/pair_metrics.py"
 shared=$root/../shared/datasets
 source "$root/tools/common.sh"
@@ -62,8 +68,9 @@ rows=(
 # The cache key of a row: its options, the feature count, and the
 # simulator's source (a change of the rendering changes the images).
 row_key() {
-  { echo "$1 $max_features"; cat "$root"/tools/survey_simulator/*.cc "$root"/tools/survey_simulator/*.h; } |
-    sha256sum | cut -c1-16
+  { echo "$1 $max_features"
+    find "$root/tools/survey_simulator" \( -name '*.cc' -o -name '*.h' \) ! -name '*_test.cc' |
+      LC_ALL=C sort | xargs cat; } | sha256sum | cut -c1-16
 }
 
 # prepare_row NAME SIMOPTS: DIR with features.db, exhaustive.db, images and
@@ -90,11 +97,37 @@ prepare_row() {
       ln -s survey/images "$dir/images"
     fi
     cp "$dir/features.db" "$dir/exhaustive.db"
-    /usr/bin/time -f "%e %M" -o "$dir/exhaustive.time" "$stock" exhaustive_matcher \
-      --database_path "$dir/exhaustive.db" --SiftMatching.use_gpu 0 >"$dir/exhaustive.log" 2>&1
+    # Every pair, matched by our exact matcher (the matches of COLMAP's
+    # brute-force matcher, colmap_ext/exact_matcher_test.cc) and verified by
+    # COLMAP: the truth at a tenth of exhaustive_matcher's time.
+    local n; n=$(sqlite3 "$dir/features.db" 'SELECT COUNT(*) FROM images;')
+    /usr/bin/time -f "%e %M" -o "$dir/exhaustive.time" "$ours" vlad_hnsw_matcher \
+      --database_path "$dir/exhaustive.db" "${every_pair[@]}" \
+      --VladHnswMatching.fixed_num_neighbors $((n - 1)) --VladHnswMatching.num_neighbors $((n - 1)) \
+      >"$dir/exhaustive.log" 2>&1
+    if [[ "${STOCK_EXHAUSTIVE:-0}" == 1 ]]; then
+      cp "$dir/features.db" "$dir/stock_exhaustive.db"
+      /usr/bin/time -f "%e %M" -o "$dir/stock_exhaustive.time" "$stock" exhaustive_matcher \
+        --database_path "$dir/stock_exhaustive.db" --SiftMatching.use_gpu 0 \
+        >"$dir/stock_exhaustive.log" 2>&1
+    fi
     touch "$dir/done"
   fi
   echo "$dir"
+}
+
+# vocab_tree DB: the vocabulary tree every row retrieves with, as a user
+# takes one trained on other images: trained once (the first row's
+# features) and kept in the cache.
+vocab_tree() {
+  local tree=$cache/tree-$vocab_words.bin
+  if [[ ! -f "$tree" ]]; then
+    echo "[matrix] training the $vocab_words-word vocabulary tree once" >&2
+    "$stock" vocab_tree_builder --database_path "$1" --vocab_tree_path "$tree.tmp" \
+      --num_visual_words "$vocab_words" >"$work/vocab_builder.log" 2>&1
+    mv "$tree.tmp" "$tree"
+  fi
+  echo "$tree"
 }
 
 # post_process POST DB: the row's change to a copy of the features.
@@ -127,6 +160,9 @@ mapped() {
   if [[ -z "$model" ]]; then echo 0; else num_registered "$stock" "$model"; fi
 }
 
+every_pair=(--VladHnswMatching.selection fixed --VladHnswMatching.use_priors off
+            --VladHnswMatching.transitive_iterations 0 --VladHnswMatching.pretest_retrieved 0
+            --VladHnswMatching.topup_min_partners 0)
 ours_paper=(--VladHnswMatching.index_type hnsw --VladHnswMatching.pca_dim 0
             --VladHnswMatching.use_priors off --VladHnswMatching.transitive_iterations 0
             --VladHnswMatching.pretest_retrieved 0 --VladHnswMatching.topup_min_partners 0)
@@ -153,12 +189,10 @@ for entry in "${rows[@]}"; do
   ours_matcher priors_off "$db" --VladHnswMatching.use_priors off
   ours_matcher paper "$db" "${ours_paper[@]}"
   fresh_copy vocab "$db"
-  timed vocab_builder "$stock" vocab_tree_builder --database_path "$work/vocab.db" \
-    --vocab_tree_path "$work/tree.bin" --num_visual_words "$vocab_words"
   timed vocab "$stock" vocab_tree_retriever --database_path "$work/vocab.db" \
-    --vocab_tree_path "$work/tree.bin" --num_images 31
+    --vocab_tree_path "$(vocab_tree "$db")" --num_images 31
   $metrics retriever "$work/vocab.log" 30 >"$work/vocab.pairs"
-  vocab_seconds=$(python3 -c "print(f'{$(seconds vocab_builder) + $(seconds vocab):.1f}')")
+  vocab_seconds=$(seconds vocab)
   methods="exhaustive defaults priors_off paper vocab"
   if [[ $post != nogps ]]; then
     $metrics spatial "$db" >"$work/spatial.pairs"
@@ -173,11 +207,16 @@ for entry in "${rows[@]}"; do
   fi
   for m in $methods; do
     case $m in
-      exhaustive) label="exhaustive_matcher"; t=$(cut -d' ' -f1 "$dir/exhaustive.time") ;;
+      exhaustive)
+        if [[ -f "$dir/stock_exhaustive.time" ]]; then
+          label="exhaustive_matcher"; t=$(cut -d' ' -f1 "$dir/stock_exhaustive.time")
+        else
+          label="every pair (ours exact)"; t=$(cut -d' ' -f1 "$dir/exhaustive.time")
+        fi ;;
       defaults) label="ours, defaults"; t=$(seconds defaults) ;;
       priors_off) label="ours, use_priors off"; t=$(seconds priors_off) ;;
       paper) label="ours, the paper's configuration"; t=$(seconds paper) ;;
-      vocab) label="vocab tree top 30 ($vocab_words words)"; t=$vocab_seconds ;;
+      vocab) label="vocab tree top 30 (one $vocab_words-word tree)"; t=$vocab_seconds ;;
       spatial) label="spatial_matcher's rule (50 within 100 m)"; t="-" ;;
     esac
     read -r n p r10 all <<<"$(score "$m" "$work/$m.pairs" "$exhaustive")"

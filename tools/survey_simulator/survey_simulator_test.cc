@@ -97,15 +97,21 @@ TEST(FlightPlan, ObliqueRigTilts) {
   EXPECT_EQ(views[3].center, views[0].center);  // one station, one position
 }
 
-TEST(FlightPlan, OrbitAimsAtItsCentre) {
+// A plan of `strips` x `stations` flown without position or attitude noise.
+FlightPlanOptions NoiselessPlan(const int strips, const int stations) {
   FlightPlanOptions plan;
-  plan.pattern = "orbit";
-  plan.num_strips = 2;
-  plan.stations_per_strip = 12;
-  plan.orbit_radius = 60;
-  plan.origin_x = 10;
+  plan.num_strips = strips;
+  plan.stations_per_strip = stations;
   plan.attitude_noise_deg = 0;
   plan.position_noise = 0;
+  return plan;
+}
+
+TEST(FlightPlan, OrbitAimsAtItsCentre) {
+  FlightPlanOptions plan = NoiselessPlan(2, 12);
+  plan.pattern = "orbit";
+  plan.orbit_radius = 60;
+  plan.origin_x = 10;
   const std::vector<View> views = MakeFlightPlan(plan, CameraOptions());
   ASSERT_EQ(views.size(), 24u);
   const Eigen::Vector3d target(10, 0, 0);
@@ -122,12 +128,8 @@ TEST(FlightPlan, OrbitAimsAtItsCentre) {
 }
 
 TEST(FlightPlan, SecondFlightCoversTheSiteFromItsHeight) {
-  FlightPlanOptions plan;
-  plan.num_strips = 4;
-  plan.stations_per_strip = 10;
+  FlightPlanOptions plan = NoiselessPlan(4, 10);
   plan.second_altitude = 200;
-  plan.attitude_noise_deg = 0;
-  plan.position_noise = 0;
   const std::vector<View> views = MakeFlightPlan(plan, CameraOptions());
   ASSERT_EQ(views.size(), 40u + 2 * 5);
   Eigen::Vector2d low(0, 0), high(0, 0);
