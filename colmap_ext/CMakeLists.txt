@@ -9,8 +9,6 @@ colmap_ext_add_library(colmap_ext_commands
           vlad_hnsw_options.cc
   LINK colmap_ext_retrieval colmap_ext_parallel_sfm SQLite::SQLite3
        ${COLMAP_LIBRARIES})
-target_compile_definitions(colmap_ext_commands PRIVATE
-  COLMAP_EXT_REPORT_TOOL="${PROJECT_SOURCE_DIR}/tools/quality_report.py")
 if(MPI_CXX_FOUND)
   target_compile_definitions(colmap_ext_commands PRIVATE COLMAP_EXT_WITH_MPI)
   target_link_libraries(colmap_ext_commands PUBLIC MPI::MPI_CXX)
@@ -28,6 +26,16 @@ target_compile_definitions(colmap_exe PRIVATE COLMAP_EXT_ENABLED OPENMP_ENABLED)
 target_link_libraries(colmap_exe PRIVATE colmap_ext_commands ${COLMAP_LIBRARIES})
 set_target_properties(colmap_exe PROPERTIES OUTPUT_NAME colmap
                       RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
+
+# The report tool where the binary looks for it (colmap_ext/quality_report.h):
+# beside the build tree's colmap, and under the install prefix.
+configure_file(${PROJECT_SOURCE_DIR}/tools/quality_report.py
+               ${CMAKE_BINARY_DIR}/share/colmap_ext/quality_report.py COPYONLY)
+install(TARGETS colmap_exe RUNTIME DESTINATION bin)
+install(FILES ${PROJECT_SOURCE_DIR}/tools/quality_report.py
+        DESTINATION share/colmap_ext)
+install(FILES ${PROJECT_SOURCE_DIR}/README.md DESTINATION share/doc/colmap_ext)
+install(DIRECTORY ${PROJECT_SOURCE_DIR}/docs/ DESTINATION share/doc/colmap_ext)
 
 colmap_ext_add_test(vlad_hnsw_options_test SOURCES vlad_hnsw_options_test.cc
                     LINK colmap_ext_commands)

@@ -38,7 +38,19 @@ void CheckReportFolder(const std::string& folder, const std::string& option,
   }
 }
 
-std::string QualityReportTool() { return COLMAP_EXT_REPORT_TOOL; }
+std::string QualityReportTool() {
+  namespace fs = std::filesystem;
+  std::error_code error;
+  const fs::path dir = fs::read_symlink("/proc/self/exe", error).parent_path();
+  const fs::path installed = dir / ".." / "share" / "colmap_ext" / "quality_report.py";
+  const fs::path build_tree = dir / "share" / "colmap_ext" / "quality_report.py";
+  for (const fs::path& candidate : {installed, build_tree}) {
+    if (fs::is_regular_file(candidate, error)) {
+      return candidate.lexically_normal().string();
+    }
+  }
+  return installed.lexically_normal().string();  // the WARNING names it
+}
 
 bool WriteQualityReport(const std::vector<std::string>& args) {
   std::string command = "python3 " + ShellQuoted(QualityReportTool());

@@ -1,5 +1,7 @@
 // The HTML quality reports of both commands (tools/quality_report.py, run
-// with the python3 on PATH; the script's path is fixed at build time): a
+// with the python3 on PATH, found relative to the running binary: installed,
+// PREFIX/bin/colmap reads PREFIX/share/colmap_ext/quality_report.py; in the
+// build tree, build/colmap reads the copy in build/share/colmap_ext/): a
 // self-contained page next to the command's summary.json, from the database,
 // that summary and (mapper) the models. A report that cannot be made is a
 // WARNING, not a failed run: the matches and models are what the user
@@ -21,7 +23,7 @@ bool WriteQualityReport(const std::vector<std::string>& args);
 void CheckReportFolder(const std::string& folder, const std::string& option,
                        const std::string& command);
 
-// The report script this build runs.
+// The report script this binary runs (see the top of this file).
 std::string QualityReportTool();
 
 }  // namespace colmap_ext

@@ -29,7 +29,8 @@
 #      each row, once per cache entry), MAP ("defaults": the methods whose
 #      pairs stock mapper maps, of defaults priors_off paper vocab spatial;
 #      "" for none), VOCAB_WORDS (16384), COLMAP_STOCK (/usr/bin/colmap),
-#      COLMAP_OURS (build/colmap), SURVEY_SIMULATOR
+#      VARIANTS ("NAME OPTIONS...;..." our matcher with other options, a
+#      method each), COLMAP_OURS (build/colmap), SURVEY_SIMULATOR
 #      (build/tools/survey_simulator/survey_simulator)
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
@@ -194,6 +195,15 @@ for entry in "${rows[@]}"; do
   $metrics retriever "$work/vocab.log" 30 >"$work/vocab.pairs"
   vocab_seconds=$(seconds vocab)
   methods="exhaustive defaults priors_off paper vocab"
+  # VARIANTS: "NAME OPTIONS...;NAME OPTIONS..." -- our whole matcher with
+  # other options, one more method each.
+  IFS=';' read -r -a variants <<<"${VARIANTS:-}"
+  for variant in "${variants[@]}"; do
+    read -r -a words <<<"$variant"
+    [[ ${#words[@]} -gt 0 ]] || continue
+    ours_matcher "${words[0]}" "$db" "${words[@]:1}"
+    methods="$methods ${words[0]}"
+  done
   if [[ $post != nogps ]]; then
     $metrics spatial "$db" >"$work/spatial.pairs"
     methods="$methods spatial"
@@ -218,6 +228,7 @@ for entry in "${rows[@]}"; do
       paper) label="ours, the paper's configuration"; t=$(seconds paper) ;;
       vocab) label="vocab tree top 30 (one $vocab_words-word tree)"; t=$vocab_seconds ;;
       spatial) label="spatial_matcher's rule (50 within 100 m)"; t="-" ;;
+      *) label="ours, $m"; t=$(seconds "$m") ;;
     esac
     read -r n p r10 all <<<"$(score "$m" "$work/$m.pairs" "$exhaustive")"
     reg="-"
