@@ -12,7 +12,7 @@
 #include "estimators/two_view_geometry.h"
 #include "feature/sift.h"
 #include "retrieval/pair_pretest.h"
-#include "retrieval/transitive_pairs.h"
+#include "retrieval/types.h"
 
 namespace colmap_ext {
 

@@ -9,7 +9,7 @@
 #include "colmap_ext/block_matcher.h"
 #include "feature/matching.h"
 #include "feature/sift.h"
-#include "retrieval/transitive_pairs.h"
+#include "retrieval/types.h"
 
 namespace colmap_ext {
 

@@ -9,7 +9,7 @@
 #include "retrieval/feature_source.h"
 #include "retrieval/pair_retriever.h"
 #include "retrieval/position_priors.h"
-#include "retrieval/transitive_pairs.h"
+#include "retrieval/types.h"
 
 namespace colmap_ext {
 

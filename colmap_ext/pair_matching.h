@@ -26,7 +26,7 @@
 #include "common/stop.h"
 #include "feature/matching.h"
 #include "feature/sift.h"
-#include "retrieval/transitive_pairs.h"
+#include "retrieval/types.h"
 
 namespace colmap_ext {
 

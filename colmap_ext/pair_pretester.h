@@ -12,7 +12,7 @@
 #include "common/stop.h"
 #include "feature/sift.h"
 #include "retrieval/pair_pretest.h"
-#include "retrieval/transitive_pairs.h"
+#include "retrieval/types.h"
 #include "util/cache.h"
 #include "util/threading.h"
 

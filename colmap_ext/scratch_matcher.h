@@ -25,7 +25,7 @@
 #include "colmap_ext/pair_pretester.h"
 #include "colmap_ext/sqlite_connection.h"
 #include "feature/sift.h"
-#include "retrieval/transitive_pairs.h"
+#include "retrieval/types.h"
 
 namespace colmap_ext {
 

@@ -13,6 +13,7 @@
 #include "retrieval/codebook.h"
 #include "retrieval/feature_source.h"
 #include "retrieval/global_index.h"
+#include "retrieval/types.h"
 #include "retrieval/pair_selection.h"
 #include "retrieval/pca_projection.h"
 #include "retrieval/position_priors.h"
@@ -68,10 +69,6 @@ struct RetrievalTimings {
   double index_seconds = 0;
   double search_seconds = 0;
 };
-
-// Image pairs as indices into the FeatureSource, first < second, sorted,
-// without duplicates.
-using ImageIndexPairs = std::vector<std::pair<int, int>>;
 
 // The two stages of a large survey's retrieval that take minutes.
 enum class RetrievalStage {

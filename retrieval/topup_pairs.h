@@ -11,7 +11,7 @@
 #include <functional>
 #include <vector>
 
-#include "retrieval/transitive_pairs.h"
+#include "retrieval/types.h"
 
 namespace colmap_ext {
 namespace retrieval {

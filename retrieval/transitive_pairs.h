@@ -15,16 +15,10 @@
 #include <utility>
 #include <vector>
 
+#include "retrieval/types.h"
+
 namespace colmap_ext {
 namespace retrieval {
-
-struct VerifiedPair {
-  uint32_t image_id1 = 0;
-  uint32_t image_id2 = 0;
-  int num_inliers = 0;
-};
-
-using ImageIdPairs = std::vector<std::pair<uint32_t, uint32_t>>;
 
 // The keypoints (indices) of image `b` among the verified inlier matches of
 // the pair (b, a), sorted ascending.
