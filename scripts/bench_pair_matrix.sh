@@ -83,7 +83,8 @@ prepare_row() {
   else
     key=$(row_key "$options")
   fi
-  dir=$cache/${name#real:}-$key
+  # By key alone: rows that differ only in their POST share one truth.
+  dir=$cache/$key
   if [[ ! -f "$dir/done" ]]; then
     echo "[matrix] $name: features and exhaustive truth into $dir" >&2
     rm -rf "$dir"; mkdir -p "$dir"
