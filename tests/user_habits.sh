@@ -24,6 +24,16 @@ as_user() {
   fi
 }
 
+# The binary the ordinary user runs: the build's, or a copy in $work when
+# the build tree lies where that user cannot reach it (a CI clone under a
+# private folder).
+user_colmap=$COLMAP
+if [[ $EUID -eq 0 ]] && ! as_user test -x "$COLMAP"; then
+  cp "$COLMAP" "$work/colmap"
+  chmod 755 "$work/colmap"
+  user_colmap=$work/colmap
+fi
+
 # fingerprint PATH...: one hash over the contents, names and modes of every
 # file and folder under PATH (missing paths count as such).
 fingerprint() {
@@ -47,7 +57,7 @@ refused() {
   read -r -a paths <<<"$inputs"
   before=$(fingerprint "${paths[@]}")
   if [[ "${RUN_AS_USER:-0}" == 1 ]]; then
-    as_user "$COLMAP" "$@" >"$work/out.log" 2>&1 || status=$?
+    as_user "$user_colmap" "$@" >"$work/out.log" 2>&1 || status=$?
   else
     "$COLMAP" "$@" >"$work/out.log" 2>&1 || status=$?
   fi
@@ -160,7 +170,7 @@ RUN_AS_USER=1 refused "a summary in a read-only folder" "summary_path .* cannot 
   "$work/user" $m --database_path "$work/user/ro.db" $p.retrieval_only 1 \
   $p.match_list_path "$work/user/pairs.txt" $p.summary_path "$work/user/locked/s.json"
 status=0
-as_user "$COLMAP" $m --database_path "$work/user/ro.db" $p.retrieval_only 1 \
+as_user "$user_colmap" $m --database_path "$work/user/ro.db" $p.retrieval_only 1 \
   $p.match_list_path "$work/user/ro_pairs.txt" >"$work/ro.log" 2>&1 || status=$?
 check "retrieval only reads a read-only database" test "$status" -eq 0 -a -s "$work/user/ro_pairs.txt"
 chmod 755 "$work/user/locked"
@@ -227,7 +237,7 @@ chmod 444 "$work/user/map/ro.db"
 chown -R 65534:65534 "$work/user/map" 2>/dev/null || true
 before=$(fingerprint "$work/user/map/ro.db" "$images")
 status=0
-as_user "$COLMAP" parallel_mapper --database_path "$work/user/map/ro.db" --image_path "$images" \
+as_user "$user_colmap" parallel_mapper --database_path "$work/user/map/ro.db" --image_path "$images" \
   --output_path "$work/user/map/sparse" >"$work/ro_map.log" 2>&1 || status=$?
 check "parallel_mapper maps a read-only database as a user" \
   test "$status" -eq 0 -a -e "$work/user/map/sparse/0/images.bin"
