@@ -37,6 +37,10 @@ bool IsTemporarySiblingName(const std::string& name) {
          name.find_first_not_of("0123456789", mark + 5) == std::string::npos;
 }
 
+std::string WithoutTemporarySuffix(const std::string& name) {
+  return IsTemporarySiblingName(name) ? name.substr(0, name.rfind(".tmp-")) : name;
+}
+
 size_t RemoveTemporarySiblings(
     const std::string& folder,
     const std::function<bool(const std::string& name)>& is_own) {
@@ -46,7 +50,7 @@ size_t RemoveTemporarySiblings(
   for (const auto& entry : fs::directory_iterator(folder)) {
     const std::string name = entry.path().filename().string();
     if (IsTemporarySiblingName(name) &&
-        (!is_own || is_own(name.substr(0, name.rfind(".tmp-"))))) {
+        (!is_own || is_own(WithoutTemporarySuffix(name)))) {
       leftovers.push_back(entry.path());
     }
   }

@@ -27,6 +27,9 @@ std::string TemporarySibling(const std::string& path);
 // True for a file name made by TemporarySibling (NAME.tmp-PID).
 bool IsTemporarySiblingName(const std::string& name);
 
+// NAME for a TemporarySibling's name NAME.tmp-PID; any other name as it is.
+std::string WithoutTemporarySuffix(const std::string& name);
+
 // Removes the entries of `folder` named like a TemporarySibling (NAME.tmp-PID,
 // files or folders) whose NAME `is_own` accepts (all when it is empty): what
 // runs killed while writing there left half-written. Call it only when no

@@ -54,10 +54,8 @@ std::string ReadFingerprint(const fs::path& manifest) {
 
 // The names a workspace writes beside its manifest.
 bool IsWorkspaceEntry(const fs::path& entry) {
-  std::string name = entry.filename().string();
-  if (IsTemporarySiblingName(name)) name = name.substr(0, name.rfind(".tmp-"));
   static const std::regex own("manifest\\.txt|partition\\.txt|cluster_[0-9]+");
-  return std::regex_match(name, own);
+  return std::regex_match(WithoutTemporarySuffix(entry.filename().string()), own);
 }
 
 std::string ClusterFolder(const std::string& path, const int index) {

@@ -92,10 +92,20 @@ std::string StagingFolder(const std::string& output_path) {
   return (fs::path(output_path) / ".colmap_ext-staging").string();
 }
 
+namespace {
+
+// output_path/N: a model's folder name.
+bool IsModelNumber(const std::string& name) {
+  static const std::regex number("[0-9]+");
+  return std::regex_match(name, number);
+}
+
+}  // namespace
+
 bool IsModelFolder(const std::string& path) {
   const fs::path dir(path);
   if (!fs::is_directory(dir) ||
-      !std::regex_match(dir.filename().string(), std::regex("[0-9]+")) ||
+      !IsModelNumber(dir.filename().string()) ||
       !(fs::exists(dir / "cameras.bin") || fs::exists(dir / "cameras.txt"))) {
     return false;
   }
@@ -124,8 +134,7 @@ bool IsOwnFileOrMissing(const std::string& path, const std::string& command) {
 }
 
 bool IsOutputName(const std::string& name) {
-  return name == "summary.json" || name == "report.html" ||
-         std::regex_match(name, std::regex("[0-9]+"));
+  return name == "summary.json" || name == "report.html" || IsModelNumber(name);
 }
 
 bool HoldsEarlierOutput(const std::string& output_path, const std::string& skip) {
@@ -136,7 +145,7 @@ bool HoldsEarlierOutput(const std::string& output_path, const std::string& skip)
     if (fs::equivalent(entry.path(), skip, error)) continue;
     const std::string name = entry.path().filename().string();
     if (!IsOutputName(name)) continue;
-    const bool numbered = std::regex_match(name, std::regex("[0-9]+"));
+    const bool numbered = IsModelNumber(name);
     if (numbered ? IsModelFolder(entry.path().string())
                  : IsOwnFileOrMissing(entry.path().string(), "parallel_mapper")) {
       earlier = true;

@@ -30,9 +30,10 @@ namespace fs = std::filesystem;
 
 // Before any work: every path the run writes (colmap_ext/run_paths.h), the
 // workspace folder (a workspace of ours, or new), and whatever output_path
-// and the report folder hold under the names the run writes.
-void CheckPaths(const colmap::OptionManager& manager,
-                const ParallelMapperCommandOptions& options) {
+// and the report folder hold under the names the run writes. True when
+// output_path holds an earlier run's output (HoldsEarlierOutput).
+[[nodiscard]] bool CheckPaths(const colmap::OptionManager& manager,
+                              const ParallelMapperCommandOptions& options) {
   if (!fs::is_directory(*manager.image_path)) {
     throw std::runtime_error("--image_path " + *manager.image_path +
                              " is not a folder; pass the images' folder");
@@ -52,20 +53,22 @@ void CheckPaths(const colmap::OptionManager& manager,
   }
   CheckRunPaths(paths);
   CheckWorkspaceFolder(workspace);
-  (void)HoldsEarlierOutput(options.output_path, workspace);
+  const bool earlier_output = HoldsEarlierOutput(options.output_path, workspace);
   if (own_report_folder) {
     CheckReportFolder(options.report_path, "--ParallelMapping.report_path",
                       "parallel_mapper");
   }
+  return earlier_output;
 }
 
-// Refuses an output folder with an earlier run's models unless told to
-// overwrite or resuming; removes the staging folder that a killed run leaves
-// behind. Entries under other names than the run writes are left alone.
-void PrepareOutput(const std::string& output_path, const bool allow_models,
-                   const std::string& workspace_path) {
+// Refuses an output folder with an earlier run's output (`earlier_output`,
+// from CheckPaths) unless told to overwrite or resuming; removes the staging
+// folder that a killed run leaves behind. Entries under other names than the
+// run writes are left alone.
+void PrepareOutput(const std::string& output_path, const bool earlier_output,
+                   const bool allow_models) {
   fs::remove_all(StagingFolder(output_path));
-  if (HoldsEarlierOutput(output_path, workspace_path) && !allow_models) {
+  if (earlier_output && !allow_models) {
     throw std::runtime_error(
         "output_path " + output_path + " holds the models of an earlier run "
         "(of other inputs, or without its workspace); pass --overwrite 1 to "
@@ -134,7 +137,7 @@ void WriteReport(const ParallelMapperCommandOptions& options,
   try {
     fs::create_directories(folder);
     std::string shown = summary_path;
-    if (fs::weakly_canonical(folder) != fs::weakly_canonical(options.output_path)) {
+    if (!IsSamePath(folder.string(), options.output_path)) {
       shown = (folder / "summary.json").string();
       WriteSummaryFile(shown, MapperSummaryJson(summary));
     }
@@ -180,7 +183,7 @@ int Run(const MpiSession& session, const colmap::OptionManager& manager,
               << " thread(s) each; rank 0 partitions, merges and refines"
               << std::endl;
   }
-  CheckPaths(manager, options);
+  const bool earlier_output = CheckPaths(manager, options);
   DatabaseCheckOptions check;
   check.lock_timeout = options.lock_timeout;
   check.check_keypoint_values = true;
@@ -196,8 +199,8 @@ int Run(const MpiSession& session, const colmap::OptionManager& manager,
   const MappingWorkspace& workspace = *setup.workspace;
   parallel_sfm::ParallelMapper& mapper = *setup.mapper;
   const parallel_sfm::ViewGraph& graph = setup.view_graph.graph;
-  PrepareOutput(options.output_path,
-                options.overwrite || workspace.HasEarlierRun(), workspace.Path());
+  PrepareOutput(options.output_path, earlier_output,
+                options.overwrite || workspace.HasEarlierRun());
   std::cout << "Workspace: " << workspace.Path()
             << (workspace.HasEarlierRun() ? " (resuming an earlier run)" : "")
             << std::endl;

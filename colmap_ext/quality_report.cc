@@ -2,8 +2,8 @@
 
 #include <cstdlib>
 #include <filesystem>
-#include <stdexcept>
 #include <iostream>
+#include <stdexcept>
 
 #include "colmap_ext/model_output.h"
 
