@@ -1,7 +1,7 @@
 colmap_ext_add_library(colmap_ext_commands
   SOURCES atomic_file.cc block_matcher.cc colmap_matcher.cc exact_matcher.cc pair_pretester.cc cluster_jobs.cc command_util.cc commands.cc database_check.cc
           database_content_check.cc database_feature_source.cc sqlite_connection.cc
-          interrupt.cc json_writer.cc learned_gate_round.cc mapping_setup.cc mapping_workspace.cc matching_stages.cc
+          interrupt.cc json_writer.cc mapping_setup.cc mapping_workspace.cc matching_stages.cc
           model_output.cc mpi_jobs.cc
           mpi_session.cc pair_matching.cc parallel_mapper_command.cc quality_report.cc
           retrieval_log.cc run_paths.cc run_summary.cc scratch_matcher.cc

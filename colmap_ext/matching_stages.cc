@@ -84,7 +84,7 @@ ImageIdPairs ExpansionPairs(const VladHnswMatchingOptions& options,
       [&database](uint32_t b, uint32_t a) { return InlierKeypoints(database, b, a); });
   colmap::PrintHeading1(colmap::StringPrintf(
       "Match-graph expansion [%d/%d]: %zu pairs closing verified triangles%s",
-      round, options.transitive_iterations, pairs.size(),
+      round, options.expansion_rounds, pairs.size(),
       options.transitive.min_chained_matches > 0
           ? colmap::StringPrintf(" with >= %d chained matches",
                                  options.transitive.min_chained_matches)
@@ -193,11 +193,11 @@ bool MatchPairs(const VladHnswMatchingOptions& options, const ImageIdPairs& pair
   // The expansion rounds' pairs are known only once the stage before them is
   // matched, so the blocks' times left are their stage's.
   colmap::PrintHeading1(
-      options.transitive_iterations > 0
+      options.expansion_rounds > 0
           ? colmap::StringPrintf("Matching and verifying the retrieved pairs (%d "
                                  "expansion round(s) follow; the times left are "
                                  "this stage's)",
-                                 options.transitive_iterations)
+                                 options.expansion_rounds)
           : std::string("Matching and verifying the retrieved pairs"));
   ChosenPairs chosen;  // matched, or to be
   ChosenPairs failed;  // failed their pretest
@@ -210,7 +210,7 @@ bool MatchPairs(const VladHnswMatchingOptions& options, const ImageIdPairs& pair
                             &failed, stages)) {
     return false;
   }
-  for (int round = 1; round <= options.transitive_iterations; ++round) {
+  for (int round = 1; round <= options.expansion_rounds; ++round) {
     const ImageIdPairs expansion =
         ExpansionPairs(options, min_num_inliers, round, *database, chosen);
     chosen.Add(expansion);

@@ -46,7 +46,7 @@ TopUpRanking RankingOf(const retrieval::PairRetriever& retriever,
     ImageIdPairs* failed = nullptr);
 
 // Matches the retrieved `pairs` (pretested unless options.pretest_retrieved
-// is off), then options.transitive_iterations expansion rounds, then the
+// is off), then options.expansion_rounds expansion rounds, then the
 // top-up (pretested) of the images with too few verified partners; each
 // stage's figures go to `stages`. False when interrupted.
 [[nodiscard]] bool MatchPairs(const VladHnswMatchingOptions& options,

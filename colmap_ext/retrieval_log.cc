@@ -57,23 +57,13 @@ void ReportPriors(const VladHnswMatchingOptions& options,
   } else {
     std::cout << colmap::StringPrintf(
                      "Priors: %d of %d images gated by their position prior "
-                     "(median spacing %.2f m, gate %.2f local spacings, across "
-                     "the track %.2f times wider, at least %d pairs each or "
-                     "%.0f %% of those within the gate)",
+                     "(median spacing %.2f m): VLAD's pairs beyond %.0f local "
+                     "spacings vetoed, images with fewer than %d pairs topped "
+                     "up from those within %.1f",
                      summary->num_usable - summary->num_rig,
                      summary->num_images, summary->median_spacing,
-                     summary->gate_spacings, summary->across_scale,
-                     options.retrieval.priors.min_pairs,
-                     100 * options.retrieval.priors.min_pairs_share)
-              << std::endl;
-  }
-  if (summary->num_on_line > 0) {
-    std::cout << colmap::StringPrintf(
-                     "Priors: %d images lie on one line with their nearest "
-                     "(a corridor): at least %d pairs each or %.0f %% of "
-                     "those within the gate",
-                     summary->num_on_line, options.retrieval.priors.min_pairs,
-                     100 * options.retrieval.priors.LineShare())
+                     summary->veto_spacings, summary->min_pairs,
+                     summary->near_spacings)
               << std::endl;
   }
   if (summary->num_rig > 0) {

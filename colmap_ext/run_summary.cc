@@ -62,20 +62,9 @@ void WriteRetrieval(const MatcherSummary& s, JsonWriter* json) {
         .Field("outliers", p.num_outliers)
         .Field("rig", p.num_rig)
         .Field("median_spacing", p.median_spacing)
-        .Field("gate_spacings", p.gate_spacings)
-        .Field("across_scale", p.across_scale)
-        .EndObject();
-  }
-  if (s.learned_gate) {
-    const auto& g = *s.learned_gate;
-    json->Key("learned_gate").BeginObject()
-        .Field("first_round_pairs", g.first_round_pairs)
-        .Field("first_round_verified", g.first_round_verified)
-        .Field("samples", g.num_samples)
-        .Field("images", g.num_images)
-        .Field("fitted", g.fitted)
-        .Field("footprint_along", g.footprint_along)
-        .Field("footprint_across", g.footprint_across)
+        .Field("near_spacings", p.near_spacings)
+        .Field("veto_spacings", p.veto_spacings)
+        .Field("min_pairs", p.min_pairs)
         .EndObject();
   }
   const auto& t = s.retrieval_seconds;

@@ -31,16 +31,6 @@ struct SimilarityCurveFigures {
   int kept = 0;  // pairs kept, after the prior gate
 };
 
-// How the learned prior gate came about (retrieval/footprint.h).
-struct LearnedGateFigures {
-  size_t first_round_pairs = 0;     // chosen through the narrow gate
-  size_t first_round_verified = 0;  // of them, verified in the database
-  int num_samples = 0;              // verified pairs seen from either image
-  int num_images = 0;               // images with samples
-  bool fitted = false;              // false: the fixed gate instead
-  double footprint_along = 0;       // local spacings, when fitted
-  double footprint_across = 0;
-};
 
 struct MatcherSummary {
   int num_images = 0;                       // with descriptors
@@ -54,7 +44,6 @@ struct MatcherSummary {
   std::vector<int> pairs_per_image;  // neighbours kept by each image's query
   std::vector<SimilarityCurveFigures> similarity_curves;  // a few images
   std::optional<retrieval::PriorGateSummary> priors;  // none: not read (off)
-  std::optional<LearnedGateFigures> learned_gate;     // none: not learned
   retrieval::RetrievalTimings retrieval_seconds;
   int num_ranks = 1;
   std::vector<MatchingStageFigures> stages;

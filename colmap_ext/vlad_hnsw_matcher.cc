@@ -12,7 +12,6 @@
 #include "colmap_ext/database_check.h"
 #include "colmap_ext/database_feature_source.h"
 #include "colmap_ext/interrupt.h"
-#include "colmap_ext/learned_gate_round.h"
 #include "colmap_ext/matching_stages.h"
 #include "colmap_ext/mpi_jobs.h"
 #include "colmap_ext/mpi_session.h"
@@ -299,7 +298,7 @@ int Run(const MpiSession& session, const colmap::OptionManager& manager,
   CheckEnoughImages(source, options.retrieval);
   CheckNamesFitMatchList(options.match_list_path, source);
 
-  retrieval::PairRetriever retriever(FirstRoundOptions(options), &source,
+  retrieval::PairRetriever retriever(options.retrieval, &source,
                                      &ScopedInterruptHandler::Interrupted);
   retriever.SetProgress(RetrievalProgressLines());
   const bool had_codebook =
@@ -333,16 +332,7 @@ int Run(const MpiSession& session, const colmap::OptionManager& manager,
         &ScopedInterruptHandler::Interrupted, scheduler.get(), job_maker.get());
   }
   std::vector<MatchingStageFigures> stages;
-  std::optional<LearnedGateFigures> learned;
   bool complete = true;
-  // Only gated images learn and use the gate: without any (a survey of rig
-  // cameras only), no first round.
-  const retrieval::PriorGateSummary* gated = retriever.PriorSummary();
-  if (LearnsGate(options) && gated && gated->active &&
-      gated->num_usable > gated->num_rig) {
-    complete = FirstRound(options, source, database, min_num_inliers,
-                          matcher.get(), &retriever, &pairs, &learned, &stages);
-  }
   ReportPriors(options, retriever.PriorSummary());
   MatcherSummary summary =
       RetrievalFigures(source, retriever, had_codebook, pairs, session);
@@ -355,9 +345,9 @@ int Run(const MpiSession& session, const colmap::OptionManager& manager,
                  "alone."
               << std::endl;
   }
-  if (options.retrieval_only && options.transitive_iterations > 0) {
+  if (options.retrieval_only && options.expansion_rounds > 0) {
     std::cout << "retrieval_only: the match list holds the retrieved pairs; the "
-              << options.transitive_iterations
+              << options.expansion_rounds
               << " match-graph expansion rounds need matching and are not run"
               << std::endl;
   }
@@ -370,7 +360,6 @@ int Run(const MpiSession& session, const colmap::OptionManager& manager,
   if (complete && !options.match_list_path.empty()) {
     WriteMatchList(options.match_list_path, pairs, source);
   }
-  summary.learned_gate = learned;
   if (complete && matcher) {
     complete = MatchPairs(options, ToImageIds(pairs, source), min_num_inliers,
                           RankingOf(retriever, source), &database, matcher.get(),
@@ -400,6 +389,8 @@ int RunVladHnswMatcher(int argc, char** argv) {
   AddVladHnswMatchingOptions(&manager, &options);
   if (!CheckDatabaseArgument(argc, argv)) return EXIT_FAILURE;
   manager.Parse(argc, argv);
+  // The retrieval's threads are the matcher's (rank 0 retrieves alone).
+  options.retrieval.num_threads = manager.sift_matching->num_threads;
   if (!ParseModes(&options) ||
       !ReportOptionCheck(options.Check(), "VladHnswMatching",
                          "vlad_hnsw_matcher")) {

@@ -5,7 +5,7 @@
 #include <string>
 
 #include "colmap_ext/block_matcher.h"
-#include "retrieval/footprint.h"
+#include "colmap_ext/option_registry.h"
 #include "retrieval/pair_pretest.h"
 #include "retrieval/pair_retriever.h"
 #include "retrieval/topup_pairs.h"
@@ -23,21 +23,13 @@ struct VladHnswMatchingOptions {
   std::string index_type = "auto";
   // Pairs kept per image: adaptive (paper, Eqs. 3-4) or fixed.
   std::string selection = "adaptive";
-  // Position priors (GPS) gating the VLAD neighbours: auto (when at least
+  // Position priors (GPS) vetoing far VLAD pairs and topping up images
+  // whose cut is short (retrieval/position_priors.h): auto (when at least
   // half of the images have one), on, or off (the paper's method).
   std::string use_priors = "auto";
   // The priors are WGS84 latitude, longitude, height (feature_extractor's
   // EXIF GPS); 0: already metres in a local frame.
   bool prior_is_gps = true;
-  // The prior gate's shape with adaptive selection: fixed
-  // (prior_gate_spacings and prior_across_scale; with the expansion rounds
-  // of the defaults, the best: docs/design.md) or learned (from the
-  // verified pairs of a first, narrow gate, retrieval/footprint.h: the
-  // better gate without expansion; the fixed gate is its fallback when too
-  // few first-round pairs verify).
-  std::string prior_gate = "fixed";
-  // How the learned gate is fitted; its `learn` comes from prior_gate.
-  retrieval::FootprintOptions footprint;
   // Codebook file: read when it exists (a later flight of the same survey
   // reuses it), otherwise trained and written there. Empty: train, no file.
   std::string codebook_path;
@@ -56,13 +48,13 @@ struct VladHnswMatchingOptions {
   // Rounds of match-graph expansion after matching the retrieved pairs: each
   // matches pairs A-C that close verified A-B, B-C and are chained by their
   // inlier matches (retrieval/transitive_pairs.h), >= 0. Not in the paper,
-  // which stops at retrieval (0). 2: on every survey measured with GPS
-  // (and the oblique rig) precision >= 0.95 at strong-partner recall@10
-  // 1.000; copr (no GPS) 0.93 at 0.97 (docs/benchmarks.md).
-  int transitive_iterations = 2;
+  // which stops at retrieval (0). 2: strong-10 recall >= 0.99 on every row
+  // of the survey matrix but the orbit, whose weak partners lie across the
+  // circle; a third round there costs a dense survey more than it gives
+  // (docs/benchmarks.md).
+  int expansion_rounds = 2;
   // Per round, candidates kept per image and the chained matches a
-  // candidate needs (transitive_max_pairs_per_image 8,
-  // transitive_min_chained_matches 30: twice the inliers a pair needs).
+  // candidate needs (constants: 8, and 30, twice the inliers a pair needs).
   retrieval::TransitiveOptions transitive;
   // Descriptor matching of the pairs: exact (ours: exact nearest neighbours,
   // ~8x faster than COLMAP's on copr; docs/benchmarks.md) or colmap
@@ -93,7 +85,11 @@ struct VladHnswMatchingOptions {
   [[nodiscard]] bool Check() const;
 };
 
-// Registers every field as --VladHnswMatching.<name> with its default.
+// Registers every field as --VladHnswMatching.<name> with its default; the
+// registry keeps their values readable (the run summary's "options").
+void AddVladHnswMatchingOptions(OptionRegistry* registry,
+                                VladHnswMatchingOptions* options);
+// The same, when nothing reads the values back.
 void AddVladHnswMatchingOptions(colmap::OptionManager* manager,
                                 VladHnswMatchingOptions* options);
 

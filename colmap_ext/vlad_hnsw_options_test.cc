@@ -1,6 +1,8 @@
 #include "colmap_ext/vlad_hnsw_options.h"
 
+#include <algorithm>
 #include <fstream>
+#include <string>
 
 #include <gtest/gtest.h>
 
@@ -22,10 +24,13 @@ TEST(VladHnswMatchingOptions, DefaultsAreThePapers) {
   EXPECT_EQ(r.index.type, retrieval::IndexType::kAuto);
   EXPECT_EQ(r.pca.dim, -1);
   EXPECT_DOUBLE_EQ(r.pca.eigen_power, 0);
+  EXPECT_EQ(r.priors.near_spacings, 2);
+  EXPECT_EQ(r.priors.veto_spacings, 30);
+  EXPECT_EQ(r.priors.min_pairs, 15);
   EXPECT_EQ(r.auto_max_raw_images, 2000);
   EXPECT_EQ(r.auto_max_exact_images, 100000);
   EXPECT_EQ(r.selection.fixed_num_neighbors, 30);
-  EXPECT_EQ(options.transitive_iterations, 2);  // the paper stops at retrieval (0)
+  EXPECT_EQ(options.expansion_rounds, 2);  // the paper stops at retrieval (0)
 }
 
 TEST(VladHnswMatchingOptions, RetrievalOnlyNeedsAMatchList) {
@@ -101,54 +106,32 @@ TEST(VladHnswMatchingOptions, PriorOptionsAreRegisteredAndChecked) {
   colmap::OptionManager manager;
   VladHnswMatchingOptions options;
   AddVladHnswMatchingOptions(&manager, &options);
-  const char* argv[] = {"colmap", "--VladHnswMatching.prior_gate_spacings", "4",
-                        "--VladHnswMatching.prior_min_pairs", "0",
-                        "--VladHnswMatching.prior_is_gps", "0",
-                        "--VladHnswMatching.prior_across_scale", "2.5"};
-  manager.Parse(9, const_cast<char**>(argv));
-  EXPECT_EQ(options.retrieval.priors.gate_spacings, 4);
-  EXPECT_EQ(options.retrieval.priors.min_pairs, 0);
+  const char* argv[] = {"colmap", "--VladHnswMatching.use_priors", "on",
+                        "--VladHnswMatching.prior_is_gps", "0"};
+  manager.Parse(5, const_cast<char**>(argv));
+  ASSERT_TRUE(ParseModes(&options));
+  EXPECT_EQ(options.retrieval.priors.use, retrieval::PriorUse::kOn);
   EXPECT_FALSE(options.prior_is_gps);
-  EXPECT_EQ(options.retrieval.priors.across_scale, 2.5);
   EXPECT_TRUE(options.Check());
-  options.retrieval.priors.gate_spacings = 0;
-  EXPECT_FALSE(options.Check());
-  options.retrieval.priors.gate_spacings = 4;
-  options.retrieval.priors.across_scale = 0.9;
+  options.retrieval.priors.veto_spacings = 1;  // inside the near reach
   EXPECT_FALSE(options.Check());
 }
 
-TEST(VladHnswMatchingOptions, LearnedGateOptionsAreRegisteredParsedAndChecked) {
+// Half of the 56 options of before (issue 40): only those a row of the
+// survey matrix, a run's files or the paper need; the rest are constants.
+TEST(VladHnswMatchingOptions, AtMost28AreRegistered) {
   colmap::OptionManager manager;
+  OptionRegistry registry(&manager);
   VladHnswMatchingOptions options;
-  AddVladHnswMatchingOptions(&manager, &options);
-  EXPECT_FALSE(options.footprint.learn);  // fixed, with expansion rounds
-  EXPECT_EQ(options.prior_gate, "fixed");
-  EXPECT_EQ(options.retrieval.priors.gate_spacings, 2);
-  const char* argv[] = {"colmap", "--VladHnswMatching.prior_gate", "learned",
-                        "--VladHnswMatching.prior_core_spacings", "1.5",
-                        "--VladHnswMatching.prior_reach_margin", "1.2",
-                        "--VladHnswMatching.prior_footprint_min_images", "3",
-                        "--VladHnswMatching.prior_footprint_min_samples", "9"};
-  manager.Parse(13, const_cast<char**>(argv));
-  ASSERT_TRUE(ParseModes(&options));
-  EXPECT_TRUE(options.footprint.learn);
-  EXPECT_EQ(options.footprint.core_spacings, 1.5);
-  EXPECT_EQ(options.footprint.reach_margin, 1.2);
-  EXPECT_EQ(options.footprint.min_images, 3);
-  EXPECT_EQ(options.footprint.min_samples, 9);
-  EXPECT_TRUE(options.Check());
-  options.prior_gate = "fixed";
-  ASSERT_TRUE(ParseModes(&options));
-  EXPECT_FALSE(options.footprint.learn);
-  options.prior_gate = "learnt";
-  ::testing::internal::CaptureStderr();
-  EXPECT_FALSE(ParseModes(&options));
-  EXPECT_NE(::testing::internal::GetCapturedStderr().find(
-                "--VladHnswMatching.prior_gate 'learnt' is not one of: learned, fixed"),
-            std::string::npos);
-  options.footprint.reach_margin = 0.5;
-  EXPECT_FALSE(options.Check());
+  AddVladHnswMatchingOptions(&registry, &options);
+  const std::string text = registry.ValuesText();
+  EXPECT_EQ(std::count(text.begin(), text.end(), '\n'), 28) << text;
+  for (const char* gone : {"prior_gate", "prior_gate_spacings", "query_expansion",
+                           "transitive_iterations", "num_threads"}) {
+    EXPECT_EQ(text.find(std::string("VladHnswMatching.") + gone + "="),
+              std::string::npos)
+        << gone;
+  }
 }
 
 TEST(VladHnswMatchingOptions, CommandLineOutOfRangeFailsCheck) {
@@ -160,11 +143,11 @@ TEST(VladHnswMatchingOptions, CommandLineOutOfRangeFailsCheck) {
   EXPECT_FALSE(options.Check());
 }
 
-TEST(VladHnswMatchingOptions, TransitiveExpansionRanges) {
+TEST(VladHnswMatchingOptions, ExpansionRanges) {
   VladHnswMatchingOptions options;
-  options.transitive_iterations = -1;
+  options.expansion_rounds = -1;
   EXPECT_FALSE(options.Check());
-  options.transitive_iterations = 2;
+  options.expansion_rounds = 2;
   EXPECT_TRUE(options.Check());
   options.retrieval_only = true;
   options.match_list_path = "pairs.txt";
@@ -179,19 +162,6 @@ TEST(VladHnswMatchingOptions, TransitiveExpansionRanges) {
   EXPECT_TRUE(options.Check());
 }
 
-TEST(VladHnswMatchingOptions, TransitiveOptionsAreRegistered) {
-  colmap::OptionManager manager;
-  VladHnswMatchingOptions options;
-  AddVladHnswMatchingOptions(&manager, &options);
-  EXPECT_EQ(options.transitive.max_pairs_per_image, 8);
-  EXPECT_EQ(options.transitive.min_chained_matches, 30);
-  const char* argv[] = {"colmap", "--VladHnswMatching.transitive_max_pairs_per_image", "5",
-                        "--VladHnswMatching.transitive_min_chained_matches", "15"};
-  manager.Parse(5, const_cast<char**>(argv));
-  EXPECT_EQ(options.transitive.max_pairs_per_image, 5);
-  EXPECT_EQ(options.transitive.min_chained_matches, 15);
-}
-
 TEST(VladHnswMatchingOptions, PretestAndTopUpAreRegisteredAndChecked) {
   colmap::OptionManager manager;
   VladHnswMatchingOptions options;
@@ -203,19 +173,13 @@ TEST(VladHnswMatchingOptions, PretestAndTopUpAreRegisteredAndChecked) {
   EXPECT_EQ(options.topup.num_neighbors, 30);
   EXPECT_EQ(options.topup.partner_ratio, 0.75);
   const char* argv[] = {"colmap",
-                        "--VladHnswMatching.topup_partner_ratio", "0.5",
                         "--VladHnswMatching.pretest_num_features", "500",
-                        "--VladHnswMatching.pretest_min_inliers", "10",
                         "--VladHnswMatching.pretest_retrieved", "0",
-                        "--VladHnswMatching.topup_min_partners", "0",
-                        "--VladHnswMatching.topup_num_neighbors", "12"};
-  manager.Parse(13, const_cast<char**>(argv));
+                        "--VladHnswMatching.topup_min_partners", "0"};
+  manager.Parse(7, const_cast<char**>(argv));
   EXPECT_EQ(options.matching.pretest.num_features, 500);
-  EXPECT_EQ(options.matching.pretest.min_num_inliers, 10);
   EXPECT_FALSE(options.pretest_retrieved);
   EXPECT_EQ(options.topup.min_partners, 0);  // no top-up
-  EXPECT_EQ(options.topup.num_neighbors, 12);
-  EXPECT_EQ(options.topup.partner_ratio, 0.5);
   EXPECT_TRUE(options.Check());
   options.matching.pretest.min_num_inliers = 3;  // below a homography's sample
   EXPECT_FALSE(options.Check());

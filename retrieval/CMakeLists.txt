@@ -1,5 +1,5 @@
 colmap_ext_add_library(colmap_ext_retrieval
-  SOURCES codebook.cc descriptor_matching.cc footprint.cc global_index.cc pair_retriever.cc pair_selection.cc topup_pairs.cc
+  SOURCES codebook.cc descriptor_matching.cc global_index.cc pair_retriever.cc pair_selection.cc topup_pairs.cc
           pair_pretest.cc pca_projection.cc position_priors.cc transitive_pairs.cc vlad.cc
   LINK faiss BLAS::BLAS LAPACK::LAPACK OpenMP::OpenMP_CXX ${COLMAP_LIBRARIES})
 target_compile_definitions(colmap_ext_retrieval PUBLIC OPENMP_ENABLED)
@@ -11,7 +11,6 @@ colmap_ext_add_test(global_index_test SOURCES global_index_test.cc LINK colmap_e
 colmap_ext_add_test(pair_selection_test SOURCES pair_selection_test.cc LINK colmap_ext_retrieval)
 colmap_ext_add_test(pca_projection_test SOURCES pca_projection_test.cc LINK colmap_ext_retrieval)
 colmap_ext_add_test(transitive_pairs_test SOURCES transitive_pairs_test.cc LINK colmap_ext_retrieval)
-colmap_ext_add_test(footprint_test SOURCES footprint_test.cc LINK colmap_ext_retrieval)
 colmap_ext_add_test(position_priors_test SOURCES position_priors_test.cc LINK colmap_ext_retrieval)
 colmap_ext_add_test(pair_retriever_test SOURCES pair_retriever_test.cc LINK colmap_ext_retrieval)
 colmap_ext_add_test(pair_pretest_test SOURCES pair_pretest_test.cc LINK colmap_ext_retrieval)
@@ -25,6 +24,3 @@ target_link_libraries(global_index_bench PRIVATE colmap_ext_retrieval)
 add_executable(vlad_bench vlad_bench.cc)
 target_link_libraries(vlad_bench PRIVATE colmap_ext_retrieval)
 
-# Not a test: the per-image cost of the position-prior gate at survey scale.
-add_executable(prior_gate_bench prior_gate_bench.cc)
-target_link_libraries(prior_gate_bench PRIVATE colmap_ext_retrieval)

@@ -42,7 +42,6 @@ bool PairRetrieverOptions::Check() const {
   CHECK_OPTION_GE(pca.dim, -1);
   CHECK_OPTION_GT(auto_max_raw_images, 0);
   CHECK_OPTION_GT(auto_max_exact_images, 0);
-  CHECK_OPTION_GE(query_expansion, 0);
   CHECK_OPTION_GE(index.hnsw_ef_search, selection.num_neighbors);
   PcaOptions resolved_pca = pca;
   resolved_pca.dim = std::max(pca.dim, 0);
@@ -72,17 +71,6 @@ void PairRetriever::SetPositionPriors(std::vector<PositionPrior> priors) {
   if (!priors.empty() && options_.priors.use != PriorUse::kOff) {
     gate_ = std::make_unique<PriorGate>(options_.priors, priors);
   }
-}
-
-ImageIndexPairs PairRetriever::Reselect(const double gate_spacings,
-                                        const double across_scale) {
-  if (neighbors_.empty()) {
-    throw std::logic_error("PairRetriever::Reselect before Run");
-  }
-  options_.priors.gate_spacings = gate_spacings;
-  options_.priors.across_scale = across_scale;
-  if (gate_) gate_->SetShape(gate_spacings, across_scale);
-  return SelectPairs();
 }
 
 ImageIndexPairs PairRetriever::Run() {
@@ -311,36 +299,18 @@ void PairRetriever::BuildIndex() {
             << " s";
 }
 
-std::vector<std::vector<Neighbor>> PairRetriever::ExpandQueries(
-    const std::vector<std::vector<Neighbor>>& neighbors,
-    const SearchProgress& progress) const {
-  FloatMatrix queries = descriptors_;
-  std::vector<int> self_ids(neighbors.size());
-  for (size_t q = 0; q < neighbors.size(); ++q) {
-    self_ids[q] = static_cast<int>(q);
-    const size_t e = std::min<size_t>(options_.query_expansion, neighbors[q].size());
-    for (size_t j = 0; j < e; ++j) {
-      queries.row(q) += descriptors_.row(neighbors[q][j].id);
-    }
-    queries.row(q).normalize();
-  }
-  return index_->Search(queries, options_.selection.num_neighbors, self_ids,
-                        progress);
-}
-
 std::vector<int> PairRetriever::ChooseNeighbors(
     const int query, const std::vector<Neighbor>& neighbors) const {
   const int cut = NumPairsToKeep(options_.selection, neighbors);
   if (gate_ && options_.selection.mode == SelectionMode::kAdaptive) {
     return gate_->Choose(query, neighbors, cut);
   }
-  // Fixed: the first `cut` (in fixed mode fixed_num_neighbors) that pass the
-  // gate, as OpenSfM restricts candidates by GPS, then ranks them by VLAD.
-  const std::vector<Neighbor> candidates =
-      gate_ ? gate_->Filter(query, neighbors) : neighbors;
+  // Fixed: the first `cut` (fixed_num_neighbors) that the priors do not
+  // veto.
   std::vector<int> ids;
-  for (int k = 0; k < std::min(cut, static_cast<int>(candidates.size())); ++k) {
-    ids.push_back(candidates[k].id);
+  for (const Neighbor& n : neighbors) {
+    if (static_cast<int>(ids.size()) == cut) break;
+    if (!gate_ || !gate_->Vetoed(query, n.id)) ids.push_back(n.id);
   }
   return ids;
 }
@@ -360,16 +330,9 @@ std::vector<int> PairRetriever::RankedNeighbors(const int image,
 void PairRetriever::SearchNeighbors() {
   colmap::Timer timer;
   timer.Start();
-  // With query expansion every image is searched a second time.
-  const int num_images = static_cast<int>(descriptors_.rows());
-  const int num_queries =
-      options_.query_expansion > 0 ? 2 * num_images : num_images;
+  const int num_queries = static_cast<int>(descriptors_.rows());
   neighbors_ = index_->SearchAll(options_.selection.num_neighbors,
                                  SearchProgressOf(0, num_queries, timer));
-  if (options_.query_expansion > 0) {
-    neighbors_ = ExpandQueries(
-        neighbors_, SearchProgressOf(num_images, num_queries, timer));
-  }
   timings_.search_seconds = timer.ElapsedSeconds();
 }
 

@@ -37,10 +37,6 @@ struct PairRetrieverOptions {
   // HNSW above: for the 300 neighbours an image, exact search is the faster
   // at every size measured, up to 50,000 images (docs/design.md), > 0.
   int auto_max_exact_images = 100000;
-  // Average query expansion (Chum et al. 2007): re-query with each VLAD
-  // averaged with its this many nearest neighbours, which finds images that
-  // overlap the query's neighbours. 0 = off (paper). >= 0.
-  int query_expansion = 0;
   // Worker threads for VLAD aggregation; <= 0 uses all cores.
   int num_threads = -1;
 
@@ -75,8 +71,8 @@ enum class RetrievalStage {
   kGlobalDescriptors,  // reported as each image's VLAD is done
   kSearch,             // reported after each batch of nearest-neighbour queries
 };
-// Called on the calling thread: `done` of `total` images (queries: twice the
-// images with query expansion) after `seconds` of that stage.
+// Called on the calling thread: `done` of `total` images (or queries) after
+// `seconds` of that stage.
 using RetrievalProgress = std::function<void(RetrievalStage stage, int done,
                                              int total, double seconds)>;
 
@@ -107,10 +103,6 @@ class PairRetriever {
   // The whole retrieval, its stages in order. Throws std::invalid_argument
   // for unusable input.
   ImageIndexPairs Run();
-  // After Run(): the pairs again from the same ranked neighbours, through
-  // the prior gate reshaped (PriorGate::SetShape: the learned gate of
-  // retrieval/footprint.h); PriorSummary() and NumPairsPerImage() follow.
-  ImageIndexPairs Reselect(double gate_spacings, double across_scale);
   // The prior gate (after SetPositionPriors); nullptr as PriorSummary().
   const PriorGate* Gate() const { return gate_.get(); }
 
@@ -153,9 +145,6 @@ class PairRetriever {
                                    const std::vector<Neighbor>& neighbors) const;
 
   std::vector<int> SampleImages(int count) const;
-  std::vector<std::vector<Neighbor>> ExpandQueries(
-      const std::vector<std::vector<Neighbor>>& neighbors,
-      const SearchProgress& progress) const;
   FloatMatrix ReadTopScale(int index, int max_num_features);
   // VLADs of `images`, one row each, projected by `pca` when given.
   FloatMatrix ComputeVlads(const std::vector<int>& images,
@@ -181,7 +170,7 @@ class PairRetriever {
   FloatMatrix descriptors_;
   std::unique_ptr<GlobalIndex> index_;
   std::unique_ptr<PriorGate> gate_;
-  // Each image's ranked neighbours (SearchNeighbors), kept for Reselect.
+  // Each image's ranked neighbours (SearchNeighbors), kept for the top-up.
   std::vector<std::vector<Neighbor>> neighbors_;
   std::vector<int> num_kept_;
   std::vector<SimilarityCurve> curves_;

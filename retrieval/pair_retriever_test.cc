@@ -165,25 +165,23 @@ TEST(PairRetriever, ReportsProgress) {
   }
 }
 
-// A search of more than one batch (1,024 queries) reports each batch, and
-// with query expansion its second pass counts on from the first.
+// A search of more than one batch (1,024 queries) reports each batch.
 TEST(PairRetriever, ReportsSearchBatches) {
   StripSource source(1100, 1, 40, 4);
   PairRetrieverOptions options = SmallOptions();
   options.selection.num_neighbors = 5;
   options.selection.fixed_num_neighbors = 5;
-  options.query_expansion = 1;
   PairRetriever retriever(options, &source);
   std::vector<int> searched;
   retriever.SetProgress([&](const RetrievalStage stage, const int d,
                             const int total, double) {
     if (stage == RetrievalStage::kSearch) {
-      EXPECT_EQ(total, 2200);
+      EXPECT_EQ(total, 1100);
       searched.push_back(d);
     }
   });
   retriever.Run();
-  EXPECT_EQ(searched, (std::vector<int>{1024, 1100, 2124, 2200}));
+  EXPECT_EQ(searched, (std::vector<int>{1024, 1100}));
 }
 
 // A stop asked for once the search has begun interrupts the search itself
@@ -208,22 +206,6 @@ TEST(PairRetriever, StopInterruptsSearch) {
   EXPECT_THROW(retriever.Run(), Stopped);
   EXPECT_TRUE(descriptors_done);
   EXPECT_TRUE(searched.empty()) << "stopped after, not in, the first batch";
-}
-
-// Expanded queries (each VLAD averaged with its 2 nearest neighbours) must
-// change what is retrieved -- the test fails if the option were ignored --
-// and still retrieve overlapping images.
-TEST(PairRetriever, QueryExpansion) {
-  PairRetrieverOptions options = SmallOptions();
-  options.selection.mode = SelectionMode::kFixed;
-  options.selection.fixed_num_neighbors = 4;
-  StripSource plain_source(40, 40, 200, 8);
-  const ImageIndexPairs plain = PairRetriever(options, &plain_source).Run();
-  options.query_expansion = 2;
-  StripSource source(40, 40, 200, 8);
-  const ImageIndexPairs expanded = PairRetriever(options, &source).Run();
-  EXPECT_NE(expanded, plain);
-  ExpectGoodPairs(source, expanded);
 }
 
 TEST(PairRetriever, FixedModeKeepsTopN) {
@@ -307,29 +289,32 @@ TEST(PairRetriever, PriorsVetoPairsTheyPlaceFarApart) {
                std::invalid_argument);
 }
 
-// Reselect chooses again from the same ranked neighbours through the gate
-// reshaped: a wider gate keeps every pair of the narrow one and more, the
-// narrow gate again gives the first pairs exactly, and the descriptors are
-// not read again.
-TEST(PairRetriever, ReselectThroughAnotherGateReusesTheRanking) {
+// With priors, the adaptive cut keeps its pairs less the far ones, and
+// topped up from the near ones: a strip whose VLADs also rank far stations
+// keeps no pair beyond 30 local spacings (20 m each), and every image keeps
+// at least its near neighbours (2 spacings: 2 either side, fewer at the ends).
+TEST(PairRetriever, PriorsVetoFarPairsAndTopUpNearOnes) {
   std::vector<PositionPrior> priors;
-  for (int i = 0; i < 30; ++i) priors.emplace_back(Eigen::Vector3d(20.0 * i, 0, 100));
-  StripSource source(30, 40, 200, 11);
+  for (int i = 0; i < 60; ++i) priors.emplace_back(Eigen::Vector3d(20.0 * i, 0, 100));
+  StripSource source(60, 40, 200, 11);
   PairRetrieverOptions options = SmallOptions();
-  options.priors.gate_spacings = 1;
+  options.selection.mode = SelectionMode::kFixed;
+  options.selection.fixed_num_neighbors = 59;  // every pair, vetoes aside
   PairRetriever retriever(options, &source);
-  EXPECT_THROW(retriever.Reselect(3, 1), std::logic_error);
   retriever.SetPositionPriors(priors);
-  const ImageIndexPairs narrow = retriever.Run();
-  const int reads = source.reads_;
-  const ImageIndexPairs wider = retriever.Reselect(3, 1);
-  EXPECT_EQ(source.reads_, reads);
-  EXPECT_DOUBLE_EQ(retriever.PriorSummary()->gate_spacings, 3);
-  EXPECT_GT(wider.size(), narrow.size());
-  EXPECT_TRUE(std::includes(wider.begin(), wider.end(), narrow.begin(), narrow.end()));
-  // 3 local spacings of 20 m: at most three stations apart.
-  for (const auto& [a, b] : wider) EXPECT_LE(std::abs(a - b), 3);
-  EXPECT_EQ(retriever.Reselect(1, 1), narrow);
+  const ImageIndexPairs pairs = retriever.Run();
+  ASSERT_FALSE(pairs.empty());
+  for (const auto& [a, b] : pairs) EXPECT_LE(std::abs(a - b), 30) << a << " " << b;
+  EXPECT_TRUE(std::count(pairs.begin(), pairs.end(), std::make_pair(0, 30)));
+  options.selection.mode = SelectionMode::kAdaptive;
+  options.selection.min_num_pairs = 1;
+  PairRetriever adaptive(options, &source);
+  adaptive.SetPositionPriors(priors);
+  const ImageIndexPairs kept = adaptive.Run();
+  for (int i = 0; i + 2 < 60; ++i) {
+    EXPECT_TRUE(std::count(kept.begin(), kept.end(), std::make_pair(i, i + 1))) << i;
+    EXPECT_TRUE(std::count(kept.begin(), kept.end(), std::make_pair(i, i + 2))) << i;
+  }
 }
 
 TEST(PairRetriever, StopCallbackInterrupts) {
@@ -356,9 +341,6 @@ TEST(PairRetrieverOptions, Check) {
   EXPECT_FALSE(options.Check());
   options = PairRetrieverOptions();
   options.index.hnsw_ef_search = 100;  // < 300 neighbours
-  EXPECT_FALSE(options.Check());
-  options = PairRetrieverOptions();
-  options.query_expansion = -1;
   EXPECT_FALSE(options.Check());
   options = PairRetrieverOptions();
   options.max_num_features = 0;

@@ -51,7 +51,7 @@ fresh_copy ours
 # and the top-up (since 2026-12-22): the same pair list as stock's, the
 # retrieved one.
 timed ours "$ours" vlad_hnsw_matcher --database_path "$work/ours.db" "${ours_args[@]}" \
-  --VladHnswMatching.transitive_iterations 0 --VladHnswMatching.pretest_retrieved 0 \
+  --VladHnswMatching.expansion_rounds 0 --VladHnswMatching.pretest_retrieved 0 \
   --VladHnswMatching.topup_min_partners 0 \
   --VladHnswMatching.summary_path "$work/ours.json" "${extra[@]}"
 $metrics matched "$work/ours.db" >"$work/ours.pairs"

@@ -163,10 +163,10 @@ mapped() {
 }
 
 every_pair=(--VladHnswMatching.selection fixed --VladHnswMatching.use_priors off
-            --VladHnswMatching.transitive_iterations 0 --VladHnswMatching.pretest_retrieved 0
+            --VladHnswMatching.expansion_rounds 0 --VladHnswMatching.pretest_retrieved 0
             --VladHnswMatching.topup_min_partners 0)
 ours_paper=(--VladHnswMatching.index_type hnsw --VladHnswMatching.pca_dim 0
-            --VladHnswMatching.use_priors off --VladHnswMatching.transitive_iterations 0
+            --VladHnswMatching.use_priors off --VladHnswMatching.expansion_rounds 0
             --VladHnswMatching.pretest_retrieved 0 --VladHnswMatching.topup_min_partners 0)
 
 table=$work/matrix.md

@@ -44,9 +44,9 @@ retrieve() {
 no_pretest=(--VladHnswMatching.pretest_retrieved 0 --VladHnswMatching.topup_min_partners 0)
 run_full defaults
 run_full no_pretest "${no_pretest[@]}"
-run_full old_defaults --VladHnswMatching.prior_gate learned --VladHnswMatching.transitive_iterations 0 \
+run_full old_defaults --VladHnswMatching.prior_gate learned --VladHnswMatching.expansion_rounds 0 \
   "${no_pretest[@]}"
-run_full paper --VladHnswMatching.use_priors off --VladHnswMatching.transitive_iterations 0 \
+run_full paper --VladHnswMatching.use_priors off --VladHnswMatching.expansion_rounds 0 \
   "${no_pretest[@]}"
 # shellcheck disable=SC2086  # the options are words
 [[ -n "${VARIANT_ARGS:-}" ]] && run_full variant $VARIANT_ARGS

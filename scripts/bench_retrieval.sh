@@ -63,7 +63,7 @@ timed ours_matcher "$ours" vlad_hnsw_matcher --database_path "$work/ours.db"
 for rounds in $transitive; do
   fresh_copy "ours_t$rounds"
   timed "ours_t$rounds" "$ours" vlad_hnsw_matcher --database_path "$work/ours_t$rounds.db" \
-    --VladHnswMatching.transitive_iterations "$rounds"
+    --VladHnswMatching.expansion_rounds "$rounds"
 done
 # What each full run matched (precision / recall of the matched pairs).
 for name in vocab ours $(for r in $transitive; do echo "ours_t$r"; done); do

@@ -69,7 +69,7 @@ for seed in $seeds; do
     n=$(sqlite3 "$db" 'SELECT COUNT(*) FROM images;')
     ours_matcher every_tmp "$db" --VladHnswMatching.selection fixed \
       --VladHnswMatching.fixed_num_neighbors $((n - 1)) --VladHnswMatching.use_priors off \
-      --VladHnswMatching.transitive_iterations 0 --VladHnswMatching.pretest_retrieved 0 \
+      --VladHnswMatching.expansion_rounds 0 --VladHnswMatching.pretest_retrieved 0 \
       --VladHnswMatching.topup_min_partners 0
     settle "$work/every_tmp.db"
     mv "$work/every_tmp.db" "$work/every.db"

@@ -18,8 +18,7 @@ mv "$work/db.db" "$base"
 # retrieved ones and the expansion's (the counts below); e2e_vlad_hnsw_matcher
 # reruns the defaults.
 args=(--VladHnswMatching.selection fixed --VladHnswMatching.fixed_num_neighbors 5
-      --VladHnswMatching.transitive_iterations 1
-      --VladHnswMatching.transitive_max_pairs_per_image 3
+      --VladHnswMatching.expansion_rounds 1
       --VladHnswMatching.pretest_retrieved 0 --VladHnswMatching.topup_min_partners 0
       --VladHnswMatching.block_size 4)
 match() { "$COLMAP" vlad_hnsw_matcher --database_path "$1" "${args[@]}" "${@:2}"; }
@@ -149,47 +148,6 @@ done
 echo "vlad_hnsw_matcher kills survived: $survived / $tried ($in_expansion in the expansion round)"
 check "every matcher kill survived ($survived / $tried)" test "$survived" -eq "$tried"
 check "kills hit the expansion round ($in_expansion)" test "$in_expansion" -ge 3
-
-# The learned prior gate (adaptive selection, GPS priors, prior_gate
-# learned): killed in its first round, the rerun finishes that round, fits
-# the same gate from the committed inliers and matches exactly the pairs of
-# an uninterrupted run.
-learned=(--VladHnswMatching.block_size 4 --VladHnswMatching.prior_gate learned
-         --VladHnswMatching.transitive_iterations 0)
-cp "$base" "$work/lref.db"
-"$COLMAP" vlad_hnsw_matcher --database_path "$work/lref.db" "${learned[@]}" \
-  --VladHnswMatching.match_list_path "$work/lref_list.txt" \
-  --VladHnswMatching.summary_path "$work/lref.json" >"$work/lref.log" 2>&1
-matched_pairs "$work/lref.db" >"$work/lref.pairs"
-first_round=$(stage_value "$work/lref.json" "first round" pairs)
-check "the learned-gate reference fitted its gate from $first_round first-round pairs" \
-  test "$(json_value "$work/lref.json" 'd["retrieval"]["learned_gate"]["fitted"]')" = true
-# Its blocks in the first round and in all.
-lfirst=$(blocks_in "$work/lref.log" "First round: the pairs" "Learned gate")
-ltotal=$(grep -c '^Matching block \[' "$work/lref.log")
-# Two kills in the first round, at least 2 blocks before its end, and two
-# from its last block to the second round (kill_in_block).
-in_first=0 learned_ok=0
-set -- $(delays 12 4 0 "$delay_max")
-for b in $(ints 12 2 0 $((lfirst - 3))) $(ints 13 2 $((lfirst - 1)) $((ltotal - 2))); do
-  cp "$base" "$work/l.db"; rm -f "$work/l.db-wal" "$work/l.db-shm"
-  kill_in_block "$work/l.log" "First round: the pairs" "$b" "$1" \
-    "$COLMAP" vlad_hnsw_matcher --database_path "$work/l.db" "${learned[@]}"
-  grep -q "Learned gate" "$work/l.log" || in_first=$((in_first + 1))
-  kept=$(sqlite3 "$work/l.db" 'SELECT COUNT(*) FROM matches;')
-  "$COLMAP" vlad_hnsw_matcher --database_path "$work/l.db" "${learned[@]}" \
-    --VladHnswMatching.match_list_path "$work/l_list.txt" >"$work/l2.log" 2>&1
-  if db_consistent "$work/l.db" && cmp -s "$work/lref_list.txt" "$work/l_list.txt" &&
-     cmp -s "$work/lref.pairs" <(matched_pairs "$work/l.db"); then
-    learned_ok=$((learned_ok + 1))
-  fi
-  echo "learned gate, kill $1 s after block $b of $lfirst + $((ltotal - lfirst)): $kept pairs kept," \
-       "$(grep -c 'Learned gate' "$work/l.log") fits before the kill"
-  shift
-done
-check "after every kill the learned gate chose and matched the reference's pairs ($learned_ok / 4)" \
-  test "$learned_ok" -eq 4
-check "... and two kills landed in the first round ($in_first)" test "$in_first" -ge 2
 
 # parallel_mapper: killed at random moments, then the same command again,
 # which must reuse the clusters the killed run had finished (its workspace),

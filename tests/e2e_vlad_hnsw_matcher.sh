@@ -11,7 +11,6 @@ make_survey "$work" 4 10 3 --gps_noise 5
 num_images=$(sqlite3 "$work/db.db" "SELECT COUNT(*) FROM images;")
 cp "$work/db.db" "$work/exhaustive.db"
 cp "$work/db.db" "$work/features.db"
-cp "$work/db.db" "$work/learned.db"
 
 # The reference: every pair of the survey matched and verified, by our
 # exact matcher (the matches of COLMAP's brute-force matcher, 8x faster than
@@ -20,15 +19,16 @@ cp "$work/db.db" "$work/learned.db"
 "$COLMAP" vlad_hnsw_matcher --database_path "$work/exhaustive.db" \
   --VladHnswMatching.use_priors off --VladHnswMatching.selection fixed \
   --VladHnswMatching.fixed_num_neighbors $((num_images - 1)) \
-  --VladHnswMatching.transitive_iterations 0 --VladHnswMatching.pretest_retrieved 0 \
+  --VladHnswMatching.expansion_rounds 0 --VladHnswMatching.pretest_retrieved 0 \
   --VladHnswMatching.topup_min_partners 0 >"$work/exhaustive.log" 2>&1
 check "the reference matched every pair" \
   test "$(sqlite3 "$work/exhaustive.db" 'SELECT COUNT(*) FROM matches;')" -eq $((num_images * (num_images - 1) / 2))
 check "... saying after each block the time elapsed and left" \
   progress_lines "$work/exhaustive.log" "^Matching block \[([0-9]+)/([0-9]+)\] in "
-# The defaults: the near pairs within 2 local spacings of the GPS priors,
-# pretested, then two rounds of expansion chained by their verified matches,
-# then the top-up of the weakly connected images.
+# The defaults: VLAD's adaptive cut, less the pairs beyond 30 local spacings
+# of the GPS priors, topped up to 15 from those within 2, pretested; then two
+# rounds of expansion chained by their verified matches, then the top-up of
+# the weakly connected images.
 "$COLMAP" vlad_hnsw_matcher --database_path "$work/db.db" \
   --VladHnswMatching.match_list_path "$work/pairs.txt" \
   --VladHnswMatching.summary_path "$work/vlad.json" >"$work/vlad.log" 2>&1
@@ -61,7 +61,7 @@ check "the summary says every image was gated by its GPS prior" \
 # features: ours must hold more strong partners at no loss of precision.
 cp "$work/features.db" "$work/paper.db"
 "$COLMAP" vlad_hnsw_matcher --database_path "$work/paper.db" --VladHnswMatching.use_priors off \
-  --VladHnswMatching.transitive_iterations 0 --VladHnswMatching.pretest_retrieved 0 \
+  --VladHnswMatching.expansion_rounds 0 --VladHnswMatching.pretest_retrieved 0 \
   --VladHnswMatching.topup_min_partners 0 \
   --VladHnswMatching.retrieval_only 1 --VladHnswMatching.match_list_path "$work/paper_pairs.txt" \
   >"$work/paper.log" 2>&1
@@ -109,23 +109,18 @@ check "matched pairs: recall >= 0.9 against the footprint-overlap truth ($recall
 check "match list has one 'name1 name2' line per pair" \
   bash -c "awk 'NF != 2 { exit 1 }' '$work/pairs.txt'"
 
-# The learned gate (retrieval/footprint.h; the better gate without
-# expansion): the first round's pairs, within 2 local spacings, all verify,
-# and they fit a footprint; its gate keeps them and chooses the rest.
-"$COLMAP" vlad_hnsw_matcher --database_path "$work/learned.db" \
-  --VladHnswMatching.prior_gate learned --VladHnswMatching.transitive_iterations 0 \
-  --VladHnswMatching.match_list_path "$work/learned_pairs.txt" \
-  --VladHnswMatching.summary_path "$work/learned.json" >"$work/learned.log" 2>&1
-first_round=$(stage_value "$work/learned.json" "first round" pairs)
-check "learned gate: the first round's $first_round pairs all verified" \
-  test "$(stage_value "$work/learned.json" "first round" verified)" -eq "$first_round"
-check "... and the gate was learned from them, reaching beyond the first round" \
-  test "$(json_value "$work/learned.json" 'd["retrieval"]["learned_gate"]["fitted"] and d["retrieval"]["priors"]["gate_spacings"] > 2')" = true
-check "... and its pairs are among the retrieved ones" \
-  test "$(stage_value "$work/learned.json" matching already_matched)" -eq "$first_round"
-read -r _ l_precision _ l_strong10 <<<"$(python3 "$(dirname "$0")/../tools/pair_metrics.py" strong \
-  "$work/learned_pairs.txt" "$work/exhaustive.db" 5 10)"
-echo "learned gate, no expansion: $(wc -l <"$work/learned_pairs.txt") pairs, precision $l_precision, K=10 $l_strong10"
+# The priors only veto and top up (retrieval/position_priors.h): the
+# defaults retrieve every pair that VLAD alone retrieves (none lies beyond
+# 30 local spacings here), and more where an image's cut is short.
+"$COLMAP" vlad_hnsw_matcher --database_path "$work/features.db" --VladHnswMatching.retrieval_only 1 \
+  --VladHnswMatching.use_priors off \
+  --VladHnswMatching.match_list_path "$work/off_pairs.txt" >"$work/off.log" 2>&1
+sort "$work/off_pairs.txt" >"$work/off_sorted.txt"
+sort "$work/pairs.txt" >"$work/defaults_sorted.txt"
+check "the defaults retrieve every pair of use_priors off ($(wc -l <"$work/off_pairs.txt")) and more ($num_retrieved)" \
+  test -z "$(LC_ALL=C comm -23 "$work/off_sorted.txt" "$work/defaults_sorted.txt")" -a "$num_retrieved" -gt "$(wc -l <"$work/off_pairs.txt")"
+check "... and the log says how the priors chose them" \
+  grep -q "beyond 30 local spacings vetoed, images with fewer than 15 pairs topped up from those within 2.0" "$work/vlad.log"
 
 # Our exact matching against COLMAP's own matcher (matches_importer, FLANN)
 # on the same pairs: the pairs COLMAP verifies we verify, with as many
@@ -151,25 +146,15 @@ check "second run skips every pair" \
   test "$(json_value "$work/vlad2.json" 'sum(x["matched_now"] for x in d["stages"]) == 0 and sum(x["already_matched"] for x in d["stages"]) == '"$num_matched")" = true
 check "second run leaves the database byte-identical" test "$before" = "$(sha "$work/db.db")"
 
-# retrieval_only learns the gate from the first-round verifications the
-# database holds: on the learned run's database it lists the pairs that run
-# matched; on features alone it cannot learn, says so, and uses the fixed
-# gate (2 spacings: here the first round's own pairs).
-"$COLMAP" vlad_hnsw_matcher --database_path "$work/learned.db" --VladHnswMatching.retrieval_only 1 \
-  --VladHnswMatching.prior_gate learned \
+# retrieval_only on features alone lists the pairs the full run retrieved,
+# and says what it does not run.
+"$COLMAP" vlad_hnsw_matcher --database_path "$work/features.db" --VladHnswMatching.retrieval_only 1 \
   --VladHnswMatching.match_list_path "$work/again.txt" >"$work/again.log" 2>&1
-check "retrieval_only on the learned run's database lists the pairs that run matched" \
-  cmp -s "$work/learned_pairs.txt" "$work/again.txt"
+check "retrieval_only lists the pairs the full run retrieved" cmp -s "$work/again.txt" "$work/pairs.txt"
 check "... and says the expansion rounds are not run" \
   grep -q "the 2 match-graph expansion rounds need matching and are not run" "$work/again.log"
 check "... nor the pretest and the top-up" \
   grep -q "the pretest and the top-up are part of the matching and are not run" "$work/again.log"
-"$COLMAP" vlad_hnsw_matcher --database_path "$work/features.db" --VladHnswMatching.retrieval_only 1 \
-  --VladHnswMatching.prior_gate learned \
-  --VladHnswMatching.match_list_path "$work/fixed.txt" >"$work/fixed.log" 2>&1
-check "... on features alone it warns that the gate could not be learned, 0 of $first_round verified" \
-  grep -q "the gate could not be learned: 0 of $first_round first-round pairs verified" "$work/fixed.log"
-check "... and lists the pairs of the fixed gate, the defaults' retrieval" cmp -s "$work/fixed.txt" "$work/pairs.txt"
 
 mkdir -p "$work/sparse"
 "$COLMAP" mapper --database_path "$work/db.db" --image_path "$work/survey/images" \

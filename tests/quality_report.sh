@@ -23,9 +23,9 @@ check "matcher summary: verified pairs as logged ($logged)" \
   test "$(stage_value "$mreport/summary.json" matching verified)" = "$logged"
 check "matcher summary: a similarity curve per sampled image, with its cut" \
   test "$(json_value "$mreport/summary.json" 'len(d["retrieval"]["similarity_curves"]) == 4 and all(c["cut"] > 0 and len(c["scores"]) > 0 for c in d["retrieval"]["similarity_curves"])')" = true
-gate=$(grep -oP '^Priors: .*, gate \K[0-9.]+(?= local spacings)' "$work/vlad.log" || echo -)
-check "matcher report: the prior gate as logged ($gate spacings)" \
-  grep -q "<td>fixed</td><td>$gate</td>" "$mreport/report.html"
+veto=$(grep -oP '^Priors: .*beyond \K[0-9]+(?= local spacings vetoed)' "$work/vlad.log" || echo -)
+check "matcher report: the priors' veto as logged ($veto spacings)" \
+  grep -q "images gated</td><td>$veto</td><td>15</td>" "$mreport/report.html"
 descriptors=$(grep -oP '^Global descriptors: \K[0-9]+-D VLADs, [a-z]+(?= search)' "$work/vlad.log" || echo -)
 check "matcher report: the global descriptors and the search as logged ($descriptors)" \
   grep -q "<td>${descriptors%%,*}</td><td>${descriptors##*, }</td>" "$mreport/report.html"

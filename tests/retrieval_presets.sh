@@ -2,11 +2,12 @@
 # vlad_hnsw_matcher's presets for large surveys, through the colmap command,
 # on generated feature databases (tools/synthetic_database: seconds to make,
 # no rendering, with the true overlapping pairs):
-#   - above VladHnswMatching.auto_max_raw_images the VLADs are projected by a
-#     plain PCA and normalised again, and the pairs are as good as on the raw
-#     VLADs (the preset before, a whitened PCA, lost most of the precision
-#     here: 0.30 at this size);
-#   - above auto_max_exact_images the index is HNSW;
+#   - with a PCA (pca_dim > 0; the preset above 2,000 images) the VLADs are
+#     projected by a plain PCA and normalised again, and the pairs are as
+#     good as on the raw VLADs (the preset before, a whitened PCA, lost most
+#     of the precision here: 0.30 at this size);
+#   - with index_type hnsw (the preset above 100,000 images) as good again;
+#   (the presets' switch by survey size: pair_retriever_test.cc)
 #   - the GPS priors a generated database carries gate the pairs.
 # Needs SYNTHETIC_DATABASE (the built tools/synthetic_database) too.
 source "$(dirname "$0")/lib.sh"
@@ -53,21 +54,21 @@ retrieve raw "$work/plain.db"
 expect raw "400 images" "false 32768 exact"
 raw_p=$precision raw_r=$recall
 
-# The large-survey preset, forced at this size: a plain PCA (capped at the
+# The large-survey preset, asked for at this size: a plain PCA (capped at the
 # 400 training VLADs' rank), exact search, as good as the raw VLADs.
-retrieve pca "$work/plain.db" --VladHnswMatching.auto_max_raw_images 100
-expect pca "above auto_max_raw_images" "true 399 exact"
+retrieve pca "$work/plain.db" --VladHnswMatching.pca_dim 1024
+expect pca "pca_dim 1024" "true 399 exact"
 check "the log names the descriptors and the index" \
   grep -q "Global descriptors: PCA of the 32768-D VLADs to 399 dimensions, exact search" "$work/pca.log"
 check "PCA: precision $precision and recall $recall within 0.03 of the raw VLADs' ($raw_p, $raw_r)" \
   python3 -c "import sys; sys.exit(0 if abs($precision - $raw_p) <= 0.03 and abs($recall - $raw_r) <= 0.03 else 1)"
 
-retrieve hnsw "$work/plain.db" --VladHnswMatching.auto_max_raw_images 100 \
-  --VladHnswMatching.auto_max_exact_images 100
-expect hnsw "above auto_max_exact_images" "true 399 hnsw"
+retrieve hnsw "$work/plain.db" --VladHnswMatching.pca_dim 1024 \
+  --VladHnswMatching.index_type hnsw
+expect hnsw "index_type hnsw" "true 399 hnsw"
 
 # GPS priors (5 m noise) written by the generator gate the pairs.
-retrieve gps "$work/gps.db" --VladHnswMatching.auto_max_raw_images 100
+retrieve gps "$work/gps.db" --VladHnswMatching.pca_dim 1024
 check "every image's GPS prior is used ($(json_value "$work/gps.json" 'd["retrieval"]["priors"]["usable"]') of 400, gated $(json_value "$work/gps.json" 'd["retrieval"]["priors"]["gated"]'))" \
   test "$(json_value "$work/gps.json" 'd["retrieval"]["priors"]["usable"]') $(json_value "$work/gps.json" 'd["retrieval"]["priors"]["gated"]')" = "400 true"
 read -r _ gps_p _ <<<"$(score gps "$work/gps.truth")"

@@ -164,8 +164,8 @@ check "... and the database is as it was" test "$before" = "$(sha "$work/int3.db
 cp "$db" "$work/int2.db"
 interrupt_when "Match-graph expansion \[1/3\]" "$work/int2.db" "$work/int2.log" \
   --VladHnswMatching.use_priors off \
-  --SiftMatching.num_threads 1 --VladHnswMatching.transitive_iterations 3 \
-  --VladHnswMatching.transitive_max_pairs_per_image 20 --VladHnswMatching.block_size 5
+  --SiftMatching.num_threads 1 --VladHnswMatching.expansion_rounds 3 \
+  --VladHnswMatching.block_size 5
 retrieved=$(grep -oP '^Matching: \K[0-9]+' "$work/int2.log" || echo 0)
 check "the retrieved pairs ($retrieved) stay matched" \
   test "$(sqlite3 "$work/int2.db" 'SELECT COUNT(*) FROM matches;')" -ge "$retrieved"

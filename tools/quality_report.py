@@ -458,22 +458,16 @@ def descriptor_table(summary):
 
 
 def prior_gate_table(summary):
-    """The position-prior gate the run used, and how the learned one came
-    about (run_summary.cc: retrieval.priors, retrieval.learned_gate)."""
-    retrieval = summary.get("retrieval", {})
-    priors, learned = retrieval.get("priors"), retrieval.get("learned_gate")
+    """How the position priors chose the pairs (run_summary.cc:
+    retrieval.priors): the veto's and the top-up's reach."""
+    priors = summary.get("retrieval", {}).get("priors")
     if not priors or not priors.get("gated"):
         return ""
-    how = "fixed"
-    if learned:
-        how = (f"learned from {learned['first_round_verified']} of {learned['first_round_pairs']} "
-               f"first-round pairs: footprint {learned['footprint_along']:.2f} x "
-               f"{learned['footprint_across']:.2f} spacings" if learned["fitted"] else
-               f"fixed: not learned ({learned['first_round_verified']} of "
-               f"{learned['first_round_pairs']} first-round pairs verified)")
-    return table(["prior gate", "gate (local spacings)", "across the track", "median spacing (m)"],
-                 [[how, f"{priors['gate_spacings']:.2f}", f"{priors['across_scale']:.2f}",
-                   f"{priors['median_spacing']:.2f}"]])
+    return table(["priors", "veto beyond (local spacings)", "top-up to (pairs)",
+                  "top-up within (local spacings)", "median spacing (m)"],
+                 [[f"{priors['usable'] - priors['rig']} images gated",
+                   f"{priors['veto_spacings']:.0f}", str(priors["min_pairs"]),
+                   f"{priors['near_spacings']:.1f}", f"{priors['median_spacing']:.2f}"]])
 
 
 def pretested(stage):
