@@ -57,7 +57,7 @@ struct VladHnswMatchingOptions {
   // candidate needs (constants: 8, and 30, twice the inliers a pair needs).
   retrieval::TransitiveOptions transitive;
   // Descriptor matching of the pairs: exact (ours: exact nearest neighbours,
-  // ~8x faster than COLMAP's on copr; docs/benchmarks.md) or colmap
+  // ~8x faster than COLMAP's; docs/benchmarks.md) or colmap
   // (COLMAP 3.8's FLANN matcher). Verification is COLMAP's in both.
   std::string descriptor_matcher = "exact";
   // The geometric pretest (retrieval/pair_pretest.h; not in the paper): a
@@ -65,13 +65,12 @@ struct VladHnswMatchingOptions {
   // full matching only for pairs with enough inliers; each block's just
   // before its matching, where it is matched (on its MPI rank). Its options
   // are matching.pretest (below). Pretest the retrieved pairs too, so that
-  // pairs bound to fail are not matched (copr: 16 of 297 pairs, none of them
-  // verified).
+  // pairs bound to fail are not matched.
   bool pretest_retrieved = true;
   // Top-up after the expansion rounds (retrieval/topup_pairs.h): an image
   // with fewer than topup.min_partners verified partners (0: no top-up)
   // pretests its topup.num_neighbors most similar images by VLAD; the pairs
-  // that pass are matched (copr's weakest images).
+  // that pass are matched.
   retrieval::TopUpOptions topup;
   // The matcher's kind (from the text above), its feature cache and the
   // pretest's options.

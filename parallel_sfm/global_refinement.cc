@@ -421,9 +421,9 @@ RefinementSummary RefineGlobally(
   // reprojection errors do not tell good points from bad yet: a camera that
   // several clusters share (one camera for all images, as COLMAP's reader
   // makes for one drone) keeps the intrinsics of one cluster, so the points
-  // of the others reproject badly (brighton, 2 clusters: 12 px mean) until
-  // this BA has adjusted it. An error limit here left the other clusters
-  // out of the BA and their points to the filter (7,433 -> 4,585 points);
+  // of the others reproject badly (12 px mean on a real set) until this BA
+  // has adjusted it. An error limit here left the other clusters out of the
+  // BA and four in ten of their points to the filter;
   // every point passed its cluster mapper's filters, and the Cauchy loss
   // copes with the rest.
   TiePointOptions first_tie_options = options.tie_points;

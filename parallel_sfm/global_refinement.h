@@ -46,8 +46,7 @@ struct GlobalRefinementOptions {
   // In place of the second tie-point BA, COLMAP's global refinement of all
   // cameras and points (its mapper's last step; the paper uses tie points
   // only): at 1,000 images 0.0254 against 0.0362 m, 0.213 against 0.226
-  // px, for 84 s (44 %) more refinement, which takes the run to 0.83x
-  // hierarchical_mapper's time (docs/benchmarks.md, 2026-12-19).
+  // px, for 44 % more refinement time (docs/benchmarks.md).
   bool all_points = false;
   // The refinement's bundle adjustments (tie points, all points) put their
   // residuals under a Cauchy loss of this scale (px, >= 0; 0: squared, as
@@ -69,19 +68,18 @@ struct GlobalRefinementOptions {
   // the direct solver refined in 386 s against 536 s, to camera centres
   // 0.179 against 0.288 m (x / y 0.015 against 0.077 m: the conjugate
   // gradients' inexact steps stop short), peak 5,017 against 4,776 MiB
-  // (docs/benchmarks.md, 2026-12-21). Not measured above 3,000 images.
+  // (docs/benchmarks.md). Not measured above 3,000 images.
   int max_images_direct_solver = 10000;
   // Models of up to this many registered images (>= 0; 0: none) are
   // refined as COLMAP's mapper ends instead: all_points, a squared loss and
   // no function tolerance in every BA of the refinement, whatever the three
   // options above say. On the real sets that puts the cameras within
-  // mapper's spread over its initial pair (brighton 0.0005 units from
-  // mapper's model against 0.0003-0.0022, copr 0.0004 against
-  // 0.0003-0.0006; the tie-point schedule 0.0078 and 0.0020). On generated
+  // mapper's spread over its initial pair (the tie-point schedule lies
+  // outside it). On generated
   // flat blocks it follows mapper's distance to the truth (90 images 0.94x
   // on the mean, 300 images 1.04x; the tie-point schedule 0.49x and 0.75x)
-  // and bends the block as it grows (1,000 images 0.086 against 0.037 m)
-  // (docs/benchmarks.md, 2026-12-23).
+  // and bends the block as it grows (1,000 images 0.086 against 0.037 m;
+  // docs/benchmarks.md).
   int colmap_refinement_max_images = 100;
   TiePointOptions tie_points;
 

@@ -243,8 +243,8 @@ std::vector<ClusterModels> ParallelMapper::MapOrReuseClusters(
     // run, a batch job's merge stage and an MPI run do: a model read from
     // disk iterates its points in another order than the one built in
     // memory, and the merge and refinement (Sim3 samples, tie-point ties,
-    // BA sums) would then make a different model (brighton: 7,433 points
-    // uninterrupted, 7,429 resumed). One run, resumed or not, one model.
+    // BA sums) would then make a slightly different model (a few points
+    // more or fewer). One run, resumed or not, one model.
     std::optional<ClusterModels> stored =
         store_ ? store_->LoadCluster(todo[k]) : std::nullopt;
     results[todo[k]] = stored ? std::move(*stored) : std::move(mapped[k]);

@@ -6,10 +6,10 @@
 // matching two images of 12,000.
 //
 // Wu's preemptive matching (3DV 2013) only counts the matches of the top 100
-// features. On copr that count does not tell the weakest verified pairs
-// (15-18 inliers in all) from pairs that fail: both have 0-15 matches among
-// the top 2,000. The homography's inliers among those matches do tell them
-// apart (docs/benchmarks.md, "A geometric pretest").
+// features. On a real survey measured that count did not tell the weakest
+// verified pairs (15-18 inliers in all) from pairs that fail: both have 0-15
+// matches among the top 2,000. The homography's inliers among those matches
+// do tell them apart (docs/benchmarks.md, "A geometric pretest").
 #pragma once
 
 #include <vector>

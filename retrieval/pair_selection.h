@@ -20,7 +20,7 @@ struct PairSelectionOptions {
   // when the survey has fewer images.
   int num_neighbors = 300;
   // k of the separation line y = mu + k * std (adaptive mode), >= 0. The
-  // paper gives none; 0.5 measured best (docs/design.md: precision ~0.9 on copr).
+  // paper gives none; 0.5 measured best (docs/design.md).
   double std_multiplier = 0.5;
   // Lower bound on the pairs kept per image in adaptive mode, >= 0.
   int min_num_pairs = 0;

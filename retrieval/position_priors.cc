@@ -118,7 +118,7 @@ void PriorGate::ComputeSpacings(const PriorOptions& options) {
   // Each prior's spacing: the distance to its second nearest neighbour at
   // another position. Along a strip that is the station on its other side;
   // the nearest alone is biased low by GPS noise (the nearer of two noisy
-  // neighbours: 12.0 m for stations 17 m apart at 5 m noise, a corridor).
+  // neighbours: 12.0 m for stations 17 m apart at 5 m noise).
   std::vector<double> spacing(ids.size(), std::numeric_limits<double>::quiet_NaN());
   for (size_t a = 0; a < ids.size(); ++a) {
     int distinct = 0;

@@ -1,10 +1,9 @@
 // The top-up after the match-graph expansion (not in the paper): an image
 // that is still weakly connected, with fewer verified partners than asked,
 // gets candidates from its own VLAD ranking, past the adaptive cut. The
-// candidates are meant for the geometric pretest (pair_pretest.h): on copr
-// the images left weakest (IMG_0091, IMG_0094: 7 verified partners against
-// 11-12 under exhaustive matching) find their missing strong partners at
-// VLAD ranks 11-26, among candidates most of which fail (docs/benchmarks.md).
+// candidates are meant for the geometric pretest (pair_pretest.h): the
+// images left weakest find their missing strong partners past the cut, among
+// candidates most of which fail (docs/benchmarks.md, "A geometric pretest").
 #pragma once
 
 #include <cstdint>
@@ -23,9 +22,8 @@ struct TopUpOptions {
   // ... if they also have fewer than this share of the median count of
   // their partners' own partners, in [0, 1] (0: min_partners alone). An
   // image in a strip has fewer partners than one in a block, as have its
-  // neighbours: it is not weak, only the survey is narrow there (a
-  // corridor's images but its two ends; copr's three weak images have 6-7
-  // partners whose partners have 11.5-12).
+  // neighbours: it is not weak, only the survey is narrow there (in one
+  // strip only its two ends are weak).
   double partner_ratio = 0.75;
   // A pair with a weak image is a candidate when either image has the other
   // among its this many most similar images by VLAD, > 0 (as the pairs of

@@ -4,8 +4,8 @@
 // large survey does not get all neighbours of neighbours. By default a
 // candidate must also be chained by the verified matches: keypoints of B
 // that are inliers of both A-B and B-C are the same scene points seen from
-// A and C, so their count predicts whether A-C verifies (copr, one round:
-// all 101 candidates with >= 15 verified; of the triangles alone, 67 %).
+// A and C, so their count predicts whether A-C verifies (docs/design.md,
+// Expansion by chained matches).
 // Not part of the paper: an option that trades matching time for recall
 // (docs/benchmarks.md, docs/design.md).
 #pragma once
@@ -31,11 +31,9 @@ struct TransitiveOptions {
   // A candidate (a, c) needs at least this many chained matches, summed
   // over its common neighbours b: keypoints of b that are verified inliers
   // with both a and c (>= 0; 0: the triangles alone, ranked by how many
-  // neighbours they share, as before 2026-12-20). 30, twice the inliers a
-  // pair needs to verify: replayed on seven surveys (8,000-13,000 features
-  // per image) it keeps recall@10 where 15 has it and raises precision
-  // (brighton 0.971 -> 0.990, the corridor 0.975 -> 1.000); 40 starts to
-  // lose strong partners (docs/design.md).
+  // neighbours they share). 30, twice the inliers a pair needs to verify:
+  // replayed on seven surveys it keeps the strong partners that 15 keeps at
+  // a higher precision; 40 starts to lose them (docs/design.md).
   int min_chained_matches = 30;
 
   [[nodiscard]] bool Check() const;

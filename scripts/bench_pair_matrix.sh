@@ -31,7 +31,14 @@
 #      "" for none), VOCAB_WORDS (16384), COLMAP_STOCK (/usr/bin/colmap),
 #      VARIANTS ("NAME OPTIONS...;..." our matcher with other options, a
 #      method each), COLMAP_OURS (build/colmap), SURVEY_SIMULATOR
-#      (build/tools/survey_simulator/survey_simulator)
+#      (build/tools/survey_simulator/survey_simulator), ROWSET ("full", or
+#      "small": the matrix's smallest rows, 15-24 images, no real sets),
+#      METHODS ("defaults priors_off paper vocab": ours with the defaults,
+#      use_priors off, the paper's configuration, the vocabulary tree),
+#      CHECK_TARGETS (0; 1: exit 1 unless on every row the defaults reach
+#      issue 40's targets: precision >= 0.95 and strong-10 >= 0.99 with GPS,
+#      0.90 / 0.98 without, strong-10 >= use_priors off's, and mapper
+#      registering on their pairs what it registers on every pair)
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 work=${1:-$(mktemp -d)}
@@ -65,6 +72,15 @@ rows=(
   "real:brighton_beach|brighton_beach|none"
   "real:copr|copr|none"
 )
+
+if [[ "${ROWSET:-full}" == small ]]; then
+  rows=(
+    "small_nadir|--strips 3 --stations_per_strip 6 --gps_noise 5|none"
+    "small_no_gps|--strips 3 --stations_per_strip 6 --gps_noise 5|nogps"
+    "small_two_heights|--strips 4 --stations_per_strip 4 --altitude 80 --second_altitude 160 --gps_noise 5|none"
+  )
+fi
+methods_asked=${METHODS:-defaults priors_off paper vocab}
 
 # The cache key of a row: its options, the feature count, and the
 # simulator's source (a change of the rendering changes the images).
@@ -187,15 +203,17 @@ for entry in "${rows[@]}"; do
   $metrics truth "$exhaustive" >"$work/row_truth.pairs"
   $metrics truth "$exhaustive" 0 >"$work/exhaustive.pairs"
   echo "[matrix] $name ($num_images images)" >&2
+  methods="exhaustive $methods_asked"
   ours_matcher defaults "$db"
   ours_matcher priors_off "$db" --VladHnswMatching.use_priors off
-  ours_matcher paper "$db" "${ours_paper[@]}"
-  fresh_copy vocab "$db"
-  timed vocab "$stock" vocab_tree_retriever --database_path "$work/vocab.db" \
-    --vocab_tree_path "$(vocab_tree "$db")" --num_images 31
-  $metrics retriever "$work/vocab.log" 30 >"$work/vocab.pairs"
-  vocab_seconds=$(seconds vocab)
-  methods="exhaustive defaults priors_off paper vocab"
+  if [[ " $methods " == *" paper "* ]]; then ours_matcher paper "$db" "${ours_paper[@]}"; fi
+  if [[ " $methods " == *" vocab "* ]]; then
+    fresh_copy vocab "$db"
+    timed vocab "$stock" vocab_tree_retriever --database_path "$work/vocab.db" \
+      --vocab_tree_path "$(vocab_tree "$db")" --num_images 31
+    $metrics retriever "$work/vocab.log" 30 >"$work/vocab.pairs"
+    vocab_seconds=$(seconds vocab)
+  fi
   # VARIANTS: "NAME OPTIONS...;NAME OPTIONS..." -- our whole matcher with
   # other options, one more method each.
   IFS=';' read -r -a variants <<<"${VARIANTS:-}"
@@ -235,9 +253,28 @@ for entry in "${rows[@]}"; do
     reg="-"
     [[ -n "${registered[$m]:-}" ]] && reg="${registered[$m]} / ${registered[exhaustive]}"
     echo "| $name | $num_images | $label | $n | $p | $r10 | $all | $t | $reg |" | tee -a "$table"
+    case $m in
+      defaults) defaults_row=("$p" "$r10" "${registered[defaults]:-}" "${registered[exhaustive]:-}") ;;
+      priors_off) off_r10=$r10 ;;
+    esac
   done
   unset registered
+  if [[ "${CHECK_TARGETS:-0}" == 1 ]]; then
+    read -r min_p min_r10 <<<"$([[ $post == nogps ]] && echo "0.90 0.98" || echo "0.95 0.99")"
+    if python3 -c "import sys; p, r, off = map(float, sys.argv[1:4]); sys.exit(not (p >= $min_p and r >= $min_r10 and r >= off))" \
+         "${defaults_row[0]}" "${defaults_row[1]}" "$off_r10" &&
+       [[ -z "$to_map" || "${defaults_row[2]}" == "${defaults_row[3]}" ]]; then
+      echo "[matrix] $name: targets met (precision ${defaults_row[0]} >= $min_p, strong-10 ${defaults_row[1]} >= $min_r10 and >= use_priors off's $off_r10, mapped ${defaults_row[2]:--} / ${defaults_row[3]:--})" >&2
+    else
+      echo "[matrix] $name: TARGETS MISSED (precision ${defaults_row[0]} >= $min_p, strong-10 ${defaults_row[1]} >= $min_r10 and >= use_priors off's $off_r10, mapped ${defaults_row[2]:--} / ${defaults_row[3]:--})" >&2
+      missed=$((${missed:-0} + 1))
+    fi
+  fi
 done
 echo
 echo "Matrix ($(date -u +%F), MAX_FEATURES $max_features, $(nproc) cores):"
 cat "$table"
+if [[ "${CHECK_TARGETS:-0}" == 1 && "${missed:-0}" -gt 0 ]]; then
+  echo "targets missed on ${missed} row(s)" >&2
+  exit 1
+fi

@@ -44,14 +44,12 @@ retrieve() {
 no_pretest=(--VladHnswMatching.pretest_retrieved 0 --VladHnswMatching.topup_min_partners 0)
 run_full defaults
 run_full no_pretest "${no_pretest[@]}"
-run_full old_defaults --VladHnswMatching.prior_gate learned --VladHnswMatching.expansion_rounds 0 \
-  "${no_pretest[@]}"
 run_full paper --VladHnswMatching.use_priors off --VladHnswMatching.expansion_rounds 0 \
   "${no_pretest[@]}"
 # shellcheck disable=SC2086  # the options are words
 [[ -n "${VARIANT_ARGS:-}" ]] && run_full variant $VARIANT_ARGS
 retrieve gps_vlad_top20 --VladHnswMatching.use_priors on --VladHnswMatching.selection fixed \
-  --VladHnswMatching.fixed_num_neighbors 20 --VladHnswMatching.prior_gate_spacings 5
+  --VladHnswMatching.fixed_num_neighbors 20
 $metrics spatial "$db" >"$work/spatial.pairs"
 
 num_images=$(sqlite3 "$db" 'SELECT COUNT(*) FROM images;')
@@ -74,9 +72,8 @@ row() {  # row LABEL NAME
 }
 row "ours, defaults (priors, expansion, pretest)" defaults
 row "ours, no pretest or top-up (2026-12-20)" no_pretest
-row "ours, learned gate, no expansion (before)" old_defaults
 row "ours, priors off (the paper's method)" paper
 [[ -n "${VARIANT_ARGS:-}" ]] && row "ours, $VARIANT_ARGS" variant
-row "GPS-gated VLAD top 20 (OpenSfM-like)" gps_vlad_top20
+row "VLAD top 20, far pairs vetoed by GPS" gps_vlad_top20
 row "spatial_matcher's rule (50 nearest, 100 m)" spatial
 echo "Times: our whole matcher (retrieval, pretest, matching, expansion, top-up); the retrieval-only row: retrieval."

@@ -4,9 +4,7 @@
 # every run's matched pairs scored against exhaustive matching of the same
 # features (tools/pair_metrics.py strong: pairs, precision = share that
 # verify, strong-partner recall@5 and @10), with the run's time, its
-# pretest's share of it and the top-up's weak images and candidates; and the
-# defaults with the top-up's weak images by count alone
-# (topup_partner_ratio 0, the rule before 2026-12-22).
+# pretest's share of it and the top-up's weak images and candidates.
 #
 # usage: scripts/bench_pretest.sh FEATURES_DB EXHAUSTIVE_DB [WORKDIR]
 # env: COLMAP_OURS (build/colmap), EXTRA_ARGS (options for every run, e.g.
@@ -34,7 +32,6 @@ run defaults
 run no_pretest "${off_pretest[@]}"
 run no_topup "${off_topup[@]}"
 run neither "${off_pretest[@]}" "${off_topup[@]}"
-run no_ratio --VladHnswMatching.topup_partner_ratio 0
 
 echo
 echo "Features: $db ($(sqlite3 "$db" 'SELECT COUNT(*) FROM images;') images); truth: $exhaustive"
@@ -55,5 +52,4 @@ row "defaults (pretest, top-up)" defaults
 row "top-up only (pretest_retrieved 0)" no_pretest
 row "pretest only (topup_min_partners 0)" no_topup
 row "neither (the defaults of 2026-12-20)" neither
-row "defaults, topup_partner_ratio 0" no_ratio
 echo "Times: the whole matcher (retrieval, pretest, matching, expansion, top-up), one run at a time."

@@ -41,10 +41,7 @@ mkdir -p "$work"
 
 db=$features  # what the helpers of tools/common.sh copy (fresh_copy)
 # retrieve NAME OPTIONS...: our pairs, retrieval only (no expansion: it
-# needs matching). On a copy of the exhaustive database: the learned gate
-# (VladHnswMatching.prior_gate learned) reads its first round's
-# verifications from it, as a full run reads them after matching that
-# round (retrieval/footprint.h); the other rows do not read them.
+# needs matching), on a copy of the exhaustive database.
 retrieve() { ours_retrieval "$1" "$exhaustive" "${@:2}"; }
 # run_full NAME OPTIONS...: our whole matcher on a copy of the features
 # (retrieval, matching, the expansion rounds); its pairs are every pair it
@@ -56,10 +53,9 @@ run_full ours_priors --VladHnswMatching.use_priors on
 retrieve ours_paper --VladHnswMatching.use_priors off
 # shellcheck disable=SC2086  # the options are words
 [[ -n "${VARIANT_ARGS:-}" ]] && run_full ours_variant $VARIANT_ARGS
-# OpenSfM-like: the VLAD top 20 among the GPS neighbours within 5 local
-# spacings (the fixed gate's default before 2026-12-20).
+# OpenSfM-like: the VLAD top 20, less the pairs the GPS vetoes.
 retrieve gps_vlad_top20 --VladHnswMatching.use_priors on --VladHnswMatching.selection fixed \
-  --VladHnswMatching.fixed_num_neighbors 20 --VladHnswMatching.prior_gate_spacings 5
+  --VladHnswMatching.fixed_num_neighbors 20
 full=${FULL:-0}
 if [[ $full == 1 ]]; then
   echo "[bench] spatial_matcher (COLMAP defaults)" >&2
@@ -129,7 +125,7 @@ row() {  # row LABEL PAIRS_NAME TIME_NAME
 row "exhaustive_matcher" exhaustive none
 row "vocab_tree_retriever (top $top_k, $vocab_words words)" vocab vocab_retriever
 row "spatial_matcher (COLMAP defaults)" spatial spatial
-row "GPS-gated VLAD top 20 (OpenSfM-like)" gps_vlad_top20 gps_vlad_top20
+row "VLAD top 20, far pairs vetoed by GPS" gps_vlad_top20 gps_vlad_top20
 row "ours, priors off (paper)" ours_paper ours_paper
 row "ours, defaults (priors on, expansion)" ours_priors ours_priors
 [[ -n "${VARIANT_ARGS:-}" ]] && row "ours, $VARIANT_ARGS" ours_variant ours_variant

@@ -8,7 +8,8 @@
 #     of the precision here: 0.30 at this size);
 #   - with index_type hnsw (the preset above 100,000 images) as good again;
 #   (the presets' switch by survey size: pair_retriever_test.cc)
-#   - the GPS priors a generated database carries gate the pairs.
+#   - the GPS priors a generated database carries lose none of the pairs
+#     VLAD alone finds.
 # Needs SYNTHETIC_DATABASE (the built tools/synthetic_database) too.
 source "$(dirname "$0")/lib.sh"
 : "${SYNTHETIC_DATABASE:?set SYNTHETIC_DATABASE to the built synthetic_database}"
@@ -71,8 +72,18 @@ expect hnsw "index_type hnsw" "true 399 hnsw"
 retrieve gps "$work/gps.db" --VladHnswMatching.pca_dim 1024
 check "every image's GPS prior is used ($(json_value "$work/gps.json" 'd["retrieval"]["priors"]["usable"]') of 400, gated $(json_value "$work/gps.json" 'd["retrieval"]["priors"]["gated"]'))" \
   test "$(json_value "$work/gps.json" 'd["retrieval"]["priors"]["usable"]') $(json_value "$work/gps.json" 'd["retrieval"]["priors"]["gated"]')" = "400 true"
-read -r _ gps_p _ <<<"$(score gps "$work/gps.truth")"
-check "gated by the priors: precision $gps_p >= 0.99" \
-  python3 -c "import sys; sys.exit(0 if $gps_p >= 0.99 else 1)"
+read -r gps_n gps_p gps_r <<<"$(score gps "$work/gps.truth")"
+check "with the priors: precision $gps_p >= 0.95, recall $gps_r >= 0.9 ($gps_n pairs)" \
+  python3 -c "import sys; sys.exit(0 if $gps_p >= 0.95 and $gps_r >= 0.9 else 1)"
+# The priors only veto pairs that cannot overlap and add near ones: none of
+# the VLAD-alone pairs that overlap is lost.
+python3 - "$work/pca.pairs" "$work/gps.pairs" "$work/gps.truth" <<'PY' >"$work/lost.txt"
+import sys
+read = lambda p: {tuple(sorted(l.split()[:2])) for l in open(p) if l.strip()}
+alone, gated, truth = (read(p) for p in sys.argv[1:4])
+print(len((alone & truth) - gated))
+PY
+check "... and it keeps every overlapping pair VLAD alone keeps (lost: $(cat "$work/lost.txt"))" \
+  test "$(cat "$work/lost.txt")" -eq 0
 
 finish
