@@ -2,8 +2,8 @@
 
 #include <algorithm>
 
-#include "colmap_ext/parallel_mapper_command.h"
-#include "colmap_ext/vlad_hnsw_matcher.h"
+#include "colmap_ext/commands/parallel_mapper_command.h"
+#include "colmap_ext/commands/vlad_hnsw_matcher.h"
 
 namespace colmap_ext {
 

@@ -1,7 +1,7 @@
 // How a long computation is stopped early, shared by the algorithm libraries
 // (retrieval/, parallel_sfm/): the caller passes a StopCallback that is polled
 // between units of work, and a stopped computation throws Stopped, returning
-// nothing. The commands turn Ctrl-C into the callback (colmap_ext/interrupt.h)
+// nothing. The commands turn Ctrl-C into the callback (colmap_ext/files/interrupt.h)
 // and Stopped into exit code 130.
 #pragma once
 

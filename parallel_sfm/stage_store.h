@@ -1,7 +1,7 @@
 // Where ParallelMapper keeps its finished stages so that a rerun after a
 // crash, a kill or Ctrl-C reuses them: the partition, and each cluster's
 // models as soon as that cluster is mapped. The on-disk workspace is
-// colmap_ext/mapping_workspace.h; without a store every run starts afresh.
+// colmap_ext/mapping/mapping_workspace.h; without a store every run starts afresh.
 #pragma once
 
 #include <optional>

@@ -40,7 +40,7 @@ class Codebook {
   // truncated or newer-version file.
   static Codebook Read(const std::string& path);
   // Writes the file format to `stream`; the caller checks the stream (and
-  // writes to a temporary file first: colmap_ext/atomic_file.h).
+  // writes to a temporary file first: colmap_ext/files/atomic_file.h).
   void Write(std::ostream* stream) const;
 
   int NumWords() const { return static_cast<int>(words_.rows()); }

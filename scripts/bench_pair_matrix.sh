@@ -116,7 +116,7 @@ prepare_row() {
     fi
     cp "$dir/features.db" "$dir/exhaustive.db"
     # Every pair, matched by our exact matcher (the matches of COLMAP's
-    # brute-force matcher, colmap_ext/exact_matcher_test.cc) and verified by
+    # brute-force matcher, colmap_ext/matching/exact_matcher_test.cc) and verified by
     # COLMAP: the truth at a tenth of exhaustive_matcher's time.
     local n; n=$(sqlite3 "$dir/features.db" 'SELECT COUNT(*) FROM images;')
     /usr/bin/time -f "%e %M" -o "$dir/exhaustive.time" "$ours" vlad_hnsw_matcher \

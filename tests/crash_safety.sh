@@ -90,7 +90,7 @@ check "... in at least 5 blocks" test "$expansion_blocks" -ge 5
 # for (a further run matches nothing more), no pair beyond those, and so the
 # pairs of the uninterrupted reference exactly: our matcher seeds RANSAC by
 # the pair, so inlier counts, which rank the expansion candidates, do not
-# depend on the run (colmap_ext/exact_matcher.cc).
+# depend on the run (colmap_ext/matching/exact_matcher.cc).
 expected_retrieved=$(wc -l <"$work/ref_list.txt")
 survived=0 tried=0 in_expansion=0
 # kill_trial N BLOCKS DELAY START: one kill, DELAY seconds after block
