@@ -27,34 +27,6 @@ void PrintMatchingSummary(const std::string& stage,
             << std::endl;
 }
 
-// The pairs this run chose: the retrieved ones, then each expansion round's.
-// Expansion sees only these pairs and their verifications, so that a rerun
-// after an interruption proposes the same rounds again (and finds them
-// partly matched) instead of expanding from pairs matched in a later round.
-class ChosenPairs {
- public:
-  void Add(const ImageIdPairs& pairs) {
-    for (const auto& p : pairs) ids_.insert(Id(p.first, p.second));
-  }
-  bool Contains(const uint32_t a, const uint32_t b) const {
-    return ids_.count(Id(a, b)) > 0;
-  }
-  std::vector<retrieval::VerifiedPair> Verified(
-      const colmap::Database& database, const int min_num_inliers) const {
-    std::vector<retrieval::VerifiedPair> verified;
-    for (const auto& p : ReadVerifiedPairs(database, min_num_inliers)) {
-      if (Contains(p.image_id1, p.image_id2)) verified.push_back(p);
-    }
-    return verified;
-  }
-
- private:
-  static colmap::image_pair_t Id(const uint32_t a, const uint32_t b) {
-    return colmap::Database::ImagePairToPairId(a, b);
-  }
-  std::unordered_set<colmap::image_pair_t> ids_;
-};
-
 // A stage's name in the summary: its log name with a lower-case first letter.
 std::string SummaryName(std::string stage) {
   stage[0] = static_cast<char>(std::tolower(stage[0]));
@@ -185,11 +157,28 @@ TopUpRanking RankingOf(const retrieval::PairRetriever& retriever,
   return ranking;
 }
 
-bool MatchPairs(const VladHnswMatchingOptions& options, const ImageIdPairs& pairs,
-                const int min_num_inliers, const TopUpRanking& ranking,
-                colmap::Database* database, PairMatcher* matcher,
-                std::vector<MatchingStageFigures>* stages) {
-  const int num_features = options.matching.pretest.num_features;
+void ChosenPairs::Add(const ImageIdPairs& pairs) {
+  for (const auto& p : pairs) {
+    ids_.insert(colmap::Database::ImagePairToPairId(p.first, p.second));
+  }
+}
+
+bool ChosenPairs::Contains(const uint32_t a, const uint32_t b) const {
+  return ids_.count(colmap::Database::ImagePairToPairId(a, b)) > 0;
+}
+
+std::vector<retrieval::VerifiedPair> ChosenPairs::Verified(
+    const colmap::Database& database, const int min_num_inliers) const {
+  std::vector<retrieval::VerifiedPair> verified;
+  for (const auto& p : ReadVerifiedPairs(database, min_num_inliers)) {
+    if (Contains(p.image_id1, p.image_id2)) verified.push_back(p);
+  }
+  return verified;
+}
+
+bool MatchRetrievedPairs(const VladHnswMatchingOptions& options,
+                         const ImageIdPairs& pairs, const int min_num_inliers,
+                         PairMatcher* matcher, MatchingState* state) {
   // The expansion rounds' pairs are known only once the stage before them is
   // matched, so the blocks' times left are their stage's.
   colmap::PrintHeading1(
@@ -199,30 +188,36 @@ bool MatchPairs(const VladHnswMatchingOptions& options, const ImageIdPairs& pair
                                  "this stage's)",
                                  options.expansion_rounds)
           : std::string("Matching and verifying the retrieved pairs"));
-  ChosenPairs chosen;  // matched, or to be
-  ChosenPairs failed;  // failed their pretest
   // A retrieved pair of images with few features is matched as cheaply as
   // pretested; a top-up pair is always pretested, as most of them fail.
-  if (!PretestAndMatchStage("Matching", "the retrieved pairs", pairs,
-                            options.pretest_retrieved,
-                            PairPretester::Untested::kWholeImages,
-                            min_num_inliers, num_features, matcher, &chosen,
-                            &failed, stages)) {
-    return false;
-  }
-  for (int round = 1; round <= options.expansion_rounds; ++round) {
-    const ImageIdPairs expansion =
-        ExpansionPairs(options, min_num_inliers, round, *database, chosen);
-    chosen.Add(expansion);
-    if (!MatchStage(colmap::StringPrintf("Expansion %d", round), expansion,
-                    min_num_inliers, matcher, stages)) {
-      return false;
-    }
-  }
+  return PretestAndMatchStage("Matching", "the retrieved pairs", pairs,
+                              options.pretest_retrieved,
+                              PairPretester::Untested::kWholeImages,
+                              min_num_inliers,
+                              options.matching.pretest.num_features, matcher,
+                              &state->chosen, &state->failed, &state->stages);
+}
+
+bool ExpandMatchGraph(const VladHnswMatchingOptions& options, const int round,
+                      const int min_num_inliers, const colmap::Database& database,
+                      PairMatcher* matcher, MatchingState* state) {
+  const ImageIdPairs expansion =
+      ExpansionPairs(options, min_num_inliers, round, database, state->chosen);
+  state->chosen.Add(expansion);
+  return MatchStage(colmap::StringPrintf("Expansion %d", round), expansion,
+                    min_num_inliers, matcher, &state->stages);
+}
+
+bool TopUpWeakImages(const VladHnswMatchingOptions& options,
+                     const int min_num_inliers, const TopUpRanking& ranking,
+                     const colmap::Database& database, PairMatcher* matcher,
+                     MatchingState* state) {
   if (options.topup.min_partners == 0) return true;
   int num_weak = 0;
+  const ChosenPairs& chosen = state->chosen;
+  const ChosenPairs& failed = state->failed;
   const ImageIdPairs candidates = retrieval::TopUpCandidates(
-      ranking.images, chosen.Verified(*database, min_num_inliers), options.topup,
+      ranking.images, chosen.Verified(database, min_num_inliers), options.topup,
       ranking.ranked,
       [&chosen, &failed](uint32_t a, uint32_t b) {
         return chosen.Contains(a, b) || failed.Contains(a, b);
@@ -240,8 +235,9 @@ bool MatchPairs(const VladHnswMatchingOptions& options, const ImageIdPairs& pair
       candidates.size(), options.topup.num_neighbors));
   return PretestAndMatchStage("Top-up", "the top-up pairs", candidates,
                               /*pretested=*/true, PairPretester::Untested::kNone,
-                              min_num_inliers, num_features, matcher, &chosen,
-                              &failed, stages);
+                              min_num_inliers,
+                              options.matching.pretest.num_features, matcher,
+                              &state->chosen, &state->failed, &state->stages);
 }
 
 }  // namespace colmap_ext

@@ -10,6 +10,7 @@
 #include <functional>
 #include <optional>
 #include <string>
+#include <unordered_set>
 #include <vector>
 
 #include "base/database.h"
@@ -45,15 +46,51 @@ TopUpRanking RankingOf(const retrieval::PairRetriever& retriever,
     std::optional<PairPretester::Untested> pretest = std::nullopt,
     ImageIdPairs* failed = nullptr);
 
-// Matches the retrieved `pairs` (pretested unless options.pretest_retrieved
-// is off), then options.expansion_rounds expansion rounds, then the
-// top-up (pretested) of the images with too few verified partners; each
-// stage's figures go to `stages`. False when interrupted.
-[[nodiscard]] bool MatchPairs(const VladHnswMatchingOptions& options,
-                              const ImageIdPairs& pairs, int min_num_inliers,
-                              const TopUpRanking& ranking,
-                              colmap::Database* database, PairMatcher* matcher,
-                              std::vector<MatchingStageFigures>* stages);
+// The pairs this run chose (the retrieved ones, then each expansion
+// round's and the top-up's) and those that failed their pretest. The
+// expansion and the top-up see only these pairs and their verifications, so
+// that a rerun after an interruption proposes the same rounds again (and
+// finds them partly matched) instead of expanding from pairs matched in a
+// later round.
+class ChosenPairs {
+ public:
+  void Add(const ImageIdPairs& pairs);
+  bool Contains(uint32_t a, uint32_t b) const;
+  // The verified pairs (>= min_num_inliers) of the database among these.
+  std::vector<retrieval::VerifiedPair> Verified(const colmap::Database& database,
+                                                int min_num_inliers) const;
+
+ private:
+  std::unordered_set<uint64_t> ids_;
+};
+
+struct MatchingState {
+  ChosenPairs chosen;  // matched, or to be
+  ChosenPairs failed;  // failed their pretest
+  std::vector<MatchingStageFigures> stages;
+};
+
+// The stages after retrieval, in this order; each false when interrupted.
+// The retrieved `pairs`, pretested block by block unless
+// options.pretest_retrieved is off, then matched.
+[[nodiscard]] bool MatchRetrievedPairs(const VladHnswMatchingOptions& options,
+                                       const ImageIdPairs& pairs,
+                                       int min_num_inliers, PairMatcher* matcher,
+                                       MatchingState* state);
+// Expansion round `round` (of options.expansion_rounds): the pairs closing
+// verified triangles, chained by their inlier matches, matched.
+[[nodiscard]] bool ExpandMatchGraph(const VladHnswMatchingOptions& options,
+                                    int round, int min_num_inliers,
+                                    const colmap::Database& database,
+                                    PairMatcher* matcher, MatchingState* state);
+// The top-up (unless options.topup.min_partners is 0): the images with too
+// few verified partners pretest their most similar images by VLAD; the
+// pairs that pass are matched.
+[[nodiscard]] bool TopUpWeakImages(const VladHnswMatchingOptions& options,
+                                   int min_num_inliers,
+                                   const TopUpRanking& ranking,
+                                   const colmap::Database& database,
+                                   PairMatcher* matcher, MatchingState* state);
 
 // The pairs that `stages` matched in this run.
 size_t NumMatchedNow(const std::vector<MatchingStageFigures>& stages);
