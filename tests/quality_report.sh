@@ -36,6 +36,24 @@ pretest=$(grep -oP '^Pretest of the retrieved pairs: \K[0-9]+ of [0-9]+' "$work/
 check "matcher report: the retrieved pairs' pretest as logged ($pretest pass)" \
   grep -q "<td>matching</td><td>${pretest/ of / / }</td>" "$mreport/report.html"
 
+# The run's options as a project.ini beside the report (COLMAP's sections
+# and ours), which runs the same again: nothing left to match.
+check "the matcher wrote its options into project.ini, marked as its own" \
+  bash -c "head -1 '$mreport/project.ini' | grep -q '^# written by colmap vlad_hnsw_matcher:'"
+check "... with its own section ([VladHnswMatching], expansion_rounds=2) and COLMAP's" \
+  bash -c "grep -q '^\[VladHnswMatching\]' '$mreport/project.ini' && grep -q '^expansion_rounds=2' '$mreport/project.ini' && grep -q '^\[SiftMatching\]' '$mreport/project.ini'"
+logged "$work/again.log" "$COLMAP" vlad_hnsw_matcher --project_path "$mreport/project.ini"
+check "--project_path project.ini runs it again: every pair already matched" \
+  grep -qE "^Matching: [0-9]+ pairs, [0-9]+ already matched and skipped, 0 matched now" "$work/again.log"
+mkdir -p "$work/foreign"
+echo "[Mapper]" >"$work/foreign/project.ini"
+status=0
+"$COLMAP" vlad_hnsw_matcher --database_path "$work/db.db" \
+  --VladHnswMatching.report_path "$work/foreign" >"$work/foreign.log" 2>&1 || status=$?
+check "a project.ini of the user's in report_path is refused, exit 1, and kept" \
+  test "$status" -eq 1 -a "$(cat "$work/foreign/project.ini")" = "[Mapper]"
+check "... the message names it" grep -q "project.ini, which vlad_hnsw_matcher did not write" "$work/foreign.log"
+
 "$COLMAP" parallel_mapper --database_path "$work/db.db" --image_path "$work/survey/images" \
   --output_path "$work/sparse" --ParallelMapping.max_cluster_size 8 \
   --ParallelMapping.image_overlap 3 >"$work/pm.log" 2>&1

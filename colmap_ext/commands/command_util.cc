@@ -3,7 +3,15 @@
 #include <cstdlib>
 #include <exception>
 #include <iostream>
+#include <filesystem>
+#include <fstream>
 #include <mutex>
+#include <sstream>
+#include <stdexcept>
+
+#include <unistd.h>
+
+#include "colmap_ext/files/atomic_file.h"
 
 namespace colmap_ext {
 
@@ -20,6 +28,28 @@ bool ReportOptionCheck(const bool valid, const std::string& section,
 bool OptionRule(const bool holds, const std::string& message) {
   if (!holds) std::cerr << "ERROR: " << message << std::endl;
   return holds;
+}
+
+void WriteProjectIni(const colmap::OptionManager& manager,
+                     const OptionRegistry& ours, const std::string& path,
+                     const std::string& header) {
+  // OptionManager::Write writes a file: a scratch one, read back, so that
+  // `path` appears complete or not at all.
+  namespace fs = std::filesystem;
+  const fs::path scratch = fs::temp_directory_path() /
+                           ("colmap_ext_options_" + std::to_string(getpid()) + ".ini");
+  manager.Write(scratch.string());
+  std::stringstream colmap_options;
+  colmap_options << std::ifstream(scratch).rdbuf();
+  std::error_code ignored;
+  fs::remove(scratch, ignored);
+  if (colmap_options.str().empty()) {
+    throw std::runtime_error("cannot write COLMAP's options for " + path);
+  }
+  WriteFileAtomically(path, [&](std::ostream& file) {
+    if (!header.empty()) file << header << "\n";
+    file << colmap_options.str() << ours.IniSections();
+  });
 }
 
 namespace {

@@ -6,6 +6,9 @@
 #include <string>
 #include <utility>
 
+#include "colmap_ext/options/option_registry.h"
+#include "util/option_manager.h"
+
 namespace colmap_ext {
 
 // Exit status of a run stopped by Ctrl-C or SIGTERM (128 + SIGINT).
@@ -29,6 +32,13 @@ class ScopedExitNote {
   ScopedExitNote(const ScopedExitNote&) = delete;
   ScopedExitNote& operator=(const ScopedExitNote&) = delete;
 };
+
+// COLMAP's options (OptionManager::Write), then ours (`ours`), which it does
+// not know, into the ini file at `path`; with `header` (a comment line,
+// beginning with '#') first. Throws when it cannot be written.
+void WriteProjectIni(const colmap::OptionManager& manager,
+                     const OptionRegistry& ours, const std::string& path,
+                     const std::string& header = "");
 
 // Runs `body`; an exception it throws is printed as "ERROR: <what>" and gives
 // EXIT_FAILURE.

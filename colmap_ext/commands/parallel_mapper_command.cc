@@ -149,15 +149,6 @@ void WriteReport(const ParallelMapperCommandOptions& options,
   }
 }
 
-// COLMAP's options (OptionManager::Write), then ours, which it does not know.
-void WriteProjectIni(const colmap::OptionManager& manager,
-                     const OptionRegistry& ours, const std::string& path) {
-  manager.Write(path);
-  std::ofstream file(path, std::ios::app);
-  file << ours.IniSections();
-  if (!file) throw std::runtime_error("cannot write " + path);
-}
-
 int Run(const MpiSession& session, const colmap::OptionManager& manager,
         const OptionRegistry& registry,
         const ParallelMapperCommandOptions& options) {

@@ -110,8 +110,15 @@ int ServeMatching(const MpiSession& session,
   return EXIT_SUCCESS;
 }
 
+// The first line of report_path/project.ini (model_output.h's
+// IsOwnFileOrMissing knows it as ours).
+std::string ProjectIniHeader() {
+  return "# written by colmap vlad_hnsw_matcher: the options of this run "
+         "(colmap vlad_hnsw_matcher --project_path FILE runs them again)";
+}
+
 int Run(const MpiSession& session, const colmap::OptionManager& manager,
-        const VladHnswMatchingOptions& options) {
+        const OptionRegistry& registry, const VladHnswMatchingOptions& options) {
   colmap::Timer timer;
   timer.Start();
   ScopedInterruptHandler interrupt_handler;
@@ -132,7 +139,7 @@ int Run(const MpiSession& session, const colmap::OptionManager& manager,
   CheckRunPaths(MatcherPaths(*manager.database_path, options));
   if (!options.report_path.empty()) {
     CheckReportFolder(options.report_path, "--VladHnswMatching.report_path",
-                      "vlad_hnsw_matcher");
+                      "vlad_hnsw_matcher", /*with_project_ini=*/true);
   }
   CheckColmapDatabaseTimed(*manager.database_path, CheckOptions(options));
   colmap::Database database(*manager.database_path);
@@ -166,6 +173,9 @@ int Run(const MpiSession& session, const colmap::OptionManager& manager,
   }
   if (!options.report_path.empty()) {
     WriteReport(options.report_path, *manager.database_path, summary);
+    WriteProjectIni(manager, registry,
+                    (std::filesystem::path(options.report_path) / "project.ini").string(),
+                    ProjectIniHeader());
   }
   timer.PrintMinutes();
   if (!summary.complete) return ReportInterrupted(NumMatchedNow(summary.stages));
@@ -179,7 +189,8 @@ int RunVladHnswMatcher(int argc, char** argv) {
   VladHnswMatchingOptions options;
   manager.AddDatabaseOptions();
   manager.AddMatchingOptions();
-  AddVladHnswMatchingOptions(&manager, &options);
+  OptionRegistry registry(&manager);
+  AddVladHnswMatchingOptions(&registry, &options);
   if (!CheckDatabaseArgument(argc, argv)) return EXIT_FAILURE;
   manager.Parse(argc, argv);
   // The retrieval's threads are the matcher's (rank 0 retrieves alone).
@@ -193,7 +204,7 @@ int RunVladHnswMatcher(int argc, char** argv) {
     const MpiSession session;
     if (!session.IsCoordinator()) return ServeMatching(session, manager, options);
     try {
-      return Run(session, manager, options);
+      return Run(session, manager, registry, options);
     } catch (const Stopped&) {
       std::cerr << "ERROR: interrupted before matching; nothing was written, "
                    "the database is as it was."

@@ -127,7 +127,8 @@ bool IsOwnFileOrMissing(const std::string& path, const std::string& command) {
   std::string head(4096, '\0');
   file.read(head.data(), static_cast<std::streamsize>(head.size()));
   head.resize(static_cast<size_t>(file.gcount()));
-  return head.find("\"command\":\"" + command + "\"") != std::string::npos ||
+  return head.rfind("# written by colmap " + command + ":", 0) == 0 ||
+         head.find("\"command\":\"" + command + "\"") != std::string::npos ||
          head.find("\"command\": \"" + command + "\"") != std::string::npos ||
          head.find("<title>" + command + " quality report</title>") !=
              std::string::npos;

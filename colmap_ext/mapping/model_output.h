@@ -24,8 +24,8 @@ std::string StagingFolder(const std::string& output_path);
 // cameras, images and points3D files (binary or text) and a project.ini.
 bool IsModelFolder(const std::string& path);
 
-// True when `path` does not exist, or is a file that `command`'s summary or
-// quality report wrote (it names the command near its start).
+// True when `path` does not exist, or is a file that `command`'s summary,
+// quality report or project.ini wrote (it names the command near its start).
 bool IsOwnFileOrMissing(const std::string& path, const std::string& command);
 
 // True for the names a run writes in output_path: N (a model), summary.json,

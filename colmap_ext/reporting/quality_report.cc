@@ -4,6 +4,8 @@
 #include <filesystem>
 #include <iostream>
 #include <stdexcept>
+#include <string>
+#include <vector>
 
 #include "colmap_ext/mapping/model_output.h"
 
@@ -26,8 +28,10 @@ std::string ShellQuoted(const std::string& text) {
 }  // namespace
 
 void CheckReportFolder(const std::string& folder, const std::string& option,
-                       const std::string& command) {
-  for (const char* name : {"summary.json", "report.html"}) {
+                       const std::string& command, const bool with_project_ini) {
+  std::vector<std::string> names = {"summary.json", "report.html"};
+  if (with_project_ini) names.push_back("project.ini");
+  for (const std::string& name : names) {
     const std::string path = (std::filesystem::path(folder) / name).string();
     if (!IsOwnFileOrMissing(path, command)) {
       throw std::runtime_error(option + " " + folder + " holds " + path +

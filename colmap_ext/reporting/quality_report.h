@@ -18,10 +18,10 @@ namespace colmap_ext {
 bool WriteQualityReport(const std::vector<std::string>& args);
 
 // Before the run: throws std::runtime_error naming `option` when `folder`
-// holds a summary.json or report.html that `command` did not write (the
-// report would replace it).
+// holds a summary.json or report.html (and, with `with_project_ini`, a
+// project.ini) that `command` did not write (the report would replace it).
 void CheckReportFolder(const std::string& folder, const std::string& option,
-                       const std::string& command);
+                       const std::string& command, bool with_project_ini = false);
 
 // The report script this binary runs (see the top of this file).
 std::string QualityReportTool();
