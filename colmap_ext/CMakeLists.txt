@@ -4,7 +4,7 @@ colmap_ext_add_library(colmap_ext_commands
           files/interrupt.cc reporting/json_writer.cc mapping/mapping_setup.cc mapping/mapping_workspace.cc matching/matching_controller.cc matching/matching_stages.cc
           mapping/model_output.cc mpi/mpi_jobs.cc
           mpi/mpi_session.cc matching/pair_matching.cc commands/parallel_mapper_command.cc reporting/quality_report.cc
-          reporting/retrieval_log.cc files/run_paths.cc reporting/run_summary.cc mpi/scratch_matcher.cc
+          reporting/retrieval_log.cc files/run_paths.cc reporting/run_summary.cc mpi/scratch_matcher.cc mpi/scratch_rows.cc
           options/parallel_mapper_options.cc database/view_graph_reader.cc commands/vlad_hnsw_matcher.cc
           options/vlad_hnsw_options.cc
   LINK colmap_ext_retrieval colmap_ext_parallel_sfm SQLite::SQLite3

@@ -161,7 +161,8 @@ int Run(const MpiSession& session, const colmap::OptionManager& manager,
   if (session.IsDistributed()) {
     scheduler = std::make_unique<MpiJobScheduler>(
         &session, [&local_mapper](const std::string& data) {
-          return EncodeClusterStage(local_mapper->RunClusterStage(std::stoi(data)));
+          return EncodeClusterStage(
+              local_mapper->RunClusterStage(DecodeClusterJob(data)));
         });
     if (options.stage != "all") {
       throw std::runtime_error(

@@ -2,12 +2,12 @@
 
 #include <iostream>
 #include <optional>
-#include <sstream>
 #include <stdexcept>
 
 #include "colmap_ext/database/database_check.h"
 #include "colmap_ext/files/interrupt.h"
 #include "colmap_ext/mapping/mapping_setup.h"
+#include "colmap_ext/mpi/wire_format.h"
 #include "common/progress.h"
 #include "common/stop.h"
 #include "util/misc.h"
@@ -16,23 +16,28 @@ namespace colmap_ext {
 namespace {
 
 // A cluster job's result as rank 0 reads it back.
-struct ClusterStageText {
+struct ClusterStageFigures {
   bool reused = false;
   size_t images = 0, registered = 0, models = 0;
   double seconds = 0;
 };
 
-ClusterStageText DecodeClusterStage(const std::string& result) {
-  std::istringstream in(result);
-  int reused = 0;
-  ClusterStageText r;
-  in >> reused >> r.images >> r.registered >> r.models >> r.seconds;
-  r.reused = reused != 0;
+ClusterStageFigures DecodeClusterStage(const std::string& result) {
+  ByteReader reader(result);
+  ClusterStageFigures r;
+  r.reused = reader.Get<uint8_t>() != 0;
+  r.images = reader.Get<uint64_t>();
+  r.registered = reader.Get<uint64_t>();
+  r.models = reader.Get<uint64_t>();
+  r.seconds = reader.Get<double>();
+  if (!reader.AtEnd()) {
+    throw std::runtime_error("a malformed cluster result from an MPI rank");
+  }
   return r;
 }
 
 // `progress`: the [done/total] clusters and the time left (common/progress.h).
-void PrintClusterStage(const int cluster, const ClusterStageText& r,
+void PrintClusterStage(const int cluster, const ClusterStageFigures& r,
                        const int rank, const std::string& progress) {
   std::cout << colmap::StringPrintf(
                    "Cluster %d on rank %d: %s%zu images, %zu registered in %zu "
@@ -55,7 +60,7 @@ class ClusterJobs {
     if (!setup_) {
       setup_ = SetUpMapping(manager_, registry_, options_, /*overwrite=*/false);
     }
-    return EncodeClusterStage(setup_->mapper->RunClusterStage(std::stoi(data)));
+    return EncodeClusterStage(setup_->mapper->RunClusterStage(DecodeClusterJob(data)));
   }
 
  private:
@@ -67,11 +72,28 @@ class ClusterJobs {
 
 }  // namespace
 
+std::string EncodeClusterJob(const int cluster) {
+  ByteWriter writer;
+  writer.Put<uint32_t>(static_cast<uint32_t>(cluster));
+  return std::move(writer).Bytes();
+}
+
+int DecodeClusterJob(const std::string& job) {
+  ByteReader reader(job);
+  const auto cluster = reader.Get<uint32_t>();
+  if (!reader.AtEnd()) throw std::runtime_error("a malformed cluster job");
+  return static_cast<int>(cluster);
+}
+
 std::string EncodeClusterStage(
     const parallel_sfm::ParallelMapper::ClusterStageResult& r) {
-  return colmap::StringPrintf("%d %zu %zu %zu %.3f", r.reused ? 1 : 0,
-                              r.stats.num_images, r.stats.num_registered,
-                              r.stats.num_models, r.stats.seconds);
+  ByteWriter writer;
+  writer.Put<uint8_t>(r.reused ? 1 : 0);
+  writer.Put<uint64_t>(r.stats.num_images);
+  writer.Put<uint64_t>(r.stats.num_registered);
+  writer.Put<uint64_t>(r.stats.num_models);
+  writer.Put<double>(r.stats.seconds);
+  return std::move(writer).Bytes();
 }
 
 std::vector<ClusterOrigin> MapClustersOnRanks(
@@ -90,9 +112,9 @@ std::vector<ClusterOrigin> MapClustersOnRanks(
   ProgressMeter progress(order.size(), images_total);
   const bool finished = scheduler->Run(
       static_cast<int>(order.size()),
-      [&](const int job, int) { return std::to_string(order[job]); },
+      [&](const int job, int) { return EncodeClusterJob(order[job]); },
       [&](const int job, const std::string& result, const int rank) {
-        const ClusterStageText stage = DecodeClusterStage(result);
+        const ClusterStageFigures stage = DecodeClusterStage(result);
         progress.Finish(sizes[order[job]], stage.reused);
         PrintClusterStage(order[job], stage, rank,
                           progress.Count() + " " + progress.Text());

@@ -1,7 +1,7 @@
 // parallel_mapper's cluster stage on MPI ranks: rank 0 hands out the
 // clusters of the stored partition, largest first, one job each; every rank
 // (rank 0 too) maps its cluster and stores the model in the shared
-// workspace, and returns one line of figures, which rank 0 logs.
+// workspace, and returns its figures, which rank 0 logs.
 #pragma once
 
 #include <string>
@@ -18,7 +18,10 @@
 
 namespace colmap_ext {
 
-// A cluster job's result, as text: reused, images, registered, models, s.
+// A cluster job (its index) and its result (reused, images, registered,
+// models, seconds), in the wire format of every MPI job (wire_format.h).
+std::string EncodeClusterJob(int cluster);
+int DecodeClusterJob(const std::string& job);
 std::string EncodeClusterStage(
     const parallel_sfm::ParallelMapper::ClusterStageResult& result);
 

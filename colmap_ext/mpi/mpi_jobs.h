@@ -56,6 +56,8 @@ class MpiJobScheduler {
   const MpiJobStats& Stats() const { return stats_; }
 
  private:
+  class Round;  // one distributed Run()
+
   MpiJobStats stats_;
   const MpiSession* session_;
   MpiJobFunction local_;

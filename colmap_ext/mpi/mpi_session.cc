@@ -3,7 +3,10 @@
 #include <sys/prctl.h>
 
 #include <algorithm>
+#include <climits>
 #include <csignal>
+#include <cstdint>
+#include <cstring>
 #include <cstdlib>
 #include <stdexcept>
 #include <string>
@@ -68,6 +71,54 @@ int MpiSession::ThreadsPerRank(const int threads) const {
   if (threads > 0) return threads;
   const int cores = static_cast<int>(std::thread::hardware_concurrency());
   return std::max(1, cores / local_size_);
+}
+
+void MpiSession::Send(const int rank, const int tag, const int job_id,
+                      const std::string& data) const {
+  // A message is the job id (4 bytes) followed by the data.
+  std::string message(sizeof(int32_t), '\0');
+  const int32_t id = job_id;
+  std::memcpy(message.data(), &id, sizeof(id));
+  message += data;
+  if (message.size() > static_cast<size_t>(INT_MAX)) {
+    throw std::runtime_error("a job result of " + std::to_string(data.size()) +
+                             " bytes exceeds MPI's 2 GiB message limit; lower "
+                             "the block size");
+  }
+#ifdef COLMAP_EXT_WITH_MPI
+  MPI_Send(message.data(), static_cast<int>(message.size()), MPI_BYTE, rank,
+           tag, MPI_COMM_WORLD);
+#else
+  (void)rank;
+  (void)tag;
+  throw std::runtime_error("this colmap was built without MPI");
+#endif
+}
+
+bool MpiSession::Poll(const int source, MpiMessage* message) const {
+#ifdef COLMAP_EXT_WITH_MPI
+  int flag = 0;
+  MPI_Status status;
+  MPI_Iprobe(source == kAnyRank ? MPI_ANY_SOURCE : source, MPI_ANY_TAG,
+             MPI_COMM_WORLD, &flag, &status);
+  if (!flag) return false;
+  int count = 0;
+  MPI_Get_count(&status, MPI_BYTE, &count);
+  std::string bytes(static_cast<size_t>(count), '\0');
+  MPI_Recv(bytes.data(), count, MPI_BYTE, status.MPI_SOURCE, status.MPI_TAG,
+           MPI_COMM_WORLD, MPI_STATUS_IGNORE);
+  message->tag = status.MPI_TAG;
+  message->from = status.MPI_SOURCE;
+  int32_t id = 0;
+  if (bytes.size() >= sizeof(id)) std::memcpy(&id, bytes.data(), sizeof(id));
+  message->job_id = id;
+  message->data = bytes.size() >= sizeof(id) ? bytes.substr(sizeof(id)) : "";
+  return true;
+#else
+  (void)source;
+  (void)message;
+  return false;
+#endif
 }
 
 }  // namespace colmap_ext

@@ -4,8 +4,19 @@
 // Only the thread that created the session may call MPI (FUNNELED).
 #pragma once
 
+#include <string>
+
 namespace colmap_ext {
 
+// One point-to-point message between ranks: a tag, the sender, a job id and
+// the job's bytes.
+struct MpiMessage {
+  int tag = 0, from = 0, job_id = 0;
+  std::string data;
+};
+
+// Every call into MPI lives in mpi_session.cc, the one file that knows
+// whether this build has MPI.
 class MpiSession {
  public:
   // Throws std::runtime_error when started as several ranks by a launcher
@@ -26,6 +37,15 @@ class MpiSession {
   // Threads for one rank when the user left a thread count at -1 (COLMAP's
   // "all cores"): this node's cores shared among its ranks; else `threads`.
   int ThreadsPerRank(int threads) const;
+
+  // Sends the job id and `data` to `rank` (blocking until MPI has taken
+  // them); throws std::runtime_error above MPI's 2 GiB message limit or
+  // without MPI in this build.
+  void Send(int rank, int tag, int job_id, const std::string& data) const;
+  // Receives one waiting message from `source` (kAnyRank: from any rank), if
+  // there is one; false without MPI.
+  static constexpr int kAnyRank = -1;
+  bool Poll(int source, MpiMessage* message) const;
 
  private:
   bool initialized_ = false;

@@ -55,9 +55,6 @@ class MatchingJobMaker {
                    std::optional<PairPretester::Untested> pretest = std::nullopt);
 
  private:
-  void AppendRows(const std::string& table, const std::string& columns,
-                  const std::string& where, std::string* bytes);
-
   const std::string database_path_;
   SqliteConnection survey_;
 };
