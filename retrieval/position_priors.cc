@@ -21,6 +21,25 @@ using colmap::__CheckOptionOpImpl;
 // Priors closer than this (m) are one position: a rig's cameras.
 constexpr double kSamePosition = 0.01;
 
+// Each prior's spacing: the distance to its second nearest neighbour at
+// another position (NaN without one). Along a strip that is the station on
+// its other side; the nearest alone is biased low by GPS noise (the nearer
+// of two noisy neighbours: 12.0 m for stations 17 m apart at 5 m noise).
+std::vector<double> SecondNearestDistances(
+    const std::vector<std::vector<Neighbor>>& near) {
+  std::vector<double> spacing(near.size(), std::numeric_limits<double>::quiet_NaN());
+  for (size_t a = 0; a < near.size(); ++a) {
+    int distinct = 0;
+    for (const Neighbor& n : near[a]) {
+      if (n.distance > kSamePosition && ++distinct == 2) {
+        spacing[a] = n.distance;
+        break;
+      }
+    }
+  }
+  return spacing;
+}
+
 double Median(std::vector<double> values) {
   if (values.empty()) return std::numeric_limits<double>::quiet_NaN();
   const size_t mid = values.size() / 2;
@@ -115,20 +134,7 @@ void PriorGate::ComputeSpacings(const PriorOptions& options) {
   index->Build(points);
   const int k = options.spacing_neighbors + options.max_images_per_position;
   const std::vector<std::vector<Neighbor>> near = index->SearchAll(k);
-  // Each prior's spacing: the distance to its second nearest neighbour at
-  // another position. Along a strip that is the station on its other side;
-  // the nearest alone is biased low by GPS noise (the nearer of two noisy
-  // neighbours: 12.0 m for stations 17 m apart at 5 m noise).
-  std::vector<double> spacing(ids.size(), std::numeric_limits<double>::quiet_NaN());
-  for (size_t a = 0; a < ids.size(); ++a) {
-    int distinct = 0;
-    for (const Neighbor& n : near[a]) {
-      if (n.distance > kSamePosition && ++distinct == 2) {
-        spacing[a] = n.distance;
-        break;
-      }
-    }
-  }
+  const std::vector<double> spacing = SecondNearestDistances(near);
   std::vector<double> finite;
   for (const double s : spacing) {
     if (std::isfinite(s)) finite.push_back(s);

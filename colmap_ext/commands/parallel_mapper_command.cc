@@ -149,6 +149,83 @@ void WriteReport(const ParallelMapperCommandOptions& options,
   }
 }
 
+// Under MPI: the scheduler of the cluster jobs, whose rank-0 jobs run on
+// `*local_mapper` once it is set. Null in one process.
+std::unique_ptr<MpiJobScheduler> MakeClusterScheduler(
+    const MpiSession& session, const colmap::OptionManager& manager,
+    const ParallelMapperCommandOptions& options,
+    parallel_sfm::ParallelMapper** local_mapper) {
+  if (!session.IsDistributed()) return nullptr;
+  auto scheduler = std::make_unique<MpiJobScheduler>(
+      &session, [local_mapper](const std::string& data) {
+        return EncodeClusterStage(
+            (*local_mapper)->RunClusterStage(DecodeClusterJob(data)));
+      });
+  if (options.stage != "all") {
+    throw std::runtime_error(
+        "--ParallelMapping.stage " + options.stage +
+        " runs one stage for a batch scheduler without MPI; under mpirun "
+        "leave it at 'all' (the ranks share the stages themselves)");
+  }
+  std::cout << "MPI: " << session.Size() << " ranks map clusters, "
+            << manager.mapper->num_threads
+            << " thread(s) each; rank 0 partitions, merges and refines"
+            << std::endl;
+  return scheduler;
+}
+
+// The paths, the database and the cluster size, before any work; whether
+// output_path holds an earlier run's output.
+bool CheckInputs(const colmap::OptionManager& manager,
+                 const ParallelMapperCommandOptions& options) {
+  const bool earlier_output = CheckPaths(manager, options);
+  DatabaseCheckOptions check;
+  check.lock_timeout = options.lock_timeout;
+  check.check_keypoint_values = true;
+  check.check_match_indices = true;
+  CheckColmapDatabaseTimed(*manager.database_path, check);
+  CheckClusterSizeIsWorkable(options, *manager.mapper);
+  return earlier_output;
+}
+
+// A killed run leaves its half-written cluster folders and files under
+// temporary names. Removed before any cluster is handed out, but not by
+// stage cluster: a batch scheduler runs those jobs side by side.
+void RemoveLeftovers(const MappingWorkspace& workspace,
+                     const ParallelMapperCommandOptions& options) {
+  if (options.stage == "cluster") return;
+  const size_t removed = RemoveTemporarySiblings(workspace.Path()) +
+                         RemoveTemporarySiblings(options.output_path, IsOutputName);
+  if (removed > 0) {
+    std::cout << "Workspace: removed " << removed
+              << " half-written file(s) or folder(s) left by a killed run"
+              << std::endl;
+  }
+}
+
+// The models, then summary.json (a crash while the models are replaced
+// leaves no summary rather than the last run's) and the report.
+void WriteResults(const colmap::OptionManager& manager,
+                  const OptionRegistry& registry,
+                  const ParallelMapperCommandOptions& options,
+                  const std::vector<colmap::Reconstruction>& models,
+                  const colmap::Timer& timer, MapperSummary* summary) {
+  const std::string summary_path =
+      (fs::path(options.output_path) / "summary.json").string();
+  fs::remove(summary_path);
+  WriteModelsAtomically(options.output_path, models,
+                        [&](const std::string& folder) {
+                          WriteProjectIni(manager, registry, folder + "/project.ini");
+                        });
+  PrintReport(*summary->report, models);
+  std::cout << "Models written to " << options.output_path << std::endl;
+  summary->seconds = timer.ElapsedSeconds();
+  WriteSummaryFile(summary_path, MapperSummaryJson(*summary));
+  if (options.write_report) {
+    WriteReport(options, *manager.database_path, summary_path, *summary);
+  }
+}
+
 int Run(const MpiSession& session, const colmap::OptionManager& manager,
         const OptionRegistry& registry,
         const ParallelMapperCommandOptions& options) {
@@ -157,35 +234,13 @@ int Run(const MpiSession& session, const colmap::OptionManager& manager,
   ScopedInterruptHandler interrupt_handler;
   // Created first: whatever ends this function ends the other ranks too.
   parallel_sfm::ParallelMapper* local_mapper = nullptr;
-  std::unique_ptr<MpiJobScheduler> scheduler;
-  if (session.IsDistributed()) {
-    scheduler = std::make_unique<MpiJobScheduler>(
-        &session, [&local_mapper](const std::string& data) {
-          return EncodeClusterStage(
-              local_mapper->RunClusterStage(DecodeClusterJob(data)));
-        });
-    if (options.stage != "all") {
-      throw std::runtime_error(
-          "--ParallelMapping.stage " + options.stage +
-          " runs one stage for a batch scheduler without MPI; under mpirun "
-          "leave it at 'all' (the ranks share the stages themselves)");
-    }
-    std::cout << "MPI: " << session.Size() << " ranks map clusters, "
-              << manager.mapper->num_threads
-              << " thread(s) each; rank 0 partitions, merges and refines"
-              << std::endl;
-  }
-  const bool earlier_output = CheckPaths(manager, options);
-  DatabaseCheckOptions check;
-  check.lock_timeout = options.lock_timeout;
-  check.check_keypoint_values = true;
-  check.check_match_indices = true;
-  CheckColmapDatabaseTimed(*manager.database_path, check);
+  const std::unique_ptr<MpiJobScheduler> scheduler =
+      MakeClusterScheduler(session, manager, options, &local_mapper);
+  const bool earlier_output = CheckInputs(manager, options);
   const ScopedExitNote note(
       "parallel_mapper stopped on the SQLite error above; no model was "
       "written to " + options.output_path + ". 'database is locked': another program "
       "held the database longer than --ParallelMapping.lock_timeout.");
-  CheckClusterSizeIsWorkable(options, *manager.mapper);
   const MappingSetup setup =
       SetUpMapping(manager, registry, options, options.overwrite);
   const MappingWorkspace& workspace = *setup.workspace;
@@ -196,19 +251,7 @@ int Run(const MpiSession& session, const colmap::OptionManager& manager,
   std::cout << "Workspace: " << workspace.Path()
             << (workspace.HasEarlierRun() ? " (resuming an earlier run)" : "")
             << std::endl;
-  // A killed run leaves its half-written cluster folders and files under
-  // temporary names. Removed here, before any cluster is handed out, but not
-  // by stage cluster: a batch scheduler runs those jobs side by side.
-  if (options.stage != "cluster") {
-    const size_t removed = RemoveTemporarySiblings(workspace.Path()) +
-                           RemoveTemporarySiblings(options.output_path,
-                                                   IsOutputName);
-    if (removed > 0) {
-      std::cout << "Workspace: removed " << removed
-                << " half-written file(s) or folder(s) left by a killed run"
-                << std::endl;
-    }
-  }
+  RemoveLeftovers(workspace, options);
   if (options.stage == "partition") {
     const size_t n = mapper.RunPartitionStage(graph);
     std::cout << "Partition: " << n << " clusters in " << workspace.Path()
@@ -226,33 +269,18 @@ int Run(const MpiSession& session, const colmap::OptionManager& manager,
     local_mapper = &mapper;
     summary.cluster_origins = MapClustersOnRanks(graph, &mapper, scheduler.get());
   }
-  std::vector<colmap::Reconstruction> models = mapper.Run(graph);
+  const std::vector<colmap::Reconstruction> models = mapper.Run(graph);
   if (models.empty()) {
     throw std::runtime_error(
         "no cluster could be reconstructed; check the matches (colmap "
         "mapper on the same database shows why) or raise max_cluster_size");
   }
-  // A crash while the models are replaced leaves no summary rather than
-  // the last run's.
-  const std::string summary_path =
-      (fs::path(options.output_path) / "summary.json").string();
-  fs::remove(summary_path);
-  WriteModelsAtomically(options.output_path, models,
-                        [&](const std::string& folder) {
-                          WriteProjectIni(manager, registry, folder + "/project.ini");
-                        });
-  PrintReport(mapper.Report(), models);
-  std::cout << "Models written to " << options.output_path << std::endl;
   summary.num_images = graph.NumVertices();
   summary.num_edges = graph.Edges().size();
   summary.num_ranks = session.Size();
   summary.report = &mapper.Report();
   summary.models = &models;
-  summary.seconds = timer.ElapsedSeconds();
-  WriteSummaryFile(summary_path, MapperSummaryJson(summary));
-  if (options.write_report) {
-    WriteReport(options, *manager.database_path, summary_path, summary);
-  }
+  WriteResults(manager, registry, options, models, timer, &summary);
   timer.PrintMinutes();
   return EXIT_SUCCESS;
 }

@@ -110,6 +110,17 @@ int ServeMatching(const MpiSession& session,
   return EXIT_SUCCESS;
 }
 
+// What an SQLite exit while matching (COLMAP's wrapper exits) means.
+std::string MatchingExitNote() {
+  return "matching stopped on the SQLite error above, which names its cause; "
+         "every block committed before it is kept. 'database is locked': "
+         "another program held the database longer than "
+         "--VladHnswMatching.lock_timeout; 'disk is full': free space beside "
+         "the database; 'readonly database': the database or its folder was "
+         "made read-only during the run, make it writable. Then run the same "
+         "command again: it matches only the missing pairs.";
+}
+
 // The first line of report_path/project.ini (model_output.h's
 // IsOwnFileOrMissing knows it as ours).
 std::string ProjectIniHeader() {
@@ -148,14 +159,7 @@ int Run(const MpiSession& session, const colmap::OptionManager& manager,
   std::optional<ScopedExitNote> note;
   std::unique_ptr<MatchingJobMaker> job_maker;
   const auto make_matcher = [&]() {
-    note.emplace(
-        "matching stopped on the SQLite error above, which names its cause; "
-        "every block committed before it is kept. 'database is locked': "
-        "another program held the database longer than "
-        "--VladHnswMatching.lock_timeout; 'disk is full': free space beside "
-        "the database; 'readonly database': the database or its folder was "
-        "made read-only during the run, make it writable. Then run the same "
-        "command again: it matches only the missing pairs.");
+    note.emplace(MatchingExitNote());
     if (scheduler) {
       job_maker = std::make_unique<MatchingJobMaker>(*manager.database_path,
                                                      options.lock_timeout);

@@ -58,6 +58,55 @@ bool PairPretester::Whole(const colmap::image_t image_id) {
   return whole;
 }
 
+std::vector<size_t> PairPretester::PairsToTest(
+    const retrieval::ImageIdPairs& pairs, const Untested untested,
+    std::vector<char>* passes) {
+  std::vector<size_t> to_test;
+  for (size_t k = 0; k < pairs.size(); ++k) {
+    const auto& [id1, id2] = pairs[k];
+    if ((database_->ExistsMatches(id1, id2) &&
+         database_->ExistsInlierMatches(id1, id2)) ||
+        (untested == Untested::kWholeImages && Whole(id1) && Whole(id2))) {
+      (*passes)[k] = 1;
+    } else {
+      to_test.push_back(k);
+    }
+  }
+  // An image's pairs one after another, so its features stay cached.
+  std::sort(to_test.begin(), to_test.end(), [&pairs](size_t a, size_t b) {
+    return std::minmax(pairs[a].first, pairs[a].second) <
+           std::minmax(pairs[b].first, pairs[b].second);
+  });
+  return to_test;
+}
+
+void PairPretester::TestChunk(const retrieval::ImageIdPairs& pairs,
+                              const std::vector<size_t>& to_test,
+                              const size_t begin, const size_t end,
+                              std::vector<char>* passes) {
+  std::vector<std::future<void>> tasks;
+  for (size_t t = begin; t < end; ++t) {
+    const size_t k = to_test[t];
+    tasks.push_back(pool_.AddTask([this, &pairs, passes, k] {
+      // After a Ctrl-C the chunk's remaining pairs are skipped.
+      if (stop_ && stop_()) return;
+      // One pair per thread: BLAS must not start threads of its own.
+      omp_set_num_threads(1);
+      const auto& [id1, id2] = pairs[k];
+      const colmap::image_pair_t pair_id =
+          colmap::Database::ImagePairToPairId(id1, id2);
+      const int inliers = retrieval::PretestInliers(
+          matching_, options_, *Get(id1), *Get(id2),
+          static_cast<unsigned>(pair_id ^ (pair_id >> 32)));
+      (*passes)[k] = inliers >= options_.min_num_inliers ? 1 : 0;
+    }));
+  }
+  // Every task ends before `passes` can go; then the first failure is
+  // rethrown.
+  for (auto& task : tasks) task.wait();
+  for (auto& task : tasks) task.get();
+}
+
 retrieval::ImageIdPairs PairPretester::Filter(const retrieval::ImageIdPairs& pairs,
                                               PretestFigures* figures,
                                               const Untested untested,
@@ -74,49 +123,14 @@ retrieval::ImageIdPairs PairPretester::Filter(const retrieval::ImageIdPairs& pai
   };
   // 1: passes untested, 0: to test; tests write their verdict here.
   std::vector<char> passes(pairs.size(), 0);
-  std::vector<size_t> to_test;
-  for (size_t k = 0; k < pairs.size(); ++k) {
-    const auto& [id1, id2] = pairs[k];
-    if ((database_->ExistsMatches(id1, id2) &&
-         database_->ExistsInlierMatches(id1, id2)) ||
-        (untested == Untested::kWholeImages && Whole(id1) && Whole(id2))) {
-      passes[k] = 1;
-    } else {
-      to_test.push_back(k);
-    }
-  }
-  // An image's pairs one after another, so its features stay cached.
-  std::sort(to_test.begin(), to_test.end(), [&pairs](size_t a, size_t b) {
-    return std::minmax(pairs[a].first, pairs[a].second) <
-           std::minmax(pairs[b].first, pairs[b].second);
-  });
+  const std::vector<size_t> to_test = PairsToTest(pairs, untested, &passes);
   // In chunks of tasks for the pool (Ctrl-C is polled before each pair too).
   // No progress lines: the caller's block line is the progress.
   constexpr size_t kChunk = 2000;
   for (size_t begin = 0; begin < to_test.size(); begin += kChunk) {
     if (stop_ && stop_()) return interrupted(begin);
     const size_t end = std::min(to_test.size(), begin + kChunk);
-    std::vector<std::future<void>> tasks;
-    for (size_t t = begin; t < end; ++t) {
-      const size_t k = to_test[t];
-      tasks.push_back(pool_.AddTask([this, &pairs, &passes, k] {
-        // After a Ctrl-C the chunk's remaining pairs are skipped.
-        if (stop_ && stop_()) return;
-        // One pair per thread: BLAS must not start threads of its own.
-        omp_set_num_threads(1);
-        const auto& [id1, id2] = pairs[k];
-        const colmap::image_pair_t pair_id =
-            colmap::Database::ImagePairToPairId(id1, id2);
-        const int inliers = retrieval::PretestInliers(
-            matching_, options_, *Get(id1), *Get(id2),
-            static_cast<unsigned>(pair_id ^ (pair_id >> 32)));
-        passes[k] = inliers >= options_.min_num_inliers ? 1 : 0;
-      }));
-    }
-    // Every task ends before `passes` can go; then the first failure is
-    // rethrown.
-    for (auto& task : tasks) task.wait();
-    for (auto& task : tasks) task.get();
+    TestChunk(pairs, to_test, begin, end, &passes);
     if (stop_ && stop_()) return interrupted(end);
   }
   retrieval::ImageIdPairs passed;

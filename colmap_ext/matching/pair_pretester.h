@@ -58,6 +58,15 @@ class PairPretester {
   std::shared_ptr<const retrieval::PretestFeatures> Get(colmap::image_t image_id);
   // Whether the image has at most num_features features (read once).
   bool Whole(colmap::image_t image_id);
+  // The indices of the pairs to test, an image's pairs together; the others
+  // (matched already, or whole images with kWholeImages) pass in `passes`.
+  std::vector<size_t> PairsToTest(const retrieval::ImageIdPairs& pairs,
+                                  Untested untested, std::vector<char>* passes);
+  // Tests pairs[to_test[begin .. end)] on the pool, their verdicts into
+  // `passes`; rethrows a task's failure.
+  void TestChunk(const retrieval::ImageIdPairs& pairs,
+                 const std::vector<size_t>& to_test, size_t begin, size_t end,
+                 std::vector<char>* passes);
 
   const retrieval::DescriptorMatchingOptions matching_;
   const retrieval::PretestOptions options_;
