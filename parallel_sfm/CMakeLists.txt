@@ -1,5 +1,5 @@
 colmap_ext_add_library(colmap_ext_parallel_sfm
-  SOURCES cluster_mapper.cc global_refinement.cc model_merger.cc
+  SOURCES cluster_mapper.cc global_refinement.cc refinement_steps.cc refinement_log.cc model_merger.cc
           parallel_mapper.cc partition.cc tie_points.cc view_graph.cc
   LINK OpenMP::OpenMP_CXX ${COLMAP_LIBRARIES})
 target_compile_definitions(colmap_ext_parallel_sfm PUBLIC OPENMP_ENABLED)

@@ -93,8 +93,6 @@ class ParallelMapper {
       std::vector<colmap::Reconstruction> models);
   void RefineModels(std::vector<colmap::Reconstruction>* models);
 
-  // The refinement's console lines as it goes, and the stop callback.
-  RefinementMonitor RefinementLines() const;
   void CheckStop() const;
   std::vector<ClusterModels> MapOrReuseClusters(
       const std::vector<Cluster>& clusters);
