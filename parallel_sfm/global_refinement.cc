@@ -234,6 +234,67 @@ TieAdjustmentResult AdjustOnTiePoints(
   return result;
 }
 
+namespace {
+
+// The refinement's steps, in order, on the merged model.
+void RunSchedule(const GlobalRefinementOptions& options,
+                 const colmap::IncrementalMapperOptions& mapper_options,
+                 const colmap::DatabaseCache& database_cache,
+                 const colmap::Timer& timer, const RefinementMonitor& monitor,
+                 colmap::Reconstruction* reconstruction,
+                 RefinementSummary* summary) {
+  AddStep("merged", *reconstruction, timer, monitor, summary);
+  colmap::IncrementalMapper mapper(&database_cache);
+  mapper.BeginReconstruction(reconstruction);
+  // 1. Every point re-estimated with the merged cameras, nothing filtered:
+  // each cluster calibrated its own intrinsics (focal lengths ~1 % apart
+  // on nadir blocks) and its own poses of the overlap images, so the merged
+  // points disagree with the shared cameras until these are adjusted
+  // together, and a filter now would drop good points.
+  ReestimatePointsCounted(mapper_options, monitor, reconstruction, summary);
+  UpdatePointErrors(reconstruction);
+  AddStep("points re-estimated", *reconstruction, timer, monitor, summary);
+  // 2. The cameras of all clusters adjusted together on tie points. Their
+  // reprojection errors do not tell good points from bad yet: a camera that
+  // several clusters share (one camera for all images, as COLMAP's reader
+  // makes for one drone) keeps the intrinsics of one cluster, so the points
+  // of the others reproject badly (12 px mean on a real set) until this BA
+  // has adjusted it. An error limit here left the other clusters out of the
+  // BA and four in ten of their points to the filter;
+  // every point passed its cluster mapper's filters, and the Cauchy loss
+  // copes with the rest.
+  TiePointOptions first_tie_options = options.tie_points;
+  first_tie_options.max_reproj_error = std::numeric_limits<double>::infinity();
+  AdjustAndStep(options, first_tie_options, mapper_options, timer, monitor,
+                reconstruction, summary);
+  // 3. Points that fit the adjusted cameras, tracks across the borders.
+  ReestimateAndFilter(mapper_options, monitor, reconstruction, summary);
+  AddStep("points re-estimated, filtered", *reconstruction, timer, monitor,
+          summary);
+  TriangulateAcrossBorders(mapper_options, &mapper);
+  CompleteTracks(mapper_options, &mapper);
+  ReestimateAndFilter(mapper_options, monitor, reconstruction, summary);
+  AddStep("tracks completed, filtered", *reconstruction, timer, monitor,
+          summary);
+  if (options.all_points) {
+    // 5. (Optional) COLMAP's global refinement on all points, which has the
+    // tracks across the borders too, in place of step 4.
+    RefineAllPoints(options, mapper_options, monitor, &mapper, reconstruction,
+                    summary);
+  } else {
+    // 4. The cameras adjusted again on tie points chosen now, with the
+    // tracks across the borders (which step 2 did not have) among them,
+    // now within TiePointOptions::max_reproj_error.
+    AdjustAndStep(options, options.tie_points, mapper_options, timer,
+                  monitor, reconstruction, summary);
+    ReestimateAndFilter(mapper_options, monitor, reconstruction, summary);
+  }
+  mapper.FilterImages(mapper_options.Mapper());
+  mapper.EndReconstruction(/*discard=*/false);
+}
+
+}  // namespace
+
 RefinementSummary RefineGlobally(
     const GlobalRefinementOptions& model_options,
     const colmap::IncrementalMapperOptions& mapper_options,
@@ -252,54 +313,8 @@ RefinementSummary RefineGlobally(
   const std::unordered_map<colmap::image_t, Eigen::Vector3d> centres_before =
       CameraCentres(*reconstruction);
 
-  AddStep("merged", *reconstruction, timer, monitor, &summary);
-  colmap::IncrementalMapper mapper(&database_cache);
-  mapper.BeginReconstruction(reconstruction);
-  // 1. Every point re-estimated with the merged cameras, nothing filtered:
-  // each cluster calibrated its own intrinsics (focal lengths ~1 % apart
-  // on nadir blocks) and its own poses of the overlap images, so the merged
-  // points disagree with the shared cameras until these are adjusted
-  // together, and a filter now would drop good points.
-  ReestimatePointsCounted(mapper_options, monitor, reconstruction, &summary);
-  UpdatePointErrors(reconstruction);
-  AddStep("points re-estimated", *reconstruction, timer, monitor, &summary);
-  // 2. The cameras of all clusters adjusted together on tie points. Their
-  // reprojection errors do not tell good points from bad yet: a camera that
-  // several clusters share (one camera for all images, as COLMAP's reader
-  // makes for one drone) keeps the intrinsics of one cluster, so the points
-  // of the others reproject badly (12 px mean on a real set) until this BA
-  // has adjusted it. An error limit here left the other clusters out of the
-  // BA and four in ten of their points to the filter;
-  // every point passed its cluster mapper's filters, and the Cauchy loss
-  // copes with the rest.
-  TiePointOptions first_tie_options = options.tie_points;
-  first_tie_options.max_reproj_error = std::numeric_limits<double>::infinity();
-  AdjustAndStep(options, first_tie_options, mapper_options, timer, monitor,
-                reconstruction, &summary);
-  // 3. Points that fit the adjusted cameras, tracks across the borders.
-  ReestimateAndFilter(mapper_options, monitor, reconstruction, &summary);
-  AddStep("points re-estimated, filtered", *reconstruction, timer, monitor,
-          &summary);
-  TriangulateAcrossBorders(mapper_options, &mapper);
-  CompleteTracks(mapper_options, &mapper);
-  ReestimateAndFilter(mapper_options, monitor, reconstruction, &summary);
-  AddStep("tracks completed, filtered", *reconstruction, timer, monitor,
-          &summary);
-  if (options.all_points) {
-    // 5. (Optional) COLMAP's global refinement on all points, which has the
-    // tracks across the borders too, in place of step 4.
-    RefineAllPoints(options, mapper_options, monitor, &mapper, reconstruction,
-                    &summary);
-  } else {
-    // 4. The cameras adjusted again on tie points chosen now, with the
-    // tracks across the borders (which step 2 did not have) among them,
-    // now within TiePointOptions::max_reproj_error.
-    AdjustAndStep(options, options.tie_points, mapper_options, timer,
-                  monitor, reconstruction, &summary);
-    ReestimateAndFilter(mapper_options, monitor, reconstruction, &summary);
-  }
-  mapper.FilterImages(mapper_options.Mapper());
-  mapper.EndReconstruction(/*discard=*/false);
+  RunSchedule(options, mapper_options, database_cache, timer, monitor,
+              reconstruction, &summary);
 
   UpdatePointErrors(reconstruction);
   AddStep(options.all_points ? "all points adjusted, filtered (final)"
