@@ -14,12 +14,12 @@ work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 
 make_survey "$work" 4 9 11 --forward_overlap 0.9 --side_overlap 0.8
-# The test is about mapping a dense graph: each image's 12 best VLAD
-# neighbours (a pair kept by either image: about 17 verified partners). Without
+# The test is about mapping a dense graph: each image's 15 best VLAD
+# neighbours (a pair kept by either image: over 15 verified partners). Without
 # the expansion rounds: with them nearly every pair is matched, and stock
 # mapper alone took over 9 minutes on it (2026-12-20).
 "$COLMAP" vlad_hnsw_matcher --database_path "$work/db.db" \
-  --VladHnswMatching.selection fixed --VladHnswMatching.fixed_num_neighbors 12 \
+  --VladHnswMatching.selection fixed --VladHnswMatching.fixed_num_neighbors 15 \
   --VladHnswMatching.expansion_rounds 0 >"$work/vlad.log" 2>&1
 num_images=$(sqlite3 "$work/db.db" "SELECT COUNT(*) FROM images;")
 partners=$(sqlite3 "$work/db.db" "SELECT printf('%.1f', 2.0 * COUNT(*) / $num_images)
