@@ -1,6 +1,6 @@
 colmap_ext_add_library(colmap_ext_retrieval
   SOURCES codebook.cc descriptor_matching.cc global_index.cc pair_retriever.cc pair_selection.cc topup_pairs.cc
-          pair_pretest.cc pca_projection.cc position_priors.cc transitive_pairs.cc vlad.cc
+          pair_pretest.cc pca_projection.cc position_priors.cc expansion_pairs.cc vlad.cc
   LINK faiss BLAS::BLAS LAPACK::LAPACK OpenMP::OpenMP_CXX ${COLMAP_LIBRARIES})
 target_compile_definitions(colmap_ext_retrieval PUBLIC OPENMP_ENABLED)
 
@@ -10,7 +10,7 @@ colmap_ext_add_test(vlad_test SOURCES vlad_test.cc LINK colmap_ext_retrieval)
 colmap_ext_add_test(global_index_test SOURCES global_index_test.cc LINK colmap_ext_retrieval)
 colmap_ext_add_test(pair_selection_test SOURCES pair_selection_test.cc LINK colmap_ext_retrieval)
 colmap_ext_add_test(pca_projection_test SOURCES pca_projection_test.cc LINK colmap_ext_retrieval)
-colmap_ext_add_test(transitive_pairs_test SOURCES transitive_pairs_test.cc LINK colmap_ext_retrieval)
+colmap_ext_add_test(expansion_pairs_test SOURCES expansion_pairs_test.cc LINK colmap_ext_retrieval)
 colmap_ext_add_test(position_priors_test SOURCES position_priors_test.cc LINK colmap_ext_retrieval)
 colmap_ext_add_test(pair_retriever_test SOURCES pair_retriever_test.cc LINK colmap_ext_retrieval)
 colmap_ext_add_test(pair_pretest_test SOURCES pair_pretest_test.cc LINK colmap_ext_retrieval)

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Simulates match-graph expansion rules (retrieval/transitive_pairs.h) on an
+"""Simulates match-graph expansion rules (retrieval/expansion_pairs.h) on an
 exhaustively matched database, without matching anything: a pair's
 verification is the one the database holds.
 

@@ -8,7 +8,7 @@
 #include <unordered_set>
 
 #include "retrieval/topup_pairs.h"
-#include "retrieval/transitive_pairs.h"
+#include "retrieval/expansion_pairs.h"
 #include "util/misc.h"
 #include "util/timer.h"
 
@@ -50,16 +50,16 @@ ImageIdPairs ExpansionPairs(const VladHnswMatchingOptions& options,
                             const int min_num_inliers, const int round,
                             const colmap::Database& database,
                             const ChosenPairs& chosen) {
-  const ImageIdPairs pairs = retrieval::TransitivePairs(
-      chosen.Verified(database, min_num_inliers), options.transitive,
+  const ImageIdPairs pairs = retrieval::ExpansionCandidates(
+      chosen.Verified(database, min_num_inliers), options.expansion,
       [&chosen](uint32_t a, uint32_t b) { return chosen.Contains(a, b); },
       [&database](uint32_t b, uint32_t a) { return InlierKeypoints(database, b, a); });
   colmap::PrintHeading1(colmap::StringPrintf(
       "Match-graph expansion [%d/%d]: %zu pairs closing verified triangles%s",
       round, options.expansion_rounds, pairs.size(),
-      options.transitive.min_chained_matches > 0
+      options.expansion.min_chained_matches > 0
           ? colmap::StringPrintf(" with >= %d chained matches",
-                                 options.transitive.min_chained_matches)
+                                 options.expansion.min_chained_matches)
                 .c_str()
           : ""));
   return pairs;

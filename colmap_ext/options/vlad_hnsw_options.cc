@@ -27,7 +27,7 @@ bool VladHnswMatchingOptions::Check() const {
   CHECK_OPTION_GT(block_size, 0);
   CHECK_OPTION_GE(lock_timeout, 0);
   return matching.Check() && retrieval.Check() &&
-         transitive.Check() && topup.Check();
+         expansion.Check() && topup.Check();
 }
 
 namespace {

@@ -9,7 +9,7 @@
 #include "retrieval/pair_pretest.h"
 #include "retrieval/pair_retriever.h"
 #include "retrieval/topup_pairs.h"
-#include "retrieval/transitive_pairs.h"
+#include "retrieval/expansion_pairs.h"
 #include "util/option_manager.h"
 
 namespace colmap_ext {
@@ -47,7 +47,7 @@ struct VladHnswMatchingOptions {
   bool retrieval_only = false;
   // Rounds of match-graph expansion after matching the retrieved pairs: each
   // matches pairs A-C that close verified A-B, B-C and are chained by their
-  // inlier matches (retrieval/transitive_pairs.h), >= 0. Not in the paper,
+  // inlier matches (retrieval/expansion_pairs.h), >= 0. Not in the paper,
   // which stops at retrieval (0). 2: strong-10 recall >= 0.99 on every row
   // of the survey matrix but the orbit, whose weak partners lie across the
   // circle; a third round there costs a dense survey more than it gives
@@ -55,7 +55,7 @@ struct VladHnswMatchingOptions {
   int expansion_rounds = 2;
   // Per round, candidates kept per image and the chained matches a
   // candidate needs (constants: 8, and 30, twice the inliers a pair needs).
-  retrieval::TransitiveOptions transitive;
+  retrieval::ExpansionOptions expansion;
   // Descriptor matching of the pairs: exact (ours: exact nearest neighbours,
   // ~8x faster than COLMAP's; docs/benchmarks.md) or colmap
   // (COLMAP 3.8's FLANN matcher). Verification is COLMAP's in both.

@@ -153,12 +153,12 @@ TEST(VladHnswMatchingOptions, ExpansionRanges) {
   options.match_list_path = "pairs.txt";
   EXPECT_TRUE(options.Check());  // the rounds are not run (they need matching)
   options.retrieval_only = false;
-  options.transitive.max_pairs_per_image = 0;
+  options.expansion.max_pairs_per_image = 0;
   EXPECT_FALSE(options.Check());
-  options.transitive.max_pairs_per_image = 8;
-  options.transitive.min_chained_matches = -1;
+  options.expansion.max_pairs_per_image = 8;
+  options.expansion.min_chained_matches = -1;
   EXPECT_FALSE(options.Check());
-  options.transitive.min_chained_matches = 0;  // the triangles alone
+  options.expansion.min_chained_matches = 0;  // the triangles alone
   EXPECT_TRUE(options.Check());
 }
 

@@ -1,4 +1,4 @@
-#include "retrieval/transitive_pairs.h"
+#include "retrieval/expansion_pairs.h"
 
 #include <gtest/gtest.h>
 
@@ -19,38 +19,38 @@ std::vector<VerifiedPair> Graph() {
 const auto kNothingTried = [](uint32_t, uint32_t) { return false; };
 
 // The triangles alone (no chained matches asked), `cap` per image.
-TransitiveOptions Triangles(const int cap) {
-  TransitiveOptions options;
+ExpansionOptions Triangles(const int cap) {
+  ExpansionOptions options;
   options.max_pairs_per_image = cap;
   options.min_chained_matches = 0;
   return options;
 }
 
-TEST(TransitivePairs, AllClosingPairsUnderALooseCap) {
-  EXPECT_EQ(TransitivePairs(Graph(), Triangles(10), kNothingTried),
+TEST(ExpansionCandidates, AllClosingPairsUnderALooseCap) {
+  EXPECT_EQ(ExpansionCandidates(Graph(), Triangles(10), kNothingTried),
             (ImageIdPairs{{0, 2}, {1, 3}, {1, 4}, {3, 4}}));
 }
 
-TEST(TransitivePairs, EachImageKeepsItsBestCandidates) {
+TEST(ExpansionCandidates, EachImageKeepsItsBestCandidates) {
   // Image 1 prefers (1,3) over (1,4), image 3 (1,3) over (3,4); image 4's tie
   // between (1,4) and (3,4) goes to the smaller pair.
-  EXPECT_EQ(TransitivePairs(Graph(), Triangles(1), kNothingTried),
+  EXPECT_EQ(ExpansionCandidates(Graph(), Triangles(1), kNothingTried),
             (ImageIdPairs{{0, 2}, {1, 3}, {1, 4}}));
 }
 
-TEST(TransitivePairs, TriedPairsAreNotProposedAgain) {
+TEST(ExpansionCandidates, TriedPairsAreNotProposedAgain) {
   const auto tried = [](uint32_t a, uint32_t b) { return a == 1 && b == 3; };
-  EXPECT_EQ(TransitivePairs(Graph(), Triangles(1), tried),
+  EXPECT_EQ(ExpansionCandidates(Graph(), Triangles(1), tried),
             (ImageIdPairs{{0, 2}, {1, 4}, {3, 4}}));
 }
 
-TEST(TransitivePairs, VerifiedPairsSelfPairsAndDuplicatesAreIgnored) {
+TEST(ExpansionCandidates, VerifiedPairsSelfPairsAndDuplicatesAreIgnored) {
   // A complete triangle has nothing to close; a repeated pair (either
   // order) and a self pair add no candidates.
   const std::vector<VerifiedPair> triangle = {
       {0, 1, 30}, {1, 2, 30}, {2, 0, 30}, {1, 0, 30}, {2, 2, 99}};
-  EXPECT_TRUE(TransitivePairs(triangle, Triangles(5), kNothingTried).empty());
-  EXPECT_TRUE(TransitivePairs({}, Triangles(5), kNothingTried).empty());
+  EXPECT_TRUE(ExpansionCandidates(triangle, Triangles(5), kNothingTried).empty());
+  EXPECT_TRUE(ExpansionCandidates({}, Triangles(5), kNothingTried).empty());
 }
 
 // Keypoints of b inlier with a: for the graph above, (0,2) is chained by
@@ -72,52 +72,52 @@ std::vector<uint32_t> GraphKeypoints(const uint32_t b, const uint32_t a) {
   return of.at({b, a});
 }
 
-TEST(TransitivePairs, ChainedMatchesDecide) {
+TEST(ExpansionCandidates, ChainedMatchesDecide) {
   // Summed over the common neighbours: (0,2) 20 + 5 = 25, (1,3) 10 + 10 =
   // 20, (3,4) 10 (2's keypoints 54-63 with 4, 40-69 with 3), (1,4) 0.
-  TransitiveOptions options;
+  ExpansionOptions options;
   options.max_pairs_per_image = 10;
   options.min_chained_matches = 20;
-  EXPECT_EQ(TransitivePairs(Graph(), options, kNothingTried, GraphKeypoints),
+  EXPECT_EQ(ExpansionCandidates(Graph(), options, kNothingTried, GraphKeypoints),
             (ImageIdPairs{{0, 2}, {1, 3}}));
   options.min_chained_matches = 10;
-  EXPECT_EQ(TransitivePairs(Graph(), options, kNothingTried, GraphKeypoints),
+  EXPECT_EQ(ExpansionCandidates(Graph(), options, kNothingTried, GraphKeypoints),
             (ImageIdPairs{{0, 2}, {1, 3}, {3, 4}}));
   options.min_chained_matches = 26;
-  EXPECT_TRUE(TransitivePairs(Graph(), options, kNothingTried, GraphKeypoints).empty());
+  EXPECT_TRUE(ExpansionCandidates(Graph(), options, kNothingTried, GraphKeypoints).empty());
 }
 
-TEST(TransitivePairs, ChainedMatchesRankBeforeTheTriangles) {
+TEST(ExpansionCandidates, ChainedMatchesRankBeforeTheTriangles) {
   // With 2's keypoints 40-69 inlier with 4, image 4's candidates are (3,4),
   // chained by 30, and (1,4) by 10: it keeps (3,4), where the triangles
   // alone (a tie of one neighbour each) give it (1,4).
   const auto keypoints = [](uint32_t b, uint32_t a) {
     return b == 2 && a == 4 ? Range(40, 70) : GraphKeypoints(b, a);
   };
-  TransitiveOptions options;
+  ExpansionOptions options;
   options.max_pairs_per_image = 1;
   options.min_chained_matches = 1;
-  EXPECT_EQ(TransitivePairs(Graph(), options, kNothingTried, keypoints),
+  EXPECT_EQ(ExpansionCandidates(Graph(), options, kNothingTried, keypoints),
             (ImageIdPairs{{0, 2}, {1, 3}, {3, 4}}));
-  EXPECT_EQ(TransitivePairs(Graph(), Triangles(1), kNothingTried),
+  EXPECT_EQ(ExpansionCandidates(Graph(), Triangles(1), kNothingTried),
             (ImageIdPairs{{0, 2}, {1, 3}, {1, 4}}));
 }
 
-TEST(TransitivePairs, TriedPairsReadNoKeypoints) {
+TEST(ExpansionCandidates, TriedPairsReadNoKeypoints) {
   // Every closing pair tried: no keypoints are read at all.
   int reads = 0;
   const auto counting = [&reads](uint32_t b, uint32_t a) {
     ++reads;
     return GraphKeypoints(b, a);
   };
-  EXPECT_TRUE(TransitivePairs(Graph(), TransitiveOptions(),
+  EXPECT_TRUE(ExpansionCandidates(Graph(), ExpansionOptions(),
                               [](uint32_t, uint32_t) { return true; }, counting)
                   .empty());
   EXPECT_EQ(reads, 0);
 }
 
-TEST(TransitiveOptions, Ranges) {
-  TransitiveOptions options;
+TEST(ExpansionOptions, Ranges) {
+  ExpansionOptions options;
   EXPECT_TRUE(options.Check());
   options.min_chained_matches = -1;
   EXPECT_FALSE(options.Check());

@@ -1,4 +1,4 @@
-#include "retrieval/transitive_pairs.h"
+#include "retrieval/expansion_pairs.h"
 
 #include <algorithm>
 #include <map>
@@ -93,14 +93,14 @@ std::map<Pair, Support> CountSupport(
 
 }  // namespace
 
-bool TransitiveOptions::Check() const {
+bool ExpansionOptions::Check() const {
   CHECK_OPTION_GT(max_pairs_per_image, 0);
   CHECK_OPTION_GE(min_chained_matches, 0);
   return true;
 }
 
-ImageIdPairs TransitivePairs(const std::vector<VerifiedPair>& verified,
-                             const TransitiveOptions& options,
+ImageIdPairs ExpansionCandidates(const std::vector<VerifiedPair>& verified,
+                             const ExpansionOptions& options,
                              const std::function<bool(uint32_t, uint32_t)>& tried,
                              const InlierKeypoints& inlier_keypoints) {
   CHECK(options.Check());

@@ -25,7 +25,7 @@ namespace retrieval {
 using InlierKeypoints =
     std::function<std::vector<uint32_t>(uint32_t b, uint32_t a)>;
 
-struct TransitiveOptions {
+struct ExpansionOptions {
   // Candidates kept per image and round, best first, > 0.
   int max_pairs_per_image = 8;
   // A candidate (a, c) needs at least this many chained matches, summed
@@ -46,8 +46,8 @@ struct TransitiveOptions {
 // then the sum over them of min(inliers(a, b), inliers(b, c)). Every image
 // keeps its best options.max_pairs_per_image candidates; a pair is kept when
 // either of its images keeps it. Sorted by (a, c).
-ImageIdPairs TransitivePairs(const std::vector<VerifiedPair>& verified,
-                             const TransitiveOptions& options,
+ImageIdPairs ExpansionCandidates(const std::vector<VerifiedPair>& verified,
+                             const ExpansionOptions& options,
                              const std::function<bool(uint32_t, uint32_t)>& tried,
                              const InlierKeypoints& inlier_keypoints = nullptr);
 
