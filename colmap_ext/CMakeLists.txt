@@ -1,5 +1,5 @@
 colmap_ext_add_library(colmap_ext_commands
-  SOURCES files/atomic_file.cc matching/block_matcher.cc matching/colmap_matcher.cc matching/exact_matcher.cc matching/pair_pretester.cc mpi/cluster_jobs.cc commands/command_util.cc commands.cc database/database_check.cc
+  SOURCES files/atomic_file.cc matching/block_matcher.cc matching/colmap_matcher.cc matching/exact_matcher.cc matching/block_pretester.cc mpi/cluster_jobs.cc commands/command_util.cc commands.cc database/database_check.cc
           database/database_content_check.cc database/database_feature_source.cc database/sqlite_connection.cc
           files/interrupt.cc reporting/json_writer.cc mapping/mapping_setup.cc mapping/mapping_workspace.cc matching/matching_controller.cc matching/matching_stages.cc
           mapping/model_output.cc mpi/mpi_jobs.cc
@@ -61,7 +61,7 @@ colmap_ext_add_test(json_writer_test SOURCES reporting/json_writer_test.cc
                     LINK colmap_ext_commands)
 colmap_ext_add_test(pair_matching_test SOURCES matching/pair_matching_test.cc
                     LINK colmap_ext_commands)
-colmap_ext_add_test(pair_pretester_test SOURCES matching/pair_pretester_test.cc
+colmap_ext_add_test(block_pretester_test SOURCES matching/block_pretester_test.cc
                     LINK colmap_ext_commands)
 colmap_ext_add_test(exact_matcher_test SOURCES matching/exact_matcher_test.cc
                     LINK colmap_ext_commands)

@@ -28,7 +28,7 @@ struct BlockMatcherOptions {
   // 650 MB); COLMAP's matcher its own cache of this size.
   int feature_cache_size = 100;
   // The geometric pretest a stage may ask for before each block's matching
-  // (pair_pretester.h; its max_error is SiftMatching.max_error's).
+  // (block_pretester.h; its max_error is SiftMatching.max_error's).
   retrieval::PretestOptions pretest;
   bool Check() const;
 };

@@ -70,7 +70,7 @@ ImageIdPairs ExpansionPairs(const VladHnswMatchingOptions& options,
 // `failed`. False when interrupted.
 bool PretestAndMatchStage(const std::string& stage, const std::string& what,
                           const ImageIdPairs& pairs, const bool pretested,
-                          const PairPretester::Untested untested,
+                          const BlockPretester::Untested untested,
                           const int min_num_inliers, const int num_features,
                           PairMatcher* matcher, ChosenPairs* chosen,
                           ChosenPairs* failed,
@@ -78,7 +78,7 @@ bool PretestAndMatchStage(const std::string& stage, const std::string& what,
   ImageIdPairs rejected;
   const bool complete =
       MatchStage(stage, pairs, min_num_inliers, matcher, stages,
-                 pretested ? std::optional<PairPretester::Untested>(untested)
+                 pretested ? std::optional<BlockPretester::Untested>(untested)
                            : std::nullopt,
                  &rejected);
   chosen->Add(Without(pairs, rejected));
@@ -104,7 +104,7 @@ bool PretestAndMatchStage(const std::string& stage, const std::string& what,
                      "rest matched already%s) in %.1f s, block by block",
                      what.c_str(), figures->num_passed, figures->num_pairs,
                      figures->num_tested,
-                     untested == PairPretester::Untested::kWholeImages
+                     untested == BlockPretester::Untested::kWholeImages
                          ? colmap::StringPrintf(
                                " or of images with at most %d features, which "
                                "the matching matches as cheaply",
@@ -122,7 +122,7 @@ bool PretestAndMatchStage(const std::string& stage, const std::string& what,
 bool MatchStage(const std::string& stage, const ImageIdPairs& pairs,
                 const int min_num_inliers, PairMatcher* matcher,
                 std::vector<MatchingStageFigures>* stages,
-                const std::optional<PairPretester::Untested> pretest,
+                const std::optional<BlockPretester::Untested> pretest,
                 ImageIdPairs* failed) {
   colmap::Timer timer;
   timer.Start();
@@ -192,7 +192,7 @@ bool MatchRetrievedPairs(const VladHnswMatchingOptions& options,
   // pretested; a top-up pair is always pretested, as most of them fail.
   return PretestAndMatchStage("Matching", "the retrieved pairs", pairs,
                               options.pretest_retrieved,
-                              PairPretester::Untested::kWholeImages,
+                              BlockPretester::Untested::kWholeImages,
                               min_num_inliers,
                               options.matching.pretest.num_features, matcher,
                               &state->chosen, &state->failed, &state->stages);
@@ -234,7 +234,7 @@ bool TopUpWeakImages(const VladHnswMatchingOptions& options,
           : "",
       candidates.size(), options.topup.num_neighbors));
   return PretestAndMatchStage("Top-up", "the top-up pairs", candidates,
-                              /*pretested=*/true, PairPretester::Untested::kNone,
+                              /*pretested=*/true, BlockPretester::Untested::kNone,
                               min_num_inliers,
                               options.matching.pretest.num_features, matcher,
                               &state->chosen, &state->failed, &state->stages);

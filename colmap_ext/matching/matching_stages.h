@@ -16,7 +16,7 @@
 #include "base/database.h"
 #include "colmap_ext/database/database_feature_source.h"
 #include "colmap_ext/matching/pair_matching.h"
-#include "colmap_ext/matching/pair_pretester.h"
+#include "colmap_ext/matching/block_pretester.h"
 #include "colmap_ext/reporting/run_summary.h"
 #include "colmap_ext/options/vlad_hnsw_options.h"
 #include "retrieval/pair_retriever.h"
@@ -43,7 +43,7 @@ TopUpRanking RankingOf(const retrieval::PairRetriever& retriever,
 [[nodiscard]] bool MatchStage(
     const std::string& stage, const ImageIdPairs& pairs, int min_num_inliers,
     PairMatcher* matcher, std::vector<MatchingStageFigures>* stages,
-    std::optional<PairPretester::Untested> pretest = std::nullopt,
+    std::optional<BlockPretester::Untested> pretest = std::nullopt,
     ImageIdPairs* failed = nullptr);
 
 // The pairs this run chose (the retrieved ones, then each expansion

@@ -52,7 +52,7 @@ ImageIdPairs MissingPairs(const ImageIdPairs& distinct,
 }
 
 // A block's pretest in its progress line ("" without one).
-std::string PretestText(const std::optional<PairPretester::Untested>& pretest,
+std::string PretestText(const std::optional<BlockPretester::Untested>& pretest,
                         const size_t num_pairs, const size_t num_failed) {
   if (!pretest) return "";
   return colmap::StringPrintf(" (pretest: %zu of %zu pass)",
@@ -120,7 +120,7 @@ PairMatcher::PairMatcher(const colmap::SiftMatchingOptions& options,
 }
 
 PairMatchingSummary PairMatcher::Match(
-    const ImageIdPairs& pairs, const std::optional<PairPretester::Untested> pretest,
+    const ImageIdPairs& pairs, const std::optional<BlockPretester::Untested> pretest,
     ImageIdPairs* failed) {
   PairMatchingSummary summary;
   const ImageIdPairs distinct = DistinctPairs(pairs);
@@ -154,10 +154,10 @@ PairMatchingSummary PairMatcher::Match(
 }
 
 bool PairMatcher::MatchHere(const std::vector<ImageIdPairs>& blocks,
-                            const std::optional<PairPretester::Untested> pretest,
+                            const std::optional<BlockPretester::Untested> pretest,
                             PairMatchingSummary* summary, ImageIdPairs* failed) {
   if (pretest && !pretester_) {
-    pretester_ = std::make_unique<PairPretester>(
+    pretester_ = std::make_unique<BlockPretester>(
         options_, matcher_options_.pretest, matcher_options_.feature_cache_size,
         database_, stop_);
   }
@@ -203,7 +203,7 @@ bool PairMatcher::MatchHere(const std::vector<ImageIdPairs>& blocks,
 // Blocks go to the ranks in order, each to the next free one; each result is
 // committed in one transaction as it arrives (in the order they finish).
 bool PairMatcher::MatchOnRanks(const std::vector<ImageIdPairs>& blocks,
-                               const std::optional<PairPretester::Untested> pretest,
+                               const std::optional<BlockPretester::Untested> pretest,
                                PairMatchingSummary* summary, ImageIdPairs* failed) {
   const auto make = [&](const int b, const int rank) {
     return job_maker_->Make(blocks[b], &held_[rank], pretest);

@@ -4,7 +4,7 @@
 // block's matches and two-view geometries committed in one transaction, so an
 // interrupted or killed run keeps every finished block and a rerun matches
 // only the pairs that are still missing. A stage may ask for the geometric
-// pretest (pair_pretester.h) of each block, run just before its matching
+// pretest (block_pretester.h) of each block, run just before its matching
 // where the block is matched: on this process or on the block's MPI rank.
 #pragma once
 
@@ -21,7 +21,7 @@
 #include "base/database.h"
 #include "colmap_ext/matching/block_matcher.h"
 #include "colmap_ext/mpi/mpi_jobs.h"
-#include "colmap_ext/matching/pair_pretester.h"
+#include "colmap_ext/matching/block_pretester.h"
 #include "colmap_ext/mpi/scratch_matcher.h"
 #include "common/stop.h"
 #include "feature/matching.h"
@@ -69,14 +69,14 @@ class PairMatcher {
   // Matches every pair not matched yet (in this or an earlier run), honouring
   // all SiftMatching.* options, and commits COLMAP's matches and two-view
   // geometries one block at a time. With `pretest`, each block is pretested
-  // first (PairPretester::Filter, with `pretest` untested) and only the
+  // first (BlockPretester::Filter, with `pretest` untested) and only the
   // pairs that pass are matched; `failed`, if given, gets the others. When
   // `stop` fires it returns after the current block with `interrupted` set;
   // in a block's pretest here, at once, without writing that block
   // (pretest->interrupted).
   [[nodiscard]] PairMatchingSummary Match(
       const ImageIdPairs& pairs,
-      std::optional<PairPretester::Untested> pretest = std::nullopt,
+      std::optional<BlockPretester::Untested> pretest = std::nullopt,
       ImageIdPairs* failed = nullptr);
 
  private:
@@ -84,10 +84,10 @@ class PairMatcher {
   void CheckCommitted(const ImageIdPairs& block, size_t num_committed) const;
   // Match() of the blocks on this process / on the ranks; false when stopped.
   bool MatchHere(const std::vector<ImageIdPairs>& blocks,
-                 std::optional<PairPretester::Untested> pretest,
+                 std::optional<BlockPretester::Untested> pretest,
                  PairMatchingSummary* summary, ImageIdPairs* failed);
   bool MatchOnRanks(const std::vector<ImageIdPairs>& blocks,
-                    std::optional<PairPretester::Untested> pretest,
+                    std::optional<BlockPretester::Untested> pretest,
                     PairMatchingSummary* summary, ImageIdPairs* failed);
 
   const colmap::SiftMatchingOptions options_;
@@ -102,7 +102,7 @@ class PairMatcher {
   // for); none when the ranks match.
   std::unique_ptr<BlockMatcher> matcher_;
   const BlockMatcherOptions matcher_options_;
-  std::unique_ptr<PairPretester> pretester_;
+  std::unique_ptr<BlockPretester> pretester_;
 };
 
 }  // namespace colmap_ext

@@ -82,13 +82,13 @@ TEST_P(PairMatcherTest, StopsInABlocksPretestWithoutWritingIt) {
   colmap::Database db(path);
   int polls = 0;
   // One thread; polled before each block, and in its pretest before and
-  // after its pairs and before each pair (PairPretester): Ctrl-C before the
+  // after its pairs and before each pair (BlockPretester): Ctrl-C before the
   // second block's first pair.
   PairMatcher matcher(test::CpuMatchingOptions(), Kind(), /*block_size=*/2, &db,
                       [&polls] { return ++polls > 7; });
   ImageIdPairs failed;
   const PairMatchingSummary summary = matcher.Match(
-      {{1, 2}, {1, 4}, {2, 3}, {3, 4}}, PairPretester::Untested::kNone, &failed);
+      {{1, 2}, {1, 4}, {2, 3}, {3, 4}}, BlockPretester::Untested::kNone, &failed);
   EXPECT_TRUE(summary.interrupted);
   ASSERT_TRUE(summary.pretest);
   EXPECT_TRUE(summary.pretest->interrupted);
@@ -100,7 +100,7 @@ TEST_P(PairMatcherTest, StopsInABlocksPretestWithoutWritingIt) {
   PairMatcher rerun(test::CpuMatchingOptions(), Kind(), 2, &db, nullptr);
   failed.clear();
   const PairMatchingSummary rest = rerun.Match(
-      {{1, 2}, {1, 4}, {2, 3}, {3, 4}}, PairPretester::Untested::kNone, &failed);
+      {{1, 2}, {1, 4}, {2, 3}, {3, 4}}, BlockPretester::Untested::kNone, &failed);
   EXPECT_FALSE(rest.interrupted);
   EXPECT_EQ(rest.num_already_matched, 1u);
   EXPECT_EQ(rest.num_matched, 1u);

@@ -16,19 +16,19 @@ namespace {
 
 namespace fs = std::filesystem;
 
-// A job's pretest as one byte: 0 none, else 1 + PairPretester::Untested.
-uint8_t EncodePretest(const std::optional<PairPretester::Untested>& pretest) {
+// A job's pretest as one byte: 0 none, else 1 + BlockPretester::Untested.
+uint8_t EncodePretest(const std::optional<BlockPretester::Untested>& pretest) {
   return pretest ? static_cast<uint8_t>(1 + static_cast<int>(*pretest)) : 0;
 }
 
-std::optional<PairPretester::Untested> DecodePretest(const uint8_t code) {
+std::optional<BlockPretester::Untested> DecodePretest(const uint8_t code) {
   switch (code) {
     case 0:
       return std::nullopt;
-    case 1 + static_cast<int>(PairPretester::Untested::kNone):
-      return PairPretester::Untested::kNone;
-    case 1 + static_cast<int>(PairPretester::Untested::kWholeImages):
-      return PairPretester::Untested::kWholeImages;
+    case 1 + static_cast<int>(BlockPretester::Untested::kNone):
+      return BlockPretester::Untested::kNone;
+    case 1 + static_cast<int>(BlockPretester::Untested::kWholeImages):
+      return BlockPretester::Untested::kWholeImages;
     default:
       throw std::runtime_error("a malformed matching job");
   }
@@ -109,7 +109,7 @@ MatchingJobMaker::MatchingJobMaker(const std::string& database_path,
 
 std::string MatchingJobMaker::Make(
     const retrieval::ImageIdPairs& pairs, std::set<colmap::image_t>* held,
-    const std::optional<PairPretester::Untested> pretest) {
+    const std::optional<BlockPretester::Untested> pretest) {
   ByteWriter writer;
   writer.Put<uint8_t>(EncodePretest(pretest));
   writer.Put<uint32_t>(static_cast<uint32_t>(pairs.size()));
@@ -156,7 +156,7 @@ MatchedBlock ScratchMatcher::Match(const std::string& job) {
   timer.Start();
   if (!sql_) Open();
   ByteReader reader(job);
-  const std::optional<PairPretester::Untested> pretest =
+  const std::optional<BlockPretester::Untested> pretest =
       DecodePretest(reader.Get<uint8_t>());
   retrieval::ImageIdPairs pairs(reader.Get<uint32_t>());
   for (auto& [a, b] : pairs) {
@@ -167,7 +167,7 @@ MatchedBlock ScratchMatcher::Match(const std::string& job) {
   MatchedBlock block;
   if (pretest) {
     if (!pretester_) {
-      pretester_ = std::make_unique<PairPretester>(
+      pretester_ = std::make_unique<BlockPretester>(
           options_, matcher_.pretest, matcher_.feature_cache_size, scratch_.get(),
           /*stop=*/nullptr);
     }

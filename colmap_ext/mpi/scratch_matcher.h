@@ -6,7 +6,7 @@
 // COLMAP's schema, where the block matcher (block_matcher.h) matches and
 // verifies the block with every SiftMatching.* option; the results travel
 // back to rank 0, which alone writes them into the survey database. A block
-// the stage pretests (pair_pretester.h) is pretested on the rank too, from
+// the stage pretests (block_pretester.h) is pretested on the rank too, from
 // the same rows, and only its passing pairs are matched. (SQLite,
 // in COLMAP's WAL mode, must not be shared across nodes: "WAL does not work
 // over a network filesystem"; COLMAP issue #527 is a database corrupted by
@@ -22,7 +22,7 @@
 #include "base/database.h"
 #include "colmap_ext/matching/block_matcher.h"
 #include "colmap_ext/mpi/mpi_jobs.h"
-#include "colmap_ext/matching/pair_pretester.h"
+#include "colmap_ext/matching/block_pretester.h"
 #include "colmap_ext/database/sqlite_connection.h"
 #include "feature/sift.h"
 #include "retrieval/types.h"
@@ -52,7 +52,7 @@ class MatchingJobMaker {
   // rank's scratch database will be.
   std::string Make(const retrieval::ImageIdPairs& pairs,
                    std::set<colmap::image_t>* held,
-                   std::optional<PairPretester::Untested> pretest = std::nullopt);
+                   std::optional<BlockPretester::Untested> pretest = std::nullopt);
 
  private:
   const std::string database_path_;
@@ -81,7 +81,7 @@ class ScratchMatcher {
   std::string scratch_path_;
   std::unique_ptr<colmap::Database> scratch_;  // COLMAP's view of the scratch
   std::unique_ptr<SqliteConnection> sql_;      // ours, for the row copies
-  std::unique_ptr<PairPretester> pretester_;  // on the scratch, when asked
+  std::unique_ptr<BlockPretester> pretester_;  // on the scratch, when asked
 };
 
 // The job every rank runs: a block of pairs in, its MatchedBlock out.

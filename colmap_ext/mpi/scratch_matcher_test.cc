@@ -147,7 +147,7 @@ TEST(ScratchMatcher, PretestsABlockAsThisProcessDoes) {
     PairMatcher matcher(test::CpuMatchingOptions(), BlockMatcherOptions(), 10, &db,
                         nullptr);
     const PairMatchingSummary summary =
-        matcher.Match(block, PairPretester::Untested::kNone, &failed_here);
+        matcher.Match(block, BlockPretester::Untested::kNone, &failed_here);
     EXPECT_EQ(summary.num_pairs, 2u);
     EXPECT_EQ(summary.num_matched, 2u);
     ASSERT_TRUE(summary.pretest);
@@ -161,7 +161,7 @@ TEST(ScratchMatcher, PretestsABlockAsThisProcessDoes) {
   ScratchMatcher scratch(test::CpuMatchingOptions(), BlockMatcherOptions());
   std::set<colmap::image_t> held;
   const MatchedBlock result = DecodeMatchedBlock(EncodeMatchedBlock(
-      scratch.Match(maker.Make(block, &held, PairPretester::Untested::kNone))));
+      scratch.Match(maker.Make(block, &held, BlockPretester::Untested::kNone))));
   EXPECT_EQ(result.failed, failed_here);
   EXPECT_EQ(result.num_tested, 4u);
   ASSERT_EQ(result.pairs.size(), 2u);
@@ -173,7 +173,7 @@ TEST(ScratchMatcher, PretestsABlockAsThisProcessDoes) {
   // Images with at most pretest.num_features features (all 200 here) pass
   // untested when the stage says so: the whole block is matched.
   const MatchedBlock whole = scratch.Match(
-      maker.Make(block, &held, PairPretester::Untested::kWholeImages));
+      maker.Make(block, &held, BlockPretester::Untested::kWholeImages));
   EXPECT_TRUE(whole.failed.empty());
   EXPECT_EQ(whole.num_tested, 0u);
   EXPECT_EQ(whole.pairs.size(), 4u);

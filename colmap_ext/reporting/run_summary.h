@@ -10,7 +10,7 @@
 
 #include "base/reconstruction.h"
 #include "colmap_ext/matching/pair_matching.h"
-#include "colmap_ext/matching/pair_pretester.h"
+#include "colmap_ext/matching/block_pretester.h"
 #include "parallel_sfm/parallel_mapper.h"
 #include "retrieval/pair_retriever.h"
 

@@ -1,4 +1,4 @@
-#include "colmap_ext/matching/pair_pretester.h"
+#include "colmap_ext/matching/block_pretester.h"
 
 #include <gtest/gtest.h>
 
@@ -7,16 +7,16 @@
 namespace colmap_ext {
 namespace {
 
-TEST(PairPretester, PassesTheViewsOfOnePlaneAndNotAStranger) {
+TEST(BlockPretester, PassesTheViewsOfOnePlaneAndNotAStranger) {
   const std::string path = test::MakeDatabaseWithAStranger("pretest_plane");
   colmap::Database db(path);
-  PairPretester pretester(test::CpuMatchingOptions(), retrieval::PretestOptions(), 10,
+  BlockPretester pretester(test::CpuMatchingOptions(), retrieval::PretestOptions(), 10,
                           &db, nullptr);
   PretestFigures figures;
   retrieval::ImageIdPairs failed;
   const retrieval::ImageIdPairs passed = pretester.Filter(
       {{1, 2}, {1, 4}, {2, 3}, {3, 4}, {1, 3}}, &figures,
-      PairPretester::Untested::kNone, &failed);
+      BlockPretester::Untested::kNone, &failed);
   EXPECT_EQ(passed, (retrieval::ImageIdPairs{{1, 2}, {2, 3}, {1, 3}}));
   EXPECT_EQ(failed, (retrieval::ImageIdPairs{{1, 4}, {3, 4}}));
   EXPECT_EQ(figures.num_pairs, 5u);
@@ -27,7 +27,7 @@ TEST(PairPretester, PassesTheViewsOfOnePlaneAndNotAStranger) {
   EXPECT_EQ(db.NumMatches(), 0u);
 }
 
-TEST(PairPretester, APairMatchedAlreadyPassesUntested) {
+TEST(BlockPretester, APairMatchedAlreadyPassesUntested) {
   const std::string path = test::MakeDatabaseWithAStranger("pretest_matched");
   colmap::Database db(path);
   // The stranger's pair, matched and verified by an earlier run.
@@ -37,7 +37,7 @@ TEST(PairPretester, APairMatchedAlreadyPassesUntested) {
   geometry.inlier_matches = matches;
   geometry.config = colmap::TwoViewGeometry::UNCALIBRATED;
   db.WriteTwoViewGeometry(1, 4, geometry);
-  PairPretester pretester(test::CpuMatchingOptions(), retrieval::PretestOptions(), 10,
+  BlockPretester pretester(test::CpuMatchingOptions(), retrieval::PretestOptions(), 10,
                           &db, nullptr);
   PretestFigures figures;
   EXPECT_EQ(pretester.Filter({{1, 4}, {3, 4}}, &figures),
@@ -46,14 +46,14 @@ TEST(PairPretester, APairMatchedAlreadyPassesUntested) {
   EXPECT_EQ(figures.num_passed, 1u);
 }
 
-TEST(PairPretester, WholeImagesPassUntestedWhenAsked) {
+TEST(BlockPretester, WholeImagesPassUntestedWhenAsked) {
   const std::string path = test::MakeDatabaseWithAStranger("pretest_whole");
   colmap::Database db(path);
   // 200 features per image: the default 2,000 would match them all.
-  PairPretester pretester(test::CpuMatchingOptions(), retrieval::PretestOptions(), 10,
+  BlockPretester pretester(test::CpuMatchingOptions(), retrieval::PretestOptions(), 10,
                           &db, nullptr);
   PretestFigures figures;
-  EXPECT_EQ(pretester.Filter({{1, 4}}, &figures, PairPretester::Untested::kWholeImages),
+  EXPECT_EQ(pretester.Filter({{1, 4}}, &figures, BlockPretester::Untested::kWholeImages),
             (retrieval::ImageIdPairs{{1, 4}}));
   EXPECT_EQ(figures.num_tested, 0u);
   EXPECT_TRUE(pretester.Filter({{1, 4}}, &figures).empty());
@@ -61,34 +61,34 @@ TEST(PairPretester, WholeImagesPassUntestedWhenAsked) {
   // With 100 pretest features of 200 the images are not whole: tested.
   retrieval::PretestOptions options;
   options.num_features = 100;
-  PairPretester partial(test::CpuMatchingOptions(), options, 10, &db, nullptr);
-  EXPECT_TRUE(partial.Filter({{1, 4}}, &figures, PairPretester::Untested::kWholeImages)
+  BlockPretester partial(test::CpuMatchingOptions(), options, 10, &db, nullptr);
+  EXPECT_TRUE(partial.Filter({{1, 4}}, &figures, BlockPretester::Untested::kWholeImages)
                   .empty());
   EXPECT_EQ(figures.num_tested, 1u);
 }
 
-TEST(PairPretester, StopsWhenAsked) {
+TEST(BlockPretester, StopsWhenAsked) {
   const std::string path = test::MakeDatabaseWithAStranger("pretest_stop");
   colmap::Database db(path);
-  PairPretester pretester(test::CpuMatchingOptions(), retrieval::PretestOptions(), 10,
+  BlockPretester pretester(test::CpuMatchingOptions(), retrieval::PretestOptions(), 10,
                           &db, [] { return true; });
   PretestFigures figures;
   retrieval::ImageIdPairs failed;
   EXPECT_TRUE(pretester.Filter({{1, 2}, {2, 3}}, &figures,
-                               PairPretester::Untested::kNone, &failed)
+                               BlockPretester::Untested::kNone, &failed)
                   .empty());
   EXPECT_TRUE(failed.empty());
   EXPECT_TRUE(figures.interrupted);
   EXPECT_EQ(figures.num_passed, 0u);
 }
 
-TEST(PairPretester, StopsBetweenPairsOfAChunk) {
+TEST(BlockPretester, StopsBetweenPairsOfAChunk) {
   const std::string path = test::MakeDatabaseWithAStranger("pretest_stop_between");
   colmap::Database db(path);
   // One thread: the first poll is before the chunk, the next before each
   // pair; Ctrl-C arrives after the first pair.
   int polls = 0;
-  PairPretester pretester(test::CpuMatchingOptions(), retrieval::PretestOptions(), 10,
+  BlockPretester pretester(test::CpuMatchingOptions(), retrieval::PretestOptions(), 10,
                           &db, [&polls] { return ++polls > 2; });
   PretestFigures figures;
   EXPECT_TRUE(pretester.Filter({{1, 2}, {2, 3}, {1, 3}}, &figures).empty());
@@ -98,17 +98,17 @@ TEST(PairPretester, StopsBetweenPairsOfAChunk) {
   EXPECT_EQ(polls, 5);
 }
 
-TEST(PairPretester, AHigherBarFailsAPairThatPassedALowerOne) {
+TEST(BlockPretester, AHigherBarFailsAPairThatPassedALowerOne) {
   const std::string path = test::MakeDatabaseWithAStranger("pretest_bar");
   colmap::Database db(path);
   // 200 features of each view, all inliers of the shift: 200 passes, 201 not.
   retrieval::PretestOptions options;
   options.min_num_inliers = 201;
-  PairPretester strict(test::CpuMatchingOptions(), options, 10, &db, nullptr);
+  BlockPretester strict(test::CpuMatchingOptions(), options, 10, &db, nullptr);
   PretestFigures figures;
   EXPECT_TRUE(strict.Filter({{1, 2}}, &figures).empty());
   options.min_num_inliers = 150;
-  PairPretester loose(test::CpuMatchingOptions(), options, 10, &db, nullptr);
+  BlockPretester loose(test::CpuMatchingOptions(), options, 10, &db, nullptr);
   EXPECT_EQ(loose.Filter({{1, 2}}, &figures), (retrieval::ImageIdPairs{{1, 2}}));
 }
 

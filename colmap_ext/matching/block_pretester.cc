@@ -1,4 +1,4 @@
-#include "colmap_ext/matching/pair_pretester.h"
+#include "colmap_ext/matching/block_pretester.h"
 
 #include <omp.h>
 
@@ -21,7 +21,7 @@ retrieval::PretestOptions WithMaxError(retrieval::PretestOptions options,
 
 }  // namespace
 
-PairPretester::PairPretester(const colmap::SiftMatchingOptions& sift_options,
+BlockPretester::BlockPretester(const colmap::SiftMatchingOptions& sift_options,
                              const retrieval::PretestOptions& options,
                              const int cache_size,
                              const colmap::Database* database,
@@ -43,13 +43,13 @@ PairPretester::PairPretester(const colmap::SiftMatchingOptions& sift_options,
   CHECK_GT(cache_size, 0);
 }
 
-std::shared_ptr<const retrieval::PretestFeatures> PairPretester::Get(
+std::shared_ptr<const retrieval::PretestFeatures> BlockPretester::Get(
     const colmap::image_t image_id) {
   std::lock_guard<std::mutex> lock(cache_mutex_);
   return cache_.Get(image_id);
 }
 
-bool PairPretester::Whole(const colmap::image_t image_id) {
+bool BlockPretester::Whole(const colmap::image_t image_id) {
   const auto it = whole_.find(image_id);
   if (it != whole_.end()) return it->second;
   const bool whole = database_->NumKeypointsForImage(image_id) <=
@@ -58,7 +58,7 @@ bool PairPretester::Whole(const colmap::image_t image_id) {
   return whole;
 }
 
-std::vector<size_t> PairPretester::PairsToTest(
+std::vector<size_t> BlockPretester::PairsToTest(
     const retrieval::ImageIdPairs& pairs, const Untested untested,
     std::vector<char>* passes) {
   std::vector<size_t> to_test;
@@ -80,7 +80,7 @@ std::vector<size_t> PairPretester::PairsToTest(
   return to_test;
 }
 
-void PairPretester::TestChunk(const retrieval::ImageIdPairs& pairs,
+void BlockPretester::TestChunk(const retrieval::ImageIdPairs& pairs,
                               const std::vector<size_t>& to_test,
                               const size_t begin, const size_t end,
                               std::vector<char>* passes) {
@@ -107,7 +107,7 @@ void PairPretester::TestChunk(const retrieval::ImageIdPairs& pairs,
   for (auto& task : tasks) task.get();
 }
 
-retrieval::ImageIdPairs PairPretester::Filter(const retrieval::ImageIdPairs& pairs,
+retrieval::ImageIdPairs BlockPretester::Filter(const retrieval::ImageIdPairs& pairs,
                                               PretestFigures* figures,
                                               const Untested untested,
                                               retrieval::ImageIdPairs* failed) {

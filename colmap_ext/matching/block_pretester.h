@@ -26,12 +26,12 @@ struct PretestFigures {
   double seconds = 0;
 };
 
-class PairPretester {
+class BlockPretester {
  public:
   // The descriptor matching and max_error come from `sift_options`;
   // `cache_size` images' pretest features are kept, > 0. `stop` is polled
   // before each pair.
-  PairPretester(const colmap::SiftMatchingOptions& sift_options,
+  BlockPretester(const colmap::SiftMatchingOptions& sift_options,
                 const retrieval::PretestOptions& options, int cache_size,
                 const colmap::Database* database, StopCallback stop);
 
