@@ -69,6 +69,7 @@ rows=(
   "no_gps|--strips 5 --stations_per_strip 12 --gps_noise 5|nogps"
   "gps_outliers|--strips 5 --stations_per_strip 12 --gps_noise 5|outliers"
   "rtk|--strips 5 --stations_per_strip 12 --gps_noise 0.05|none"
+  "nadir_120|--strips 8 --stations_per_strip 15 --gps_noise 5|none"
   "real:brighton_beach|brighton_beach|none"
   "real:copr|copr|none"
 )
