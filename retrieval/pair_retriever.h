@@ -103,8 +103,6 @@ class PairRetriever {
   // The whole retrieval, its stages in order. Throws std::invalid_argument
   // for unusable input.
   ImageIndexPairs Run();
-  // The prior gate (after SetPositionPriors); nullptr as PriorSummary().
-  const PriorGate* Gate() const { return gate_.get(); }
 
   // Index and PCA options after resolving kAuto / -1 for this survey.
   GlobalIndexOptions EffectiveIndexOptions() const;
@@ -158,7 +156,7 @@ class PairRetriever {
   SearchProgress SearchProgressOf(int first_done, int total,
                                   const colmap::Timer& timer) const;
 
-  PairRetrieverOptions options_;
+  const PairRetrieverOptions options_;
   FeatureSource* source_;
   StopCallback stop_;
   RetrievalProgress progress_;

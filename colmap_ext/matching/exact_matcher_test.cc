@@ -126,7 +126,7 @@ INSTANTIATE_TEST_SUITE_P(
 
 // A pair's geometry does not depend on which pairs were verified before it
 // or on how many threads: a rerun, or an MPI rank, stores what one process
-// stores (the learned prior gate reads these inliers; retrieval/footprint.h).
+// stores (the expansion ranks its candidates by these inliers; retrieval/expansion_pairs.h).
 TEST(ExactMatcher, VerificationIsAFunctionOfThePair) {
   const auto stored = [](const std::string& name, const int num_threads,
                          const std::vector<retrieval::ImageIdPairs>& calls) {

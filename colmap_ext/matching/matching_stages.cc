@@ -65,25 +65,41 @@ ImageIdPairs ExpansionPairs(const VladHnswMatchingOptions& options,
   return pairs;
 }
 
+// One stage of matching (the retrieved pairs, an expansion round, the
+// top-up), logged as "`stage`: ..." and added to `stages`; false when
+// interrupted. With `pretest`, each block's pairs are pretested before their
+// matching (PairMatcher::Match); those that fail go to `failed`.
+bool MatchStage(const std::string& stage, const ImageIdPairs& pairs,
+                const int min_num_inliers, PairMatcher* matcher,
+                std::vector<MatchingStageFigures>* stages,
+                const std::optional<BlockPretester::Untested> pretest = std::nullopt,
+                ImageIdPairs* failed = nullptr) {
+  colmap::Timer timer;
+  timer.Start();
+  const PairMatchingSummary summary = matcher->Match(pairs, pretest, failed);
+  const double seconds = timer.ElapsedSeconds();
+  PrintMatchingSummary(stage, summary, min_num_inliers, seconds);
+  stages->push_back({SummaryName(stage), summary, seconds});
+  return !summary.interrupted;
+}
+
 // A stage (MatchStage) whose blocks are pretested or not; the pairs it
-// matches (or would) are added to `chosen`, those that fail their pretest to
-// `failed`. False when interrupted.
+// matches (or would) are added to state->chosen, those that fail their
+// pretest to state->failed. False when interrupted.
 bool PretestAndMatchStage(const std::string& stage, const std::string& what,
                           const ImageIdPairs& pairs, const bool pretested,
                           const BlockPretester::Untested untested,
                           const int min_num_inliers, const int num_features,
-                          PairMatcher* matcher, ChosenPairs* chosen,
-                          ChosenPairs* failed,
-                          std::vector<MatchingStageFigures>* stages) {
+                          PairMatcher* matcher, MatchingState* state) {
   ImageIdPairs rejected;
   const bool complete =
-      MatchStage(stage, pairs, min_num_inliers, matcher, stages,
+      MatchStage(stage, pairs, min_num_inliers, matcher, &state->stages,
                  pretested ? std::optional<BlockPretester::Untested>(untested)
                            : std::nullopt,
                  &rejected);
-  chosen->Add(Without(pairs, rejected));
-  failed->Add(rejected);
-  const std::optional<PretestFigures>& figures = stages->back().pairs.pretest;
+  state->chosen.Add(Without(pairs, rejected));
+  state->failed.Add(rejected);
+  const std::optional<PretestFigures>& figures = state->stages.back().pairs.pretest;
   if (!figures) return complete;
   if (figures->interrupted) {
     std::cout << colmap::StringPrintf(
@@ -119,19 +135,6 @@ bool PretestAndMatchStage(const std::string& stage, const std::string& what,
 
 }  // namespace
 
-bool MatchStage(const std::string& stage, const ImageIdPairs& pairs,
-                const int min_num_inliers, PairMatcher* matcher,
-                std::vector<MatchingStageFigures>* stages,
-                const std::optional<BlockPretester::Untested> pretest,
-                ImageIdPairs* failed) {
-  colmap::Timer timer;
-  timer.Start();
-  const PairMatchingSummary summary = matcher->Match(pairs, pretest, failed);
-  const double seconds = timer.ElapsedSeconds();
-  PrintMatchingSummary(stage, summary, min_num_inliers, seconds);
-  stages->push_back({SummaryName(stage), summary, seconds});
-  return !summary.interrupted;
-}
 
 size_t NumMatchedNow(const std::vector<MatchingStageFigures>& stages) {
   size_t num_matched = 0;
@@ -195,7 +198,7 @@ bool MatchRetrievedPairs(const VladHnswMatchingOptions& options,
                               BlockPretester::Untested::kWholeImages,
                               min_num_inliers,
                               options.matching.pretest.num_features, matcher,
-                              &state->chosen, &state->failed, &state->stages);
+                              state);
 }
 
 bool ExpandMatchGraph(const VladHnswMatchingOptions& options, const int round,
@@ -237,7 +240,7 @@ bool TopUpWeakImages(const VladHnswMatchingOptions& options,
                               /*pretested=*/true, BlockPretester::Untested::kNone,
                               min_num_inliers,
                               options.matching.pretest.num_features, matcher,
-                              &state->chosen, &state->failed, &state->stages);
+                              state);
 }
 
 }  // namespace colmap_ext

@@ -35,17 +35,6 @@ struct TopUpRanking {
 TopUpRanking RankingOf(const retrieval::PairRetriever& retriever,
                        const DatabaseFeatureSource& source);
 
-// One stage of matching (the retrieved pairs, an expansion round, the
-// top-up, a learned gate's first round), logged as "`stage`: ..." and added
-// to `stages`; false when interrupted. With `pretest`, each block's pairs
-// are pretested before their matching (PairMatcher::Match); those that fail
-// go to `failed`.
-[[nodiscard]] bool MatchStage(
-    const std::string& stage, const ImageIdPairs& pairs, int min_num_inliers,
-    PairMatcher* matcher, std::vector<MatchingStageFigures>* stages,
-    std::optional<BlockPretester::Untested> pretest = std::nullopt,
-    ImageIdPairs* failed = nullptr);
-
 // The pairs this run chose (the retrieved ones, then each expansion
 // round's and the top-up's) and those that failed their pretest. The
 // expansion and the top-up see only these pairs and their verifications, so
