@@ -49,6 +49,23 @@ ClusterModels MapOneCluster(const colmap::IncrementalMapperOptions& options,
 
 }  // namespace
 
+colmap::IncrementalMapperOptions ScheduledMapperOptions(
+    const ClusterBundleSchedule schedule,
+    colmap::IncrementalMapperOptions options) {
+  if (schedule == ClusterBundleSchedule::kLight) {
+    constexpr double kGlobalGrowth = 3;
+    options.ba_global_images_ratio =
+        std::max(options.ba_global_images_ratio, kGlobalGrowth);
+    options.ba_global_points_ratio =
+        std::max(options.ba_global_points_ratio, kGlobalGrowth);
+    options.ba_local_max_refinements =
+        std::min(options.ba_local_max_refinements, 1);
+    options.ba_global_max_refinements =
+        std::min(options.ba_global_max_refinements, 1);
+  }
+  return options;
+}
+
 std::vector<int> LargestFirst(const std::vector<size_t>& sizes) {
   std::vector<int> order(sizes.size());
   std::iota(order.begin(), order.end(), 0);
@@ -80,7 +97,8 @@ std::vector<ClusterModels> MapEachCluster(
   std::vector<ClusterModels> results(num_clusters);
   colmap::ThreadPool pool(num_workers);
   for (const int c : order) {
-    colmap::IncrementalMapperOptions cluster_options = mapper_options;
+    colmap::IncrementalMapperOptions cluster_options =
+        ScheduledMapperOptions(options.ba_schedule, mapper_options);
     cluster_options.image_names.clear();
     cluster_options.image_names.insert(clusters[c].begin(), clusters[c].end());
     cluster_options.init_num_trials = options.init_num_trials;

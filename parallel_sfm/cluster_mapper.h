@@ -16,11 +16,30 @@
 namespace colmap_ext {
 namespace parallel_sfm {
 
+// How each cluster's COLMAP mapper schedules its bundle adjustments.
+enum class ClusterBundleSchedule {
+  // The Mapper.* options as given: stock mapper's schedule.
+  kColmap,
+  // Fewer: a global BA only when the model has tripled in images or points
+  // since the last one, one round of it, and one local BA per registered
+  // image; the final refinement (global_refinement.h) adjusts all cameras
+  // of the merged model together afterwards anyway.
+  kLight,
+};
+
+// The Mapper.* options a cluster's mapper runs with under `schedule`: the
+// given ones, or for kLight the global BA ratios raised to at least 3 and the
+// local and global refinement rounds lowered to at most 1.
+colmap::IncrementalMapperOptions ScheduledMapperOptions(
+    ClusterBundleSchedule schedule, colmap::IncrementalMapperOptions options);
+
 struct ClusterMappingOptions {
   // Clusters mapped at the same time; <= 0: min(clusters, cores, 8).
   int num_workers = -1;
   // Initialisation trials of each cluster's mapper (hierarchical_mapper: 10).
   int init_num_trials = 10;
+  // The bundle adjustments of each cluster's mapper.
+  ClusterBundleSchedule ba_schedule = ClusterBundleSchedule::kLight;
 
   [[nodiscard]] bool Check() const;
 };

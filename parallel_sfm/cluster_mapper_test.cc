@@ -18,6 +18,36 @@ TEST(ClusterMappingOptions, RejectsNoInitialisationTrials) {
   EXPECT_FALSE(options.Check());
 }
 
+TEST(ScheduledMapperOptions, ColmapKeepsTheGivenOptions) {
+  colmap::IncrementalMapperOptions given;
+  given.ba_global_images_ratio = 1.3;
+  given.ba_local_max_refinements = 4;
+  const auto options =
+      ScheduledMapperOptions(ClusterBundleSchedule::kColmap, given);
+  EXPECT_EQ(options.ba_global_images_ratio, 1.3);
+  EXPECT_EQ(options.ba_global_points_ratio, given.ba_global_points_ratio);
+  EXPECT_EQ(options.ba_local_max_refinements, 4);
+  EXPECT_EQ(options.ba_global_max_refinements, given.ba_global_max_refinements);
+}
+
+TEST(ScheduledMapperOptions, LightRunsFewerBundleAdjustments) {
+  colmap::IncrementalMapperOptions given;  // COLMAP's defaults
+  const auto light = ScheduledMapperOptions(ClusterBundleSchedule::kLight, given);
+  EXPECT_EQ(light.ba_global_images_ratio, 3);
+  EXPECT_EQ(light.ba_global_points_ratio, 3);
+  EXPECT_EQ(light.ba_local_max_refinements, 1);
+  EXPECT_EQ(light.ba_global_max_refinements, 1);
+  EXPECT_TRUE(light.Check());
+  // A user's sparser schedule stays.
+  given.ba_global_images_ratio = 5;
+  const auto sparser = ScheduledMapperOptions(ClusterBundleSchedule::kLight, given);
+  EXPECT_EQ(sparser.ba_global_images_ratio, 5);
+  EXPECT_EQ(sparser.ba_global_points_ratio, 3);
+  // Everything else is the given options'.
+  EXPECT_EQ(sparser.ba_local_num_images, given.ba_local_num_images);
+  EXPECT_EQ(sparser.min_num_matches, given.min_num_matches);
+}
+
 }  // namespace
 }  // namespace parallel_sfm
 }  // namespace colmap_ext

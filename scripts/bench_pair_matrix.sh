@@ -38,7 +38,9 @@
 #      CHECK_TARGETS (0; 1: exit 1 unless on every row the defaults reach
 #      issue 40's targets: precision >= 0.95 and strong-10 >= 0.99 with GPS,
 #      0.90 / 0.98 without, strong-10 >= use_priors off's, and mapper
-#      registering on their pairs what it registers on every pair)
+#      registering on their pairs what it registers on every pair),
+#      PREPARE_ONLY (0; 1: only make the rows' features and truth, and print
+#      "NAME DIR POST" for each, for scripts/bench_mapping_matrix.sh)
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 work=${1:-$(mktemp -d)}
@@ -186,6 +188,15 @@ ours_paper=(--VladHnswMatching.index_type hnsw --VladHnswMatching.pca_dim 0
             --VladHnswMatching.use_priors off --VladHnswMatching.expansion_rounds 0
             --VladHnswMatching.pretest_retrieved 0 --VladHnswMatching.topup_min_partners 0)
 
+if [[ "${PREPARE_ONLY:-0}" == 1 ]]; then
+  for entry in "${rows[@]}"; do
+    IFS='|' read -r name options post <<<"$entry"
+    if [[ -n "${ROWS:-}" && " $ROWS " != *" $name "* ]]; then continue; fi
+    dir=$(prepare_row "$name" "$options")
+    [[ "$dir" == skip ]] || echo "$name $dir $post"
+  done
+  exit 0
+fi
 table=$work/matrix.md
 {
   echo "| survey | images | method | matched | precision | strong-10 | recall | time (s) | mapped |"

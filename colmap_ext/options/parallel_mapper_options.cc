@@ -59,13 +59,17 @@ void AddGraphAndPartitionOptions(OptionRegistry* m,
 }
 
 void AddMappingAndMergeOptions(OptionRegistry* m,
-                               parallel_sfm::ParallelMapperOptions* o) {
+                               ParallelMapperCommandOptions* command) {
+  parallel_sfm::ParallelMapperOptions* o = &command->mapper;
   m->AddDefaultOption("ParallelMapping.num_workers", &o->mapping.num_workers,
                       "clusters mapped at once; -1: min(clusters, cores, 8)",
                       kLater);
   m->AddDefaultOption("ParallelMapping.init_num_trials",
                       &o->mapping.init_num_trials,
                       "initialisation trials per cluster");
+  m->AddDefaultOption("ParallelMapping.cluster_ba_schedule",
+                      &command->cluster_ba_schedule,
+                      "clusters' BAs: light (fewer) or colmap (Mapper.*)");
   m->AddDefaultOption(
       "ParallelMapping.merge_min_common_points", &o->merge.min_common_points,
       "common 3D points needed to merge two models, >= 3", kLater);
@@ -146,17 +150,24 @@ void AddParallelMapperOptions(OptionRegistry* manager,
       "ParallelMapping.report_path", &options->report_path,
       "folder of report.html; empty: output_path", kLater);
   AddGraphAndPartitionOptions(manager, options);
-  AddMappingAndMergeOptions(manager, &options->mapper);
+  AddMappingAndMergeOptions(manager, options);
   AddRefinementOptions(manager, &options->mapper);
 }
 
 bool ParseModes(ParallelMapperCommandOptions* options) {
+  using parallel_sfm::ClusterBundleSchedule;
   using parallel_sfm::PartitionMethod;
   return ParseMode<PartitionMethod>("ParallelMapping.partition_method",
                                     options->partition_method,
                                     {{"spectral", PartitionMethod::kSpectral},
                                      {"metis", PartitionMethod::kMetis}},
-                                    &options->mapper.partition.method);
+                                    &options->mapper.partition.method) &&
+         ParseMode<ClusterBundleSchedule>(
+             "ParallelMapping.cluster_ba_schedule",
+             options->cluster_ba_schedule,
+             {{"light", ClusterBundleSchedule::kLight},
+              {"colmap", ClusterBundleSchedule::kColmap}},
+             &options->mapper.mapping.ba_schedule);
 }
 
 }  // namespace colmap_ext

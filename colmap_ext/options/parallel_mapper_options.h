@@ -24,6 +24,10 @@ struct ParallelMapperCommandOptions {
   // Partition of the view graph: spectral (Spectra normalized cut) or
   // metis (COLMAP's METIS); parsed into mapper.partition.method.
   std::string partition_method = "spectral";
+  // Bundle adjustments of each cluster's mapper: light (fewer; the final
+  // refinement adjusts the merged model) or colmap (the Mapper.* options as
+  // given); parsed into mapper.mapping.ba_schedule.
+  std::string cluster_ba_schedule = "light";
   // The cluster of stage cluster, 0 .. number of clusters - 1.
   int cluster_index = -1;
   // Folder of the finished stages (partition, cluster models) that a rerun

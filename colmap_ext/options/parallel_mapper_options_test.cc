@@ -55,6 +55,24 @@ TEST(ParallelMapperCommandOptions, PartitionMethodParsesOnce) {
             std::string::npos);
 }
 
+TEST(ParallelMapperCommandOptions, ClusterBaScheduleParsesOnce) {
+  ParallelMapperCommandOptions options = Valid();
+  ASSERT_TRUE(ParseModes(&options));
+  EXPECT_EQ(options.mapper.mapping.ba_schedule,
+            parallel_sfm::ClusterBundleSchedule::kLight);
+  options.cluster_ba_schedule = "colmap";
+  ASSERT_TRUE(ParseModes(&options));
+  EXPECT_EQ(options.mapper.mapping.ba_schedule,
+            parallel_sfm::ClusterBundleSchedule::kColmap);
+  options.cluster_ba_schedule = "fast";
+  ::testing::internal::CaptureStderr();
+  EXPECT_FALSE(ParseModes(&options));
+  EXPECT_NE(::testing::internal::GetCapturedStderr().find(
+                "--ParallelMapping.cluster_ba_schedule 'fast' is not one of: "
+                "light, colmap"),
+            std::string::npos);
+}
+
 // The workspace fingerprint holds the options that shape the partition and
 // the cluster models, and none of those of later stages or of the run.
 TEST(ParallelMapperCommandOptions, StoredResultsAreThePartitionAndClusters) {
@@ -65,7 +83,8 @@ TEST(ParallelMapperCommandOptions, StoredResultsAreThePartitionAndClusters) {
   const std::string stored = registry.StoredResultsText();
   for (const char* name :
        {"min_num_inliers", "inlier_weight_ratio", "max_cluster_size",
-        "image_overlap", "partition_method", "init_num_trials"}) {
+        "image_overlap", "partition_method", "init_num_trials",
+        "cluster_ba_schedule"}) {
     EXPECT_NE(stored.find(std::string("ParallelMapping.") + name + "="),
               std::string::npos)
         << name;
