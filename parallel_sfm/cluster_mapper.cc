@@ -66,6 +66,11 @@ colmap::IncrementalMapperOptions ScheduledMapperOptions(
   return options;
 }
 
+int DefaultNumWorkers() {
+  constexpr int kMaxNumWorkers = 8;
+  return std::min(colmap::GetEffectiveNumThreads(-1), kMaxNumWorkers);
+}
+
 std::vector<int> LargestFirst(const std::vector<size_t>& sizes) {
   std::vector<int> order(sizes.size());
   std::iota(order.begin(), order.end(), 0);
@@ -83,11 +88,10 @@ std::vector<ClusterModels> MapEachCluster(
   CHECK(options.Check());
   const int num_clusters = static_cast<int>(clusters.size());
   const int num_threads = colmap::GetEffectiveNumThreads(-1);
-  constexpr int kDefaultMaxNumWorkers = 8;
   const int num_workers =
       options.num_workers > 0
           ? options.num_workers
-          : std::max(1, std::min({num_clusters, num_threads, kDefaultMaxNumWorkers}));
+          : std::max(1, std::min(num_clusters, DefaultNumWorkers()));
   const int threads_per_worker = std::max(1, num_threads / num_workers);
 
   std::vector<size_t> sizes;

@@ -55,6 +55,10 @@ struct ClusterModels {
 using ClusterDoneCallback =
     std::function<void(int index, const ClusterModels& result)>;
 
+// The workers MapEachCluster uses when num_workers <= 0 and there are
+// enough clusters: the cores, at most 8.
+int DefaultNumWorkers();
+
 // The order in which clusters are mapped: indices into `sizes`, the largest
 // first (the longest job starts first), equal sizes in index order.
 std::vector<int> LargestFirst(const std::vector<size_t>& sizes);

@@ -22,8 +22,25 @@ using colmap::__CheckOptionOpImpl;
 
 bool PartitionOptions::Check() const {
   CHECK_OPTION_GE(max_cluster_size, 2);
+  CHECK_OPTION_GE(min_num_clusters, 1);
+  CHECK_OPTION_GE(min_cluster_size, 2);
   CHECK_OPTION_GE(image_overlap, 0);
   return true;
+}
+
+int ClusterSizeBound(const PartitionOptions& options, const int part_size) {
+  const int clusters =
+      std::min(options.min_num_clusters, part_size / options.min_cluster_size);
+  if (clusters <= 1) return options.max_cluster_size;
+  return std::min(options.max_cluster_size,
+                  (part_size + clusters - 1) / clusters);
+}
+
+int ClusterOverlap(const PartitionOptions& options, const int size_bound) {
+  if (size_bound >= options.max_cluster_size) return options.image_overlap;
+  const int64_t scaled = static_cast<int64_t>(options.image_overlap) * size_bound;
+  return static_cast<int>((scaled + options.max_cluster_size - 1) /
+                          options.max_cluster_size);
 }
 
 namespace {
@@ -216,12 +233,14 @@ std::vector<Cluster> ScenePartitioner::Partition(const ViewGraph& graph) {
   for (size_t c = 0; c < components.size(); ++c) {
     if (components[c].size() < 2) continue;
     std::vector<std::vector<int>> leaves;
-    Split(graph, components[c], &leaves);
+    const int bound =
+        ClusterSizeBound(options_, static_cast<int>(components[c].size()));
+    Split(graph, components[c], bound, &leaves);
     for (auto& leaf : leaves) {
       Cluster cluster;
       cluster.core_images = std::move(leaf);
       cluster.component = static_cast<int>(c);
-      ExpandWithOverlap(graph, &cluster);
+      ExpandWithOverlap(graph, ClusterOverlap(options_, bound), &cluster);
       clusters.push_back(std::move(cluster));
     }
   }
@@ -233,9 +252,9 @@ std::vector<Cluster> ScenePartitioner::Partition(const ViewGraph& graph) {
 }
 
 void ScenePartitioner::Split(const ViewGraph& graph, std::vector<int> vertices,
+                             const int max_size,
                              std::vector<std::vector<int>>* leaves) {
   const int n = static_cast<int>(vertices.size());
-  const int max_size = options_.max_cluster_size;
   if (n <= max_size) {
     leaves->push_back(std::move(vertices));
     return;
@@ -272,12 +291,13 @@ void ScenePartitioner::Split(const ViewGraph& graph, std::vector<int> vertices,
   }
   for (auto& side : sides) {
     for (auto& part : graph.ComponentsWithin(side)) {
-      Split(graph, std::move(part), leaves);
+      Split(graph, std::move(part), max_size, leaves);
     }
   }
 }
 
 void ScenePartitioner::ExpandWithOverlap(const ViewGraph& graph,
+                                         const int overlap,
                                          Cluster* cluster) const {
   std::vector<char> inside(graph.NumVertices(), 0);
   for (const int v : cluster->core_images) inside[v] = 1;
@@ -292,7 +312,7 @@ void ScenePartitioner::ExpandWithOverlap(const ViewGraph& graph,
   std::sort(candidates.begin(), candidates.end());
   cluster->images = cluster->core_images;
   for (size_t i = 0; i < candidates.size() &&
-                     static_cast<int>(i) < options_.image_overlap;
+                     static_cast<int>(i) < overlap;
        ++i) {
     cluster->images.push_back(candidates[i].second);
   }

@@ -24,8 +24,16 @@ struct PartitionOptions {
   // N images gives ceil(N / max_cluster_size) clusters, >= 2 (paper's
   // tool: 500).
   int max_cluster_size = 500;
+  // A connected part is also cut into min_num_clusters clusters (the workers
+  // that map them at once; the caller's, >= 1) as long as each keeps at
+  // least min_cluster_size images (>= 2): a part below max_cluster_size
+  // would otherwise be one cluster on one worker.
+  int min_num_clusters = 1;
+  int min_cluster_size = 50;
   // Outside images added to each cluster, the most strongly connected first
-  // (the authors' tool: 50), >= 0.
+  // (the authors' tool: 50), >= 0; where min_num_clusters lowers the size
+  // bound, the overlap is lowered in proportion (the same share of a
+  // cluster).
   int image_overlap = 50;
   PartitionMethod method = PartitionMethod::kSpectral;
 
@@ -72,13 +80,26 @@ class ScenePartitioner {
   const PartitionSummary& Summary() const { return summary_; }
 
  private:
-  void Split(const ViewGraph& graph, std::vector<int> vertices,
+  void Split(const ViewGraph& graph, std::vector<int> vertices, int max_size,
              std::vector<std::vector<int>>* leaves);
-  void ExpandWithOverlap(const ViewGraph& graph, Cluster* cluster) const;
+  void ExpandWithOverlap(const ViewGraph& graph, int overlap,
+                         Cluster* cluster) const;
 
   PartitionOptions options_;
   PartitionSummary summary_;
 };
+
+// The size bound that cuts a connected part of `part_size` images: the
+// options' max_cluster_size, or smaller so that the part gives
+// min_num_clusters clusters (fewer where they would have fewer than
+// min_cluster_size images).
+int ClusterSizeBound(const PartitionOptions& options, int part_size);
+
+// The overlap of the clusters of a part cut at `size_bound`: image_overlap
+// at max_cluster_size, in proportion below it (rounded up).
+int ClusterOverlap(const PartitionOptions& options, int size_bound);
+
+
 
 }  // namespace parallel_sfm
 }  // namespace colmap_ext

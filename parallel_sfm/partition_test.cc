@@ -178,10 +178,54 @@ TEST(Partition, DisconnectedPartsAndSingletons) {
   EXPECT_NE(clusters[0].component, clusters[1].component);
 }
 
+TEST(Partition, ClusterSizeBoundForTheWorkers) {
+  PartitionOptions options;  // 500 images, min_cluster_size 50, overlap 50
+  EXPECT_EQ(ClusterSizeBound(options, 120), 500);  // one worker
+  options.min_num_clusters = 2;
+  EXPECT_EQ(ClusterSizeBound(options, 120), 60);
+  EXPECT_EQ(ClusterSizeBound(options, 121), 61);
+  EXPECT_EQ(ClusterSizeBound(options, 99), 500);   // two would be below 50
+  EXPECT_EQ(ClusterSizeBound(options, 100), 50);
+  EXPECT_EQ(ClusterSizeBound(options, 3000), 500); // the bound cuts anyway
+  options.min_num_clusters = 8;
+  EXPECT_EQ(ClusterSizeBound(options, 1000), 125);
+  // The overlap keeps its share of a cluster.
+  EXPECT_EQ(ClusterOverlap(options, 500), 50);
+  EXPECT_EQ(ClusterOverlap(options, 60), 6);
+  EXPECT_EQ(ClusterOverlap(options, 61), 7);  // rounded up
+  options.image_overlap = 0;
+  EXPECT_EQ(ClusterOverlap(options, 60), 0);
+}
+
+TEST(Partition, OneClusterPerWorkerBelowTheBound) {
+  PartitionOptions options;
+  options.min_num_clusters = 2;
+  options.min_cluster_size = 20;
+  options.image_overlap = 50;
+  ScenePartitioner partitioner(options);
+  // Each image linked to the next 8: 8 outside candidates per half.
+  const auto clusters = partitioner.Partition(Strip(100, 8, 29));
+  ASSERT_EQ(clusters.size(), 2u);
+  for (const Cluster& c : clusters) {
+    EXPECT_EQ(c.core_images.size(), 50u);
+    EXPECT_EQ(c.images.size(), 55u);  // 50 * 50 / 500 overlap images
+  }
+  // Too small a part to cut for the workers: one cluster.
+  options.min_cluster_size = 60;
+  ScenePartitioner whole(options);
+  EXPECT_EQ(whole.Partition(Strip(100, 8, 29)).size(), 1u);
+}
+
 TEST(PartitionOptions, Check) {
   PartitionOptions options;
   EXPECT_TRUE(options.Check());
   options.max_cluster_size = 1;
+  EXPECT_FALSE(options.Check());
+  options = PartitionOptions();
+  options.min_num_clusters = 0;
+  EXPECT_FALSE(options.Check());
+  options = PartitionOptions();
+  options.min_cluster_size = 1;
   EXPECT_FALSE(options.Check());
   options = PartitionOptions();
   options.image_overlap = -1;

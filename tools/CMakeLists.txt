@@ -33,3 +33,7 @@ add_test(NAME footprint_overlap_test
 # hand-made blocks.
 add_test(NAME quality_report_test
   COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/quality_report_test.py)
+# perf_phases.py (a mapping run's CPU time by stage and step) on hand-written
+# perf stacks.
+add_test(NAME perf_phases_test
+  COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/perf_phases_test.py)

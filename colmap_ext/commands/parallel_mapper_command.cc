@@ -298,6 +298,16 @@ void SetClusterMapperDefaults(colmap::IncrementalMapperOptions* mapper) {
   mapper->ba_global_max_refinements = 2;
 }
 
+// The clusters mapped at once: one per rank under MPI, else the workers of
+// this process (ParallelMapping.num_workers, or the cores up to 8, as
+// MapEachCluster takes them).
+int NumClusterWorkers(const MpiSession& session,
+                      const parallel_sfm::ClusterMappingOptions& mapping) {
+  if (session.IsDistributed()) return session.Size();
+  return mapping.num_workers > 0 ? mapping.num_workers
+                                 : parallel_sfm::DefaultNumWorkers();
+}
+
 }  // namespace
 
 int RunParallelMapper(int argc, char** argv) {
@@ -322,6 +332,8 @@ int RunParallelMapper(int argc, char** argv) {
       manager.mapper->num_threads =
           session.ThreadsPerRank(manager.mapper->num_threads);
     }
+    options.mapper.partition.min_num_clusters =
+        NumClusterWorkers(session, options.mapper.mapping);
     if (!session.IsCoordinator()) {
       return ServeMapping(session, manager, registry, options);
     }

@@ -53,6 +53,9 @@ void AddGraphAndPartitionOptions(OptionRegistry* m,
   m->AddDefaultOption("ParallelMapping.image_overlap",
                       &o->partition.image_overlap,
                       "strongest outside images added to each cluster");
+  m->AddDefaultOption("ParallelMapping.min_cluster_size",
+                      &o->partition.min_cluster_size,
+                      "smaller parts are cut for the workers down to this, >= 2");
   m->AddDefaultOption("ParallelMapping.partition_method",
                       &command->partition_method,
                       "spectral (Spectra normalized cut) or metis");
