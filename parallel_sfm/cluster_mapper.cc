@@ -60,8 +60,14 @@ colmap::IncrementalMapperOptions ScheduledMapperOptions(
         std::max(options.ba_global_points_ratio, kGlobalGrowth);
     options.ba_local_max_refinements =
         std::min(options.ba_local_max_refinements, 1);
+    constexpr double kLocalFunctionTolerance = 1e-3;
+    options.ba_local_function_tolerance =
+        std::max(options.ba_local_function_tolerance, kLocalFunctionTolerance);
     options.ba_global_max_refinements =
         std::min(options.ba_global_max_refinements, 1);
+    constexpr double kGlobalFunctionTolerance = 1e-3;
+    options.ba_global_function_tolerance =
+        std::max(options.ba_global_function_tolerance, kGlobalFunctionTolerance);
   }
   return options;
 }

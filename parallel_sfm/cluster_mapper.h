@@ -22,14 +22,16 @@ enum class ClusterBundleSchedule {
   kColmap,
   // Fewer: a global BA only when the model has tripled in images or points
   // since the last one, one round of it, and one local BA per registered
-  // image; the final refinement (global_refinement.h) adjusts all cameras
+  // image, each BA stopped when an iteration lowers its cost by less than
+  // 0.1 %; the final refinement (global_refinement.h) adjusts all cameras
   // of the merged model together afterwards anyway.
   kLight,
 };
 
 // The Mapper.* options a cluster's mapper runs with under `schedule`: the
-// given ones, or for kLight the global BA ratios raised to at least 3 and the
-// local and global refinement rounds lowered to at most 1.
+// given ones, or for kLight the global BA ratios raised to at least 3, the
+// local and global refinement rounds lowered to at most 1 and both BAs'
+// function tolerances raised to at least 1e-3.
 colmap::IncrementalMapperOptions ScheduledMapperOptions(
     ClusterBundleSchedule schedule, colmap::IncrementalMapperOptions options);
 
