@@ -65,9 +65,6 @@ colmap::IncrementalMapperOptions ScheduledMapperOptions(
         std::max(options.ba_local_function_tolerance, kLocalFunctionTolerance);
     options.ba_global_max_refinements =
         std::min(options.ba_global_max_refinements, 1);
-    constexpr double kGlobalFunctionTolerance = 1e-3;
-    options.ba_global_function_tolerance =
-        std::max(options.ba_global_function_tolerance, kGlobalFunctionTolerance);
   }
   return options;
 }

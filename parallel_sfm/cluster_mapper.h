@@ -22,16 +22,18 @@ enum class ClusterBundleSchedule {
   kColmap,
   // Fewer: a global BA only when the model has tripled in images or points
   // since the last one, one round of it, and one local BA per registered
-  // image, each BA stopped when an iteration lowers its cost by less than
-  // 0.1 %; the final refinement (global_refinement.h) adjusts all cameras
-  // of the merged model together afterwards anyway.
+  // image, stopped when an iteration lowers its cost by less than 0.1 %;
+  // the final refinement (global_refinement.h) adjusts all cameras of the
+  // merged model together afterwards anyway. (The global BAs keep COLMAP's
+  // stopping rule: stopped at 0.1 % too, a 1,000-image survey ended with
+  // its camera centres 0.94 m from the truth instead of 0.03 m.)
   kLight,
 };
 
 // The Mapper.* options a cluster's mapper runs with under `schedule`: the
 // given ones, or for kLight the global BA ratios raised to at least 3, the
-// local and global refinement rounds lowered to at most 1 and both BAs'
-// function tolerances raised to at least 1e-3.
+// local and global refinement rounds lowered to at most 1 and the local
+// BA's function tolerance raised to at least 1e-3.
 colmap::IncrementalMapperOptions ScheduledMapperOptions(
     ClusterBundleSchedule schedule, colmap::IncrementalMapperOptions options);
 

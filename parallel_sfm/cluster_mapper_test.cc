@@ -38,7 +38,8 @@ TEST(ScheduledMapperOptions, LightRunsFewerBundleAdjustments) {
   EXPECT_EQ(light.ba_local_max_refinements, 1);
   EXPECT_EQ(light.ba_global_max_refinements, 1);
   EXPECT_EQ(light.ba_local_function_tolerance, 1e-3);
-  EXPECT_EQ(light.ba_global_function_tolerance, 1e-3);
+  EXPECT_EQ(light.ba_global_function_tolerance,
+            given.ba_global_function_tolerance);
   EXPECT_TRUE(light.Check());
   // A user's sparser schedule stays.
   given.ba_global_images_ratio = 5;

@@ -36,7 +36,7 @@ mkdir -p "$work"
 # The light schedule's Mapper.* values (parallel_sfm/cluster_mapper.cc).
 light=(--Mapper.ba_global_images_ratio 3 --Mapper.ba_global_points_ratio 3
        --Mapper.ba_local_max_refinements 1 --Mapper.ba_global_max_refinements 1
-       --Mapper.ba_local_function_tolerance 1e-3 --Mapper.ba_global_function_tolerance 1e-3)
+       --Mapper.ba_local_function_tolerance 1e-3)
 
 # map_row METHOD DB IMAGES OUT: one method's run into OUT, timed as
 # WORK/METHOD (tools/common.sh).
