@@ -38,6 +38,16 @@ TEST(ParallelMapperCommandOptions, LockTimeoutIsNotNegative) {
   EXPECT_FALSE(options.Check());
 }
 
+// ParseModes fails and says `message` on stderr.
+void ExpectModesRejected(ParallelMapperCommandOptions* options,
+                         const std::string& message) {
+  ::testing::internal::CaptureStderr();
+  EXPECT_FALSE(ParseModes(options));
+  EXPECT_NE(::testing::internal::GetCapturedStderr().find(message),
+            std::string::npos)
+      << message;
+}
+
 TEST(ParallelMapperCommandOptions, PartitionMethodParsesOnce) {
   ParallelMapperCommandOptions options = Valid();
   EXPECT_EQ(options.mapper.partition.method,
@@ -47,12 +57,9 @@ TEST(ParallelMapperCommandOptions, PartitionMethodParsesOnce) {
   EXPECT_EQ(options.mapper.partition.method,
             parallel_sfm::PartitionMethod::kMetis);
   options.partition_method = "kmeans";
-  ::testing::internal::CaptureStderr();
-  EXPECT_FALSE(ParseModes(&options));
-  EXPECT_NE(::testing::internal::GetCapturedStderr().find(
-                "--ParallelMapping.partition_method 'kmeans' is not one of: "
-                "spectral, metis"),
-            std::string::npos);
+  ExpectModesRejected(&options,
+                      "--ParallelMapping.partition_method 'kmeans' is not one "
+                      "of: spectral, metis");
 }
 
 TEST(ParallelMapperCommandOptions, ClusterBaScheduleParsesOnce) {
@@ -65,12 +72,9 @@ TEST(ParallelMapperCommandOptions, ClusterBaScheduleParsesOnce) {
   EXPECT_EQ(options.mapper.mapping.ba_schedule,
             parallel_sfm::ClusterBundleSchedule::kColmap);
   options.cluster_ba_schedule = "fast";
-  ::testing::internal::CaptureStderr();
-  EXPECT_FALSE(ParseModes(&options));
-  EXPECT_NE(::testing::internal::GetCapturedStderr().find(
-                "--ParallelMapping.cluster_ba_schedule 'fast' is not one of: "
-                "light, colmap"),
-            std::string::npos);
+  ExpectModesRejected(&options,
+                      "--ParallelMapping.cluster_ba_schedule 'fast' is not one "
+                      "of: light, colmap");
 }
 
 // The workspace fingerprint holds the options that shape the partition and
