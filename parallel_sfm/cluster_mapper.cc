@@ -16,6 +16,13 @@ namespace parallel_sfm {
 using colmap::__CheckOptionImpl;
 using colmap::__CheckOptionOpImpl;
 
+int ClusterMappingOptions::NumWorkers() const {
+  constexpr int kMaxNumWorkers = 8;
+  return num_workers > 0
+             ? num_workers
+             : std::min(colmap::GetEffectiveNumThreads(-1), kMaxNumWorkers);
+}
+
 bool ClusterMappingOptions::Check() const {
   CHECK_OPTION_GT(init_num_trials, 0);
   return true;
@@ -69,11 +76,6 @@ colmap::IncrementalMapperOptions ScheduledMapperOptions(
   return options;
 }
 
-int DefaultNumWorkers() {
-  constexpr int kMaxNumWorkers = 8;
-  return std::min(colmap::GetEffectiveNumThreads(-1), kMaxNumWorkers);
-}
-
 std::vector<int> LargestFirst(const std::vector<size_t>& sizes) {
   std::vector<int> order(sizes.size());
   std::iota(order.begin(), order.end(), 0);
@@ -91,10 +93,11 @@ std::vector<ClusterModels> MapEachCluster(
   CHECK(options.Check());
   const int num_clusters = static_cast<int>(clusters.size());
   const int num_threads = colmap::GetEffectiveNumThreads(-1);
+  // A given num_workers is kept; the default never exceeds the clusters.
   const int num_workers =
       options.num_workers > 0
           ? options.num_workers
-          : std::max(1, std::min(num_clusters, DefaultNumWorkers()));
+          : std::max(1, std::min(num_clusters, options.NumWorkers()));
   const int threads_per_worker = std::max(1, num_threads / num_workers);
 
   std::vector<size_t> sizes;

@@ -45,6 +45,9 @@ struct ClusterMappingOptions {
   // The bundle adjustments of each cluster's mapper.
   ClusterBundleSchedule ba_schedule = ClusterBundleSchedule::kLight;
 
+  // The clusters mapped at once when there are enough of them: num_workers,
+  // or for <= 0 the cores, at most 8.
+  [[nodiscard]] int NumWorkers() const;
   [[nodiscard]] bool Check() const;
 };
 
@@ -58,10 +61,6 @@ struct ClusterModels {
 // was stopped).
 using ClusterDoneCallback =
     std::function<void(int index, const ClusterModels& result)>;
-
-// The workers MapEachCluster uses when num_workers <= 0 and there are
-// enough clusters: the cores, at most 8.
-int DefaultNumWorkers();
 
 // The order in which clusters are mapped: indices into `sizes`, the largest
 // first (the longest job starts first), equal sizes in index order.

@@ -18,6 +18,15 @@ TEST(ClusterMappingOptions, RejectsNoInitialisationTrials) {
   EXPECT_FALSE(options.Check());
 }
 
+TEST(ClusterMappingOptions, NumWorkersGivenOrTheCoresUpToEight) {
+  ClusterMappingOptions options;
+  options.num_workers = 3;
+  EXPECT_EQ(options.NumWorkers(), 3);
+  options.num_workers = -1;
+  EXPECT_GE(options.NumWorkers(), 1);
+  EXPECT_LE(options.NumWorkers(), 8);
+}
+
 TEST(ScheduledMapperOptions, ColmapKeepsTheGivenOptions) {
   colmap::IncrementalMapperOptions given;
   given.ba_global_images_ratio = 1.3;

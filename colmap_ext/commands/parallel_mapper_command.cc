@@ -298,16 +298,6 @@ void SetClusterMapperDefaults(colmap::IncrementalMapperOptions* mapper) {
   mapper->ba_global_max_refinements = 2;
 }
 
-// The clusters mapped at once: one per rank under MPI, else the workers of
-// this process (ParallelMapping.num_workers, or the cores up to 8, as
-// MapEachCluster takes them).
-int NumClusterWorkers(const MpiSession& session,
-                      const parallel_sfm::ClusterMappingOptions& mapping) {
-  if (session.IsDistributed()) return session.Size();
-  return mapping.num_workers > 0 ? mapping.num_workers
-                                 : parallel_sfm::DefaultNumWorkers();
-}
-
 }  // namespace
 
 int RunParallelMapper(int argc, char** argv) {
@@ -332,8 +322,10 @@ int RunParallelMapper(int argc, char** argv) {
       manager.mapper->num_threads =
           session.ThreadsPerRank(manager.mapper->num_threads);
     }
+    // A cluster per worker: one per rank under MPI, else this process's.
     options.mapper.partition.min_num_clusters =
-        NumClusterWorkers(session, options.mapper.mapping);
+        session.IsDistributed() ? session.Size()
+                                : options.mapper.mapping.NumWorkers();
     if (!session.IsCoordinator()) {
       return ServeMapping(session, manager, registry, options);
     }
