@@ -1,7 +1,7 @@
 colmap_ext_add_library(colmap_ext_commands
   SOURCES files/atomic_file.cc matching/block_matcher.cc matching/colmap_matcher.cc matching/exact_matcher.cc matching/block_pretester.cc mpi/cluster_jobs.cc commands/command_util.cc commands.cc database/database_check.cc
-          database/database_content_check.cc database/database_feature_source.cc database/sqlite_connection.cc
-          files/interrupt.cc reporting/json_writer.cc mapping/mapping_setup.cc mapping/mapping_workspace.cc matching/matching_controller.cc matching/matching_stages.cc
+          database/database_content_check.cc database/database_feature_source.cc database/prior_frame.cc database/sqlite_connection.cc
+          files/interrupt.cc reporting/json_writer.cc mapping/mapping_priors.cc mapping/mapping_setup.cc mapping/mapping_workspace.cc matching/matching_controller.cc matching/matching_stages.cc
           mapping/model_output.cc mpi/mpi_jobs.cc
           mpi/mpi_session.cc matching/pair_matching.cc commands/parallel_mapper_command.cc reporting/quality_report.cc
           reporting/retrieval_log.cc files/run_paths.cc reporting/run_summary.cc mpi/scratch_matcher.cc mpi/scratch_rows.cc

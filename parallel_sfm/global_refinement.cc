@@ -71,14 +71,15 @@ void AdjustAndStep(const GlobalRefinementOptions& options,
                    const TiePointOptions& tie_options,
                    const colmap::IncrementalMapperOptions& mapper_options,
                    const colmap::Timer& timer, const RefinementMonitor& monitor,
+                   const ModelPriors* priors,
                    colmap::Reconstruction* reconstruction,
                    RefinementSummary* summary) {
   UpdatePointErrors(reconstruction);
   const auto tie_points = SelectTiePoints(*reconstruction, tie_options);
   summary->num_tie_points = tie_points.size();
   const TieAdjustmentResult result = AdjustOnTiePoints(
-      RefinementBundleOptions(options, mapper_options), tie_points,
-      reconstruction, monitor);
+      RefinementBundleOptions(options, mapper_options, priors), tie_points,
+      reconstruction, monitor, GaugeOf(priors));
   // The worse outcome of the rounds so far, their iterations summed.
   if (summary->tie_rounds == 0 ||
       static_cast<int>(result.outcome) >
@@ -101,6 +102,7 @@ void AdjustAndStep(const GlobalRefinementOptions& options,
 void RefineAllPoints(const GlobalRefinementOptions& options,
                      const colmap::IncrementalMapperOptions& mapper_options,
                      const RefinementMonitor& monitor,
+                     const ModelPriors* priors,
                      colmap::IncrementalMapper* mapper,
                      colmap::Reconstruction* reconstruction,
                      RefinementSummary* summary) {
@@ -109,13 +111,14 @@ void RefineAllPoints(const GlobalRefinementOptions& options,
   const auto tri_options = mapper_options.Triangulation();
   TieAdjustmentResult& result = summary->all_points_adjustment;
   const colmap::BundleAdjustmentOptions ba_options =
-      RefinementBundleOptions(options, mapper_options);
+      RefinementBundleOptions(options, mapper_options, priors);
   RepeatWhileChanging(
       mapper_options, *reconstruction, [&]() -> std::optional<size_t> {
         ++summary->all_points_rounds;
         ceres::Solver::Summary ceres_summary;
         if (!SolveWatched(monitor, "cameras and all points", ba_options,
-                          GlobalBundleAdjustmentConfig(reg), reconstruction,
+                          GlobalBundleAdjustmentConfig(reg, GaugeOf(priors)),
+                          reconstruction,
                           &ceres_summary)) {
           result.outcome = TieAdjustment::kFailed;
           return std::nullopt;
@@ -131,14 +134,19 @@ void RefineAllPoints(const GlobalRefinementOptions& options,
 
 }  // namespace
 
+BundleGauge GaugeOf(const ModelPriors* priors) {
+  if (priors == nullptr || priors->priors.Empty()) return BundleGauge::kColmap;
+  return priors->collinear ? BundleGauge::kPriorsOnALine : BundleGauge::kPriors;
+}
+
 colmap::BundleAdjustmentConfig GlobalBundleAdjustmentConfig(
-    const std::vector<colmap::image_t>& reg_image_ids) {
+    const std::vector<colmap::image_t>& reg_image_ids, const BundleGauge gauge) {
   colmap::BundleAdjustmentConfig config;
   for (const colmap::image_t image_id : reg_image_ids) {
     config.AddImage(image_id);
   }
-  config.SetConstantPose(reg_image_ids[0]);
-  config.SetConstantTvec(reg_image_ids[1], {0});
+  if (gauge != BundleGauge::kPriors) config.SetConstantPose(reg_image_ids[0]);
+  if (gauge == BundleGauge::kColmap) config.SetConstantTvec(reg_image_ids[1], {0});
   return config;
 }
 
@@ -183,7 +191,8 @@ const char* TieAdjustmentText(const TieAdjustment outcome) {
 
 colmap::BundleAdjustmentOptions RefinementBundleOptions(
     const GlobalRefinementOptions& options,
-    const colmap::IncrementalMapperOptions& mapper_options) {
+    const colmap::IncrementalMapperOptions& mapper_options,
+    const ModelPriors* priors) {
   colmap::BundleAdjustmentOptions ba_options =
       mapper_options.GlobalBundleAdjustment();
   if (options.cauchy_scale > 0) {
@@ -194,13 +203,15 @@ colmap::BundleAdjustmentOptions RefinementBundleOptions(
   ba_options.solver_options.function_tolerance = options.function_tolerance;
   ba_options.max_num_images_direct_sparse_solver =
       options.max_images_direct_solver;
+  if (priors != nullptr) AddPriorsToBundle(&priors->priors, &ba_options);
   return ba_options;
 }
 
 TieAdjustmentResult AdjustOnTiePoints(
     const colmap::BundleAdjustmentOptions& ba_options,
     const std::unordered_set<colmap::point3D_t>& tie_points,
-    colmap::Reconstruction* reconstruction, const RefinementMonitor& monitor) {
+    colmap::Reconstruction* reconstruction, const RefinementMonitor& monitor,
+    const BundleGauge gauge) {
   TieAdjustmentResult result;
   colmap::Reconstruction subset = *reconstruction;
   for (const colmap::point3D_t id : reconstruction->Point3DIds()) {
@@ -212,7 +223,7 @@ TieAdjustmentResult AdjustOnTiePoints(
   if (!SolveWatched(monitor,
                     "cameras on " + std::to_string(subset.NumPoints3D()) +
                         " tie points",
-                    ba_options, GlobalBundleAdjustmentConfig(reg), &subset,
+                    ba_options, GlobalBundleAdjustmentConfig(reg, gauge), &subset,
                     &summary)) {
     return result;
   }
@@ -241,6 +252,7 @@ void RunSchedule(const GlobalRefinementOptions& options,
                  const colmap::IncrementalMapperOptions& mapper_options,
                  const colmap::DatabaseCache& database_cache,
                  const colmap::Timer& timer, const RefinementMonitor& monitor,
+                 const ModelPriors* priors,
                  colmap::Reconstruction* reconstruction,
                  RefinementSummary* summary) {
   AddStep("merged", *reconstruction, timer, monitor, summary);
@@ -266,7 +278,7 @@ void RunSchedule(const GlobalRefinementOptions& options,
   TiePointOptions first_tie_options = options.tie_points;
   first_tie_options.max_reproj_error = std::numeric_limits<double>::infinity();
   AdjustAndStep(options, first_tie_options, mapper_options, timer, monitor,
-                reconstruction, summary);
+                priors, reconstruction, summary);
   // 3. Points that fit the adjusted cameras, tracks across the borders.
   ReestimateAndFilter(mapper_options, monitor, reconstruction, summary);
   AddStep("points re-estimated, filtered", *reconstruction, timer, monitor,
@@ -279,14 +291,14 @@ void RunSchedule(const GlobalRefinementOptions& options,
   if (options.all_points) {
     // 5. (Optional) COLMAP's global refinement on all points, which has the
     // tracks across the borders too, in place of step 4.
-    RefineAllPoints(options, mapper_options, monitor, &mapper, reconstruction,
-                    summary);
+    RefineAllPoints(options, mapper_options, monitor, priors, &mapper,
+                    reconstruction, summary);
   } else {
     // 4. The cameras adjusted again on tie points chosen now, with the
     // tracks across the borders (which step 2 did not have) among them,
     // now within TiePointOptions::max_reproj_error.
     AdjustAndStep(options, options.tie_points, mapper_options, timer,
-                  monitor, reconstruction, summary);
+                  monitor, priors, reconstruction, summary);
     ReestimateAndFilter(mapper_options, monitor, reconstruction, summary);
   }
   mapper.FilterImages(mapper_options.Mapper());
@@ -299,7 +311,8 @@ RefinementSummary RefineGlobally(
     const GlobalRefinementOptions& model_options,
     const colmap::IncrementalMapperOptions& mapper_options,
     const colmap::DatabaseCache& database_cache,
-    colmap::Reconstruction* reconstruction, const RefinementMonitor& monitor) {
+    colmap::Reconstruction* reconstruction, const RefinementMonitor& monitor,
+    const ModelPriors* priors) {
   colmap::Timer timer;
   timer.Start();
   RefinementSummary summary;
@@ -313,7 +326,7 @@ RefinementSummary RefineGlobally(
   const std::unordered_map<colmap::image_t, Eigen::Vector3d> centres_before =
       CameraCentres(*reconstruction);
 
-  RunSchedule(options, mapper_options, database_cache, timer, monitor,
+  RunSchedule(options, mapper_options, database_cache, timer, monitor, priors,
               reconstruction, &summary);
 
   UpdatePointErrors(reconstruction);

@@ -35,6 +35,7 @@
 #include "common/stop.h"
 #include "controllers/incremental_mapper.h"
 #include "optim/bundle_adjustment.h"
+#include "parallel_sfm/georeference.h"
 #include "parallel_sfm/tie_points.h"
 
 namespace colmap_ext {
@@ -163,37 +164,48 @@ struct RefinementMonitor {
       on_iteration;
 };
 
-// All of `reg_image_ids` (at least 2) in a BA with the gauge of COLMAP's
-// global BA: the first pose and one coordinate of the second camera's
-// position fixed.
+// What a BA of the refinement holds fixed so that its solution is unique:
+// COLMAP's global BA's gauge (the first pose and one coordinate of the
+// second camera's position); nothing when position priors fix it; the
+// first pose when the priors lie on a line (the roll about it is free).
+enum class BundleGauge { kColmap, kPriors, kPriorsOnALine };
+BundleGauge GaugeOf(const ModelPriors* priors);
+
+// All of `reg_image_ids` (at least 2) in a BA with `gauge`.
 colmap::BundleAdjustmentConfig GlobalBundleAdjustmentConfig(
-    const std::vector<colmap::image_t>& reg_image_ids);
+    const std::vector<colmap::image_t>& reg_image_ids,
+    BundleGauge gauge = BundleGauge::kColmap);
 
 // COLMAP's global BA options (Mapper.ba_global_*) with the refinement's
-// Cauchy loss, function tolerance and direct-solver limit.
+// Cauchy loss, function tolerance and direct-solver limit, and the residuals
+// of `priors` when given (they must outlive the options).
 colmap::BundleAdjustmentOptions RefinementBundleOptions(
     const GlobalRefinementOptions& options,
-    const colmap::IncrementalMapperOptions& mapper_options);
+    const colmap::IncrementalMapperOptions& mapper_options,
+    const ModelPriors* priors = nullptr);
 
 // BA of all registered images and cameras of `reconstruction` on
 // `tie_points` only (in a copy; the refined cameras are copied back unless
-// Ceres failed). The gauge is COLMAP's global BA's. Throws Stopped as
-// RefineGlobally.
+// Ceres failed), with `gauge`. Throws Stopped as RefineGlobally.
 TieAdjustmentResult AdjustOnTiePoints(
     const colmap::BundleAdjustmentOptions& ba_options,
     const std::unordered_set<colmap::point3D_t>& tie_points,
     colmap::Reconstruction* reconstruction,
-    const RefinementMonitor& monitor = {});
+    const RefinementMonitor& monitor = {},
+    BundleGauge gauge = BundleGauge::kColmap);
 
 // `mapper_options` supplies the bundle-adjustment, triangulation and filter
 // settings, as for COLMAP's mapper; `database_cache` must hold every image
-// of `reconstruction` with its correspondences.
+// of `reconstruction` with its correspondences. With `priors` (the model
+// already aligned to them, AlignToPriors) every BA holds the camera centres
+// to them and leaves the gauge to them.
 [[nodiscard]] RefinementSummary RefineGlobally(
     const GlobalRefinementOptions& options,
     const colmap::IncrementalMapperOptions& mapper_options,
     const colmap::DatabaseCache& database_cache,
     colmap::Reconstruction* reconstruction,
-    const RefinementMonitor& monitor = {});
+    const RefinementMonitor& monitor = {},
+    const ModelPriors* priors = nullptr);
 
 }  // namespace parallel_sfm
 }  // namespace colmap_ext

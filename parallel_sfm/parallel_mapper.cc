@@ -19,7 +19,7 @@ namespace parallel_sfm {
 
 bool ParallelMapperOptions::Check() const {
   return view_graph.Check() && partition.Check() && mapping.Check() &&
-         merge.Check() && refinement.Check();
+         merge.Check() && refinement.Check() && georeference.Check();
 }
 
 namespace {
@@ -64,6 +64,11 @@ ParallelMapper::ParallelMapper(
 }
 
 void ParallelMapper::CheckStop() const { ThrowIfStopped(stop_); }
+
+void ParallelMapper::SetPositionPriors(
+    std::unordered_map<std::string, Eigen::Vector3d> positions) {
+  priors_ = PositionPriors::WithOptions(std::move(positions), options_.georeference);
+}
 
 std::vector<colmap::Reconstruction> ParallelMapper::Run(const ViewGraph& graph) {
   const std::vector<Cluster> clusters = PartitionScene(graph);
@@ -258,6 +263,21 @@ std::vector<colmap::Reconstruction> ParallelMapper::MergeModels(
   colmap::Timer timer;
   timer.Start();
   colmap::PrintHeading1("Merging the cluster models");
+  // In the priors' frame before the merge, so that every merge joins two
+  // metric models (those with fewer than 3 priors join as they are).
+  if (!priors_.Empty()) {
+    for (size_t i = 0; i < models.size(); ++i) {
+      const PriorFit fit = AlignToPriors(priors_, &models[i]);
+      std::cout << colmap::StringPrintf(
+                       "  Model %zu: %s (%zu of %zu registered images with a "
+                       "prior, %zu rejected)",
+                       i + 1,
+                       fit.georeferenced ? "aligned to the priors"
+                                         : "too few priors to align",
+                       fit.num_priors, fit.num_registered, fit.num_rejected)
+                << std::endl;
+    }
+  }
   ModelMerger merger(options_.merge);
   std::vector<colmap::Reconstruction> merged = merger.Merge(std::move(models), stop_);
   CheckStop();
@@ -290,6 +310,9 @@ void ParallelMapper::RefineModels(std::vector<colmap::Reconstruction>* models) {
     for (colmap::Reconstruction& model : *models) {
       model.FilterAllPoints3D(mapper_options_.Mapper().filter_max_reproj_error,
                               mapper_options_.Mapper().filter_min_tri_angle);
+      if (!priors_.Empty()) {
+        report_.prior_fits.push_back(AlignToPriors(priors_, &model));
+      }
     }
     return;
   }
@@ -305,6 +328,10 @@ void ParallelMapper::RefineModels(std::vector<colmap::Reconstruction>* models) {
   }
   for (colmap::Reconstruction& model : *models) {
     CheckStop();
+    if (!priors_.Empty()) {
+      RefineGeoreferenced(cache, &model);
+      continue;
+    }
     const RefinementSummary s = RefineGlobally(
         options_.refinement, mapper_options_, cache, &model, RefinementLines(stop_));
     PrintRefinement(s, mapper_options_.Mapper(),
@@ -312,6 +339,44 @@ void ParallelMapper::RefineModels(std::vector<colmap::Reconstruction>* models) {
     report_.refinements.push_back(s);
   }
   report_.refinement_seconds = timer.ElapsedSeconds();
+}
+
+void ParallelMapper::RefineGeoreferenced(const colmap::DatabaseCache& cache,
+                                         colmap::Reconstruction* model) {
+  const PriorFit aligned = AlignToPriors(priors_, model);
+  std::vector<std::string> rejected;
+  for (const PriorResidual& r : aligned.residuals) {
+    if (r.rejected) rejected.push_back(r.image_name);
+  }
+  std::cout << colmap::StringPrintf(
+                   "  Priors: %zu of %zu registered images, %zu rejected by "
+                   "the robust similarity; %s",
+                   aligned.num_priors, aligned.num_registered,
+                   aligned.num_rejected,
+                   aligned.georeferenced
+                       ? (aligned.collinear
+                              ? "in their frame (on a line: the first pose held)"
+                              : "in their frame, the BAs hold the centres to them")
+                       : "too few to align: the model keeps COLMAP's frame")
+            << std::endl;
+  const ModelPriors model_priors{AcceptedPriors(priors_, aligned),
+                                 aligned.collinear};
+  const RefinementSummary s = RefineGlobally(
+      options_.refinement, mapper_options_, cache, model, RefinementLines(stop_),
+      aligned.georeferenced ? &model_priors : nullptr);
+  PrintRefinement(s, mapper_options_.Mapper(),
+                  options_.refinement.colmap_refinement_max_images);
+  report_.refinements.push_back(s);
+  PriorFit fit = FinalPriorFit(priors_, *model, rejected);
+  fit.georeferenced = aligned.georeferenced;
+  fit.collinear = aligned.collinear;
+  fit.scale = aligned.scale;
+  std::cout << colmap::StringPrintf(
+                   "  Camera centres to their accepted priors: RMS %.3f m "
+                   "east-north, %.3f m height",
+                   fit.rms_horizontal, fit.rms_height)
+            << std::endl;
+  report_.prior_fits.push_back(std::move(fit));
 }
 
 void ParallelMapper::ListImagesLeftOut(

@@ -11,6 +11,7 @@
 #include "common/stop.h"
 #include "controllers/incremental_mapper.h"
 #include "parallel_sfm/cluster_mapper.h"
+#include "parallel_sfm/georeference.h"
 #include "parallel_sfm/global_refinement.h"
 #include "parallel_sfm/model_merger.h"
 #include "parallel_sfm/partition.h"
@@ -26,6 +27,7 @@ struct ParallelMapperOptions {
   ClusterMappingOptions mapping;
   MergeOptions merge;
   GlobalRefinementOptions refinement;
+  GeoreferenceOptions georeference;
 
   [[nodiscard]] bool Check() const;
 };
@@ -45,6 +47,9 @@ struct ParallelMapperReport {
   PartitionSummary partition;
   std::vector<MergeLogEntry> merges;
   std::vector<RefinementSummary> refinements;  // one per final model
+  // With position priors (SetPositionPriors): each final model's fit to
+  // them, in order; empty without.
+  std::vector<PriorFit> prior_fits;
   std::vector<std::string> images_left_out;    // in no final model
   double partition_seconds = 0, mapping_seconds = 0, merge_seconds = 0,
          refinement_seconds = 0;
@@ -60,6 +65,12 @@ class ParallelMapper {
                  std::vector<std::string> image_names,
                  StopCallback stop = nullptr,
                  StageStore* store = nullptr);
+
+  // The images' position priors by name, in a local metric frame (x east,
+  // y north, z up; georeference.h): the merge and the refinement put the
+  // models into it. None (the default): the models keep COLMAP's frame.
+  void SetPositionPriors(
+      std::unordered_map<std::string, Eigen::Vector3d> positions);
 
   // Models of the survey, largest first. Throws Stopped when stopped.
   std::vector<colmap::Reconstruction> Run(const ViewGraph& graph);
@@ -92,6 +103,9 @@ class ParallelMapper {
   std::vector<colmap::Reconstruction> MergeModels(
       std::vector<colmap::Reconstruction> models);
   void RefineModels(std::vector<colmap::Reconstruction>* models);
+  // With priors: each model aligned to them, refined with them, measured.
+  void RefineGeoreferenced(const colmap::DatabaseCache& cache,
+                           colmap::Reconstruction* model);
 
   void CheckStop() const;
   std::vector<ClusterModels> MapOrReuseClusters(
@@ -105,6 +119,7 @@ class ParallelMapper {
   std::vector<std::string> image_names_;
   StopCallback stop_;
   StageStore* store_;
+  PositionPriors priors_;
   ParallelMapperReport report_;
 };
 

@@ -37,3 +37,10 @@ add_test(NAME quality_report_test
 # perf stacks.
 add_test(NAME perf_phases_test
   COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/perf_phases_test.py)
+
+# Position priors of a generated survey (GPS noise, outliers, drifting
+# heights) and a georeferenced model's distance to the truth with no
+# alignment (tests/e2e_georeference.sh, scripts/bench_georeference.sh).
+add_executable(georeference_tool georeference_tool.cc)
+target_link_libraries(georeference_tool PRIVATE colmap_ext_simulator
+  Boost::program_options)

@@ -594,6 +594,51 @@ def prior_differences(common, enu, align, centres):
             histogram("|centre - prior| (m)", norms, "m", color="#8c564b") + "</div>")
 
 
+def georeference_section(summary, centres):
+    """The first model's camera centres against their GPS priors with no
+    alignment (summary.json: georeference, models[0].priors), or None when
+    the run did not georeference."""
+    geo = summary.get("georeference")
+    if not geo:
+        return None
+    models = summary.get("models", [])
+    fit = models[0].get("priors") if models else None
+    if not geo.get("georeferenced") or not fit:
+        return f"<p>Not georeferenced: {html.escape(geo.get('decision', ''))}.</p>"
+    frame = geo.get("frame", {})
+    head = (f"<p>Model 0 is in east-north-up metres about latitude {frame.get('origin_latitude', 0):.7f}, "
+            f"longitude {frame.get('origin_longitude', 0):.7f}, height {frame.get('origin_height', 0):.2f} m "
+            f"(georeference.txt). {html.escape(geo.get('decision', ''))}.</p>")
+    rows = [[fit["registered"], fit["with_prior"], fit["rejected"], f"{100 * fit['rejected_share']:.1f} %",
+             f"{fit['rms_horizontal']:.3f}", f"{fit['rms_height']:.3f}"]]
+    head += table(["registered", "with a prior", "rejected", "share rejected",
+                   "RMS east-north (m)", "RMS height (m)"], rows)
+    residuals = [r for r in fit.get("residuals", []) if r["image"] in centres]
+    if not residuals:
+        return head
+    kept = [r for r in residuals if not r["rejected"]]
+    far = [r for r in residuals if r["rejected"]]
+    plot = Plot("camera centre minus its prior, no alignment (colour: height; red ring: rejected)",
+                [centres[r["image"]][0] for r in residuals], [centres[r["image"]][1] for r in residuals],
+                width=560, height=460, equal=True)
+    vmax = max((abs(r["up"]) for r in kept), default=0) or 1.0
+    for r in kept:
+        v = r["up"] / vmax
+        color = f"rgb({int(128 + 127 * max(v, 0))},{int(128 - 127 * abs(v))},{int(128 + 127 * max(-v, 0))})"
+        plot.dots([centres[r["image"]][:2]], color, 3.5)
+    for r in far:
+        plot.dots([centres[r["image"]][:2]], "none", 5, stroke="#d62728")
+    plot.legend([(f"up +{vmax:.3g} m", "rgb(255,1,128)"), (f"down -{vmax:.3g} m", "rgb(128,1,255)"),
+                 ("rejected prior", "#d62728")])
+    norms = [math.sqrt(r["east"] ** 2 + r["north"] ** 2 + r["up"] ** 2) for r in kept]
+    body = head + "<div class=\"plots\">" + plot.svg() + histogram(
+        "|centre - prior| of the accepted priors (m)", norms, "m", color="#8c564b") + "</div>"
+    if far:
+        body += table(["rejected prior", "east (m)", "north (m)", "up (m)"],
+                      [[r["image"], f"{r['east']:.2f}", f"{r['north']:.2f}", f"{r['up']:.2f}"] for r in far])
+    return body
+
+
 def mapper_page(database, model_root, summary):
     images, _, geometries = read_database(database)
     model_dir = largest_model(model_root)
@@ -645,6 +690,9 @@ def mapper_page(database, model_root, summary):
                                                 "points after", "error before (px)", "error after (px)",
                                                 "camera centres moved, RMS / max (model units)", "seconds"],
                                                refine) if refine else "<p>Not run.</p>"))
+    geo = georeference_section(summary, centres)
+    if geo is not None:
+        sections.append(("Georeference", geo))
     if model_dir:
         sections += model
         in_cluster = set()

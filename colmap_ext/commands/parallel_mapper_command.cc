@@ -94,6 +94,33 @@ void CheckClusterSizeIsWorkable(const ParallelMapperCommandOptions& options,
   }
 }
 
+// A georeferenced model's centres against its priors, and the priors it
+// rejected, named.
+void PrintPriorFit(const parallel_sfm::PriorFit& fit) {
+  if (!fit.georeferenced) {
+    std::cout << "    not georeferenced: " << fit.num_priors
+              << " registered images with a prior (3 needed)" << std::endl;
+    return;
+  }
+  std::cout << colmap::StringPrintf(
+                   "    georeferenced (ENU metres, georeference.txt): camera "
+                   "centres to their priors RMS %.3f m east-north, %.3f m "
+                   "height; %zu of %zu priors rejected",
+                   fit.rms_horizontal, fit.rms_height, fit.num_rejected,
+                   fit.num_priors)
+            << std::endl;
+  std::string names;
+  for (const auto& r : fit.residuals) {
+    if (!r.rejected) continue;
+    names += colmap::StringPrintf(" %s (%.1f m)", r.image_name.c_str(),
+                                  r.offset.norm());
+  }
+  if (!names.empty()) {
+    std::cout << "    rejected priors (the image's GPS position is off by):"
+              << names << std::endl;
+  }
+}
+
 void PrintReport(const parallel_sfm::ParallelMapperReport& report,
                  const std::vector<colmap::Reconstruction>& models) {
   colmap::PrintHeading1("Parallel mapping summary");
@@ -112,6 +139,7 @@ void PrintReport(const parallel_sfm::ParallelMapperReport& report,
                      m.ComputeMeanTrackLength(),
                      m.ComputeMeanReprojectionError(), refinement.c_str())
               << std::endl;
+    if (i < report.prior_fits.size()) PrintPriorFit(report.prior_fits[i]);
   }
   if (!report.images_left_out.empty()) {
     std::cout << "  Images in no model (" << report.images_left_out.size()
@@ -213,10 +241,14 @@ void WriteResults(const colmap::OptionManager& manager,
   const std::string summary_path =
       (fs::path(options.output_path) / "summary.json").string();
   fs::remove(summary_path);
-  WriteModelsAtomically(options.output_path, models,
-                        [&](const std::string& folder) {
-                          WriteProjectIni(manager, registry, folder + "/project.ini");
-                        });
+  WriteModelsAtomically(
+      options.output_path, models, [&](const std::string& folder) {
+        WriteProjectIni(manager, registry, folder + "/project.ini");
+        if (summary->priors != nullptr && summary->priors->origin) {
+          WriteGeoreferenceFile(folder + "/georeference.txt",
+                                *summary->priors->origin);
+        }
+      });
   PrintReport(*summary->report, models);
   std::cout << "Models written to " << options.output_path << std::endl;
   summary->seconds = timer.ElapsedSeconds();
@@ -279,6 +311,7 @@ int Run(const MpiSession& session, const colmap::OptionManager& manager,
   summary.num_edges = graph.Edges().size();
   summary.num_ranks = session.Size();
   summary.report = &mapper.Report();
+  summary.priors = &setup.priors;
   summary.models = &models;
   WriteResults(manager, registry, options, models, timer, &summary);
   timer.PrintMinutes();

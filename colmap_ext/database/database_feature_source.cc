@@ -4,9 +4,8 @@
 #include <cmath>
 #include <stdexcept>
 
-#include "base/gps.h"
+#include "colmap_ext/database/prior_frame.h"
 #include "feature/utils.h"
-#include "util/math.h"
 
 namespace colmap_ext {
 namespace {
@@ -27,11 +26,6 @@ void CheckFinite(const colmap::FeatureKeypoints& keypoints,
       }
     }
   }
-}
-
-bool IsGpsPosition(const Eigen::Vector3d& p) {
-  return std::abs(p.x()) <= 90 && std::abs(p.y()) <= 180 &&
-         !(p.x() == 0 && p.y() == 0);
 }
 
 }  // namespace
@@ -77,33 +71,10 @@ retrieval::FloatMatrix DatabaseFeatureSource::ReadTopScaleDescriptors(
 
 std::vector<retrieval::PositionPrior> DatabaseFeatureSource::PositionPriors(
     const bool is_gps) const {
-  std::vector<retrieval::PositionPrior> priors(images_.size());
-  std::vector<size_t> with_prior;
-  for (size_t i = 0; i < images_.size(); ++i) {
-    const Eigen::Vector3d& p = images_[i].TvecPrior();
-    if (p.allFinite() && (!is_gps || IsGpsPosition(p))) with_prior.push_back(i);
-  }
-  if (!is_gps) {
-    for (const size_t i : with_prior) priors[i] = images_[i].TvecPrior();
-    return priors;
-  }
-  if (with_prior.empty()) return priors;
-  std::vector<double> lats, lons;
-  for (const size_t i : with_prior) {
-    lats.push_back(images_[i].TvecPrior().x());
-    lons.push_back(images_[i].TvecPrior().y());
-  }
-  // The median, not the mean: a far outlier must not move the frame.
-  // GPSTransform's ENU is relative to its first point: the origin goes first.
-  const double lat0 = colmap::Median(lats), lon0 = colmap::Median(lons);
-  std::vector<Eigen::Vector3d> ells = {Eigen::Vector3d(lat0, lon0, 0)};
-  for (const size_t i : with_prior) ells.push_back(images_[i].TvecPrior());
-  const colmap::GPSTransform gps(colmap::GPSTransform::WGS84);
-  const std::vector<Eigen::Vector3d> enu = gps.EllToENU(ells, lat0, lon0);
-  for (size_t k = 0; k < with_prior.size(); ++k) {
-    priors[with_prior[k]] = enu[k + 1];
-  }
-  return priors;
+  std::vector<Eigen::Vector3d> tvec_priors;
+  tvec_priors.reserve(images_.size());
+  for (const colmap::Image& image : images_) tvec_priors.push_back(image.TvecPrior());
+  return PriorsInLocalFrame(tvec_priors, is_gps).positions;
 }
 
 retrieval::ImageIdPairs ToImageIds(const retrieval::ImageIndexPairs& pairs,

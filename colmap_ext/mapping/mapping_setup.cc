@@ -78,7 +78,13 @@ MappingSetup SetUpMapping(const colmap::OptionManager& manager,
                           const OptionRegistry& registry,
                           const ParallelMapperCommandOptions& options,
                           const bool overwrite) {
-  MappingSetup setup{ReadGraph(manager, options), nullptr, nullptr};
+  MappingSetup setup{ReadGraph(manager, options), {}, nullptr, nullptr};
+  {
+    colmap::Database database(*manager.database_path);
+    setup.priors = ReadMappingPriors(database, setup.view_graph.image_names,
+                                     options.georeference_mode);
+  }
+  std::cout << "  Position priors: " << setup.priors.decision << std::endl;
   setup.workspace = std::make_unique<MappingWorkspace>(
       WorkspacePath(options),
       MappingFingerprintOf(setup.view_graph, manager, registry),
@@ -87,6 +93,7 @@ MappingSetup SetUpMapping(const colmap::OptionManager& manager,
       options.mapper, *manager.mapper, *manager.image_path,
       *manager.database_path, setup.view_graph.image_names,
       &ScopedInterruptHandler::Interrupted, setup.workspace.get());
+  if (setup.priors.Used()) setup.mapper->SetPositionPriors(setup.priors.positions);
   return setup;
 }
 

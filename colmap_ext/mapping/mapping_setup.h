@@ -8,6 +8,7 @@
 #include <memory>
 #include <string>
 
+#include "colmap_ext/mapping/mapping_priors.h"
 #include "colmap_ext/mapping/mapping_workspace.h"
 #include "colmap_ext/options/option_registry.h"
 #include "colmap_ext/options/parallel_mapper_options.h"
@@ -19,6 +20,8 @@ namespace colmap_ext {
 
 struct MappingSetup {
   DatabaseViewGraph view_graph;
+  // The GPS priors that georeference the models (given to the mapper).
+  MappingPriors priors;
   std::unique_ptr<MappingWorkspace> workspace;
   std::unique_ptr<parallel_sfm::ParallelMapper> mapper;
 };
@@ -27,8 +30,8 @@ struct MappingSetup {
 // output_path/workspace.
 std::string WorkspacePath(const ParallelMapperCommandOptions& options);
 
-// Reads the view graph (throws when it has no edge) and opens the workspace
-// and the mapper on it. Rank 0 makes the workspace (`overwrite` clears it);
+// Reads the view graph (throws when it has no edge) and the priors, and
+// opens the workspace and the mapper on them. Rank 0 makes the workspace (`overwrite` clears it);
 // the other ranks open the one rank 0 made.
 MappingSetup SetUpMapping(const colmap::OptionManager& manager,
                           const OptionRegistry& registry,

@@ -110,7 +110,7 @@ bool IsModelFolder(const std::string& path) {
     return false;
   }
   static const std::regex model_file(
-      "(cameras|images|points3D)\\.(bin|txt)|project\\.ini");
+      "(cameras|images|points3D)\\.(bin|txt)|project\\.ini|georeference\\.txt");
   for (const auto& entry : fs::directory_iterator(dir)) {
     if (!entry.is_regular_file() ||
         !std::regex_match(entry.path().filename().string(), model_file)) {

@@ -21,7 +21,8 @@ void WriteCheckedModel(const colmap::Reconstruction& model,
 std::string StagingFolder(const std::string& output_path);
 
 // True for output_path/N holding a COLMAP model and nothing else: its
-// cameras, images and points3D files (binary or text) and a project.ini.
+// cameras, images and points3D files (binary or text), a project.ini and a
+// georeference.txt.
 bool IsModelFolder(const std::string& path);
 
 // True when `path` does not exist, or is a file that `command`'s summary,

@@ -107,6 +107,13 @@ void AddRefinementOptions(OptionRegistry* m,
                       "models up to this many images: COLMAP's squared "
                       "all-points refinement instead; 0: none",
                       kLater);
+  m->AddDefaultOption("ParallelMapping.prior_position_std",
+                      &o->georeference.prior_position_std,
+                      "GPS priors: east / north std. dev. (m; RTK: 0.05)",
+                      kLater);
+  m->AddDefaultOption("ParallelMapping.prior_height_std",
+                      &o->georeference.prior_height_std,
+                      "GPS priors: height std. dev. (m; RTK: 0.1)", kLater);
   m->AddDefaultOption("ParallelMapping.tie_max_reproj_error",
                       &r.tie_points.max_reproj_error,
                       "tie points: max mean reprojection error (px)", kLater);
@@ -152,6 +159,10 @@ void AddParallelMapperOptions(OptionRegistry* manager,
   manager->AddDefaultOption(
       "ParallelMapping.report_path", &options->report_path,
       "folder of report.html; empty: output_path", kLater);
+  manager->AddDefaultOption(
+      "ParallelMapping.georeference", &options->georeference,
+      "models in metres from GPS priors: auto (half have one), on, off",
+      kLater);
   AddGraphAndPartitionOptions(manager, options);
   AddMappingAndMergeOptions(manager, options);
   AddRefinementOptions(manager, &options->mapper);
@@ -170,7 +181,13 @@ bool ParseModes(ParallelMapperCommandOptions* options) {
              options->cluster_ba_schedule,
              {{"light", ClusterBundleSchedule::kLight},
               {"colmap", ClusterBundleSchedule::kColmap}},
-             &options->mapper.mapping.ba_schedule);
+             &options->mapper.mapping.ba_schedule) &&
+         ParseMode<retrieval::PriorUse>("ParallelMapping.georeference",
+                                        options->georeference,
+                                        {{"auto", retrieval::PriorUse::kAuto},
+                                         {"on", retrieval::PriorUse::kOn},
+                                         {"off", retrieval::PriorUse::kOff}},
+                                        &options->georeference_mode);
 }
 
 }  // namespace colmap_ext

@@ -6,6 +6,7 @@
 #include <string>
 
 #include "parallel_sfm/parallel_mapper.h"
+#include "retrieval/position_priors.h"
 #include "colmap_ext/options/option_registry.h"
 #include "util/option_manager.h"
 
@@ -28,6 +29,11 @@ struct ParallelMapperCommandOptions {
   // refinement adjusts the merged model) or colmap (the Mapper.* options as
   // given); parsed into mapper.mapping.ba_schedule.
   std::string cluster_ba_schedule = "light";
+  // Models in metres on the map from the images' GPS priors: auto (when at
+  // least half of the images have a usable one), on, off; parsed into
+  // georeference_mode.
+  std::string georeference = "auto";
+  retrieval::PriorUse georeference_mode = retrieval::PriorUse::kAuto;
   // The cluster of stage cluster, 0 .. number of clusters - 1.
   int cluster_index = -1;
   // Folder of the finished stages (partition, cluster models) that a rerun

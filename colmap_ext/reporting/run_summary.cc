@@ -151,6 +151,57 @@ void WriteMerges(const parallel_sfm::ParallelMapperReport& report,
   json->EndArray();
 }
 
+// The priors read and the decision; the origin of the models' frame.
+void WriteGeoreference(const MapperSummary& s, JsonWriter* json) {
+  if (s.priors == nullptr) return;
+  const MappingPriors& p = *s.priors;
+  json->Key("georeference").BeginObject()
+      .Field("georeferenced", p.Used())
+      .Field("decision", p.decision)
+      .Field("images_with_usable_prior", p.counts.num_usable)
+      .Field("images_without_prior", p.counts.num_missing)
+      .Field("images_at_shared_placeholder", p.counts.num_shared)
+      .Field("images_far_from_all_others", p.counts.num_outliers);
+  if (p.Used() && p.origin) {
+    json->Key("frame").BeginObject()
+        .Field("axes", "ENU")
+        .Field("units", "metres")
+        .Field("origin_latitude", p.origin->latitude)
+        .Field("origin_longitude", p.origin->longitude)
+        .Field("origin_height", p.origin->height)
+        .EndObject();
+  }
+  json->EndObject();
+}
+
+// One model's camera centres against their priors (m, no alignment).
+void WritePriorFit(const parallel_sfm::PriorFit& fit, JsonWriter* json) {
+  json->Key("priors").BeginObject()
+      .Field("georeferenced", fit.georeferenced)
+      .Field("collinear", fit.collinear)
+      .Field("registered", fit.num_registered)
+      .Field("with_prior", fit.num_priors)
+      .Field("rejected", fit.num_rejected)
+      .Field("rejected_share",
+             fit.num_priors > 0 ? static_cast<double>(fit.num_rejected) /
+                                      static_cast<double>(fit.num_priors)
+                                : 0.0)
+      .Field("rms_horizontal", fit.rms_horizontal)
+      .Field("rms_height", fit.rms_height);
+  json->Key("residuals").BeginArray();
+  for (const auto& r : fit.residuals) {
+    json->BeginObject()
+        .Field("image", r.image_name)
+        .Field("east", r.offset.x())
+        .Field("north", r.offset.y())
+        .Field("up", r.offset.z())
+        .Field("rejected", r.rejected)
+        .EndObject();
+  }
+  json->EndArray();
+  json->EndObject();
+}
+
 void WriteModels(const MapperSummary& s, JsonWriter* json) {
   const auto& report = *s.report;
   json->Key("models").BeginArray();
@@ -203,6 +254,7 @@ void WriteModels(const MapperSummary& s, JsonWriter* json) {
       json->EndArray();
       json->EndObject();
     }
+    if (i < report.prior_fits.size()) WritePriorFit(report.prior_fits[i], json);
     json->EndObject();
   }
   json->EndArray();
@@ -244,6 +296,7 @@ std::string MapperSummaryJson(const MapperSummary& s) {
   json.EndArray();
   WriteClusters(s, &json);
   WriteMerges(report, &json);
+  WriteGeoreference(s, &json);
   WriteModels(s, &json);
   WriteArray(&json, "images_left_out", report.images_left_out);
   json.Key("seconds").BeginObject()

@@ -10,6 +10,7 @@
 
 #include "base/reconstruction.h"
 #include "colmap_ext/matching/pair_matching.h"
+#include "colmap_ext/mapping/mapping_priors.h"
 #include "colmap_ext/matching/block_pretester.h"
 #include "parallel_sfm/parallel_mapper.h"
 #include "retrieval/pair_retriever.h"
@@ -69,6 +70,8 @@ struct MapperSummary {
   std::vector<ClusterOrigin> cluster_origins;
   const parallel_sfm::ParallelMapperReport* report = nullptr;
   const std::vector<colmap::Reconstruction>* models = nullptr;
+  // The GPS priors read for georeferencing (null: not read).
+  const MappingPriors* priors = nullptr;
   double seconds = 0;
 };
 

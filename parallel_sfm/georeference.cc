@@ -1,0 +1,255 @@
+#include "parallel_sfm/georeference.h"
+
+#include <algorithm>
+#include <cmath>
+#include <unordered_set>
+
+#include <Eigen/SVD>
+#include <ceres/rotation.h>
+
+#include "base/similarity_transform.h"
+#include "estimators/similarity_transform.h"
+#include "optim/loransac.h"
+#include "util/misc.h"
+
+namespace colmap_ext {
+namespace parallel_sfm {
+
+using colmap::__CheckOptionImpl;
+using colmap::__CheckOptionOpImpl;
+
+namespace {
+
+// A prior's residual block is robust beyond this many standard deviations.
+constexpr double kPriorLossSigmas = 3;
+// The robust similarity's inlier threshold: this many standard deviations
+// (3D) or this share of the priors' extent, whichever is larger.
+constexpr double kAlignSigmas = 3;
+constexpr double kAlignExtentShare = 0.01;
+// A prior still this many standard deviations (combined over the axes) from
+// its refined camera centre is named rejected.
+constexpr double kFarSigmas = 5;
+// Priors whose second principal extent is below this share of the first lie
+// on a line (one corridor strip): the roll about it is not theirs to fix.
+constexpr double kCollinearShare = 0.05;
+
+// The camera centre's offset from its prior per axis, in standard
+// deviations: centre = -R(q)^T t.
+struct CentrePriorCost {
+  CentrePriorCost(const Eigen::Vector3d& prior, const Eigen::Vector3d& std_dev)
+      : prior_(prior), std_dev_(std_dev) {}
+
+  static ceres::CostFunction* Create(const Eigen::Vector3d& prior,
+                                     const Eigen::Vector3d& std_dev) {
+    return new ceres::AutoDiffCostFunction<CentrePriorCost, 3, 4, 3>(
+        new CentrePriorCost(prior, std_dev));
+  }
+
+  template <typename T>
+  bool operator()(const T* const qvec, const T* const tvec, T* residuals) const {
+    const T inverse[4] = {qvec[0], -qvec[1], -qvec[2], -qvec[3]};
+    T rotated[3];
+    ceres::QuaternionRotatePoint(inverse, tvec, rotated);
+    for (int i = 0; i < 3; ++i) {
+      residuals[i] = (-rotated[i] - T(prior_(i))) / T(std_dev_(i));
+    }
+    return true;
+  }
+
+ private:
+  const Eigen::Vector3d prior_;
+  const Eigen::Vector3d std_dev_;
+};
+
+// The registered images of `model` with a prior: names, centres, priors.
+struct PriorPairs {
+  std::vector<std::string> names;
+  std::vector<Eigen::Vector3d> centres, priors;
+};
+
+PriorPairs PairsOf(const PositionPriors& priors,
+                   const colmap::Reconstruction& model) {
+  PriorPairs pairs;
+  for (const colmap::image_t image_id : model.RegImageIds()) {
+    const colmap::Image& image = model.Image(image_id);
+    const auto prior = priors.positions.find(image.Name());
+    if (prior == priors.positions.end()) continue;
+    pairs.names.push_back(image.Name());
+    pairs.centres.push_back(image.ProjectionCenter());
+    pairs.priors.push_back(prior->second);
+  }
+  return pairs;
+}
+
+// The singular values of the centred points, largest first.
+Eigen::Vector3d PrincipalExtents(const std::vector<Eigen::Vector3d>& points) {
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+  for (const auto& p : points) mean += p;
+  mean /= static_cast<double>(points.size());
+  Eigen::MatrixXd centred(points.size(), 3);
+  for (size_t i = 0; i < points.size(); ++i) {
+    centred.row(static_cast<Eigen::Index>(i)) = (points[i] - mean).transpose();
+  }
+  return Eigen::JacobiSVD<Eigen::MatrixXd>(centred).singularValues();
+}
+
+double Extent(const std::vector<Eigen::Vector3d>& points) {
+  Eigen::Vector3d lo = points[0], hi = points[0];
+  for (const auto& p : points) {
+    lo = lo.cwiseMin(p);
+    hi = hi.cwiseMax(p);
+  }
+  return (hi - lo).norm();
+}
+
+}  // namespace
+
+bool GeoreferenceOptions::Check() const {
+  CHECK_OPTION_GT(prior_position_std, 0.0);
+  CHECK_OPTION_GT(prior_height_std, 0.0);
+  return true;
+}
+
+PositionPriors PositionPriors::WithOptions(
+    std::unordered_map<std::string, Eigen::Vector3d> positions,
+    const GeoreferenceOptions& options) {
+  PositionPriors priors;
+  priors.positions = std::move(positions);
+  priors.std_dev = Eigen::Vector3d(options.prior_position_std,
+                                   options.prior_position_std,
+                                   options.prior_height_std);
+  return priors;
+}
+
+PriorFit AlignToPriors(const PositionPriors& priors,
+                       colmap::Reconstruction* model) {
+  const PriorPairs pairs = PairsOf(priors, *model);
+  PriorFit fit = MeasurePriorFit(priors, *model, {});
+  if (pairs.names.size() < 3) return fit;
+  colmap::RANSACOptions ransac;
+  ransac.max_error = std::max(kAlignSigmas * priors.std_dev.norm(),
+                              kAlignExtentShare * Extent(pairs.priors));
+  colmap::LORANSAC<colmap::SimilarityTransformEstimator<3>,
+                   colmap::SimilarityTransformEstimator<3>>
+      estimator(ransac);
+  const auto report = estimator.Estimate(pairs.centres, pairs.priors);
+  if (!report.success || report.support.num_inliers < 3) return fit;
+  // A similarity needs the inliers to span a plane, not a line.
+  std::vector<Eigen::Vector3d> inliers;
+  std::vector<std::string> rejected;
+  for (size_t i = 0; i < pairs.names.size(); ++i) {
+    if (report.inlier_mask[i]) {
+      inliers.push_back(pairs.priors[i]);
+    } else {
+      rejected.push_back(pairs.names[i]);
+    }
+  }
+  const Eigen::Vector3d extents = PrincipalExtents(inliers);
+  // The similarity of all inliers (not RANSAC's best sample's): the same
+  // inliers give the same model, whatever the random draws.
+  std::vector<Eigen::Vector3d> inlier_centres;
+  for (size_t i = 0; i < pairs.names.size(); ++i) {
+    if (report.inlier_mask[i]) inlier_centres.push_back(pairs.centres[i]);
+  }
+  const std::vector<Eigen::Matrix3x4d> models =
+      colmap::SimilarityTransformEstimator<3>().Estimate(inlier_centres, inliers);
+  if (models.empty()) return fit;
+  const colmap::SimilarityTransform3 transform(models[0]);
+  model->Transform(transform);
+  fit = MeasurePriorFit(priors, *model, rejected);
+  fit.georeferenced = true;
+  fit.collinear = extents(1) < kCollinearShare * extents(0);
+  fit.scale = transform.Scale();
+  return fit;
+}
+
+PriorFit MeasurePriorFit(const PositionPriors& priors,
+                         const colmap::Reconstruction& model,
+                         const std::vector<std::string>& rejected) {
+  const std::unordered_set<std::string> rejected_names(rejected.begin(),
+                                                       rejected.end());
+  const PriorPairs pairs = PairsOf(priors, model);
+  PriorFit fit;
+  fit.num_registered = model.NumRegImages();
+  fit.num_priors = pairs.names.size();
+  double sum_horizontal = 0, sum_height = 0;
+  size_t num_accepted = 0;
+  for (size_t i = 0; i < pairs.names.size(); ++i) {
+    PriorResidual residual;
+    residual.image_name = pairs.names[i];
+    residual.offset = pairs.centres[i] - pairs.priors[i];
+    residual.rejected = rejected_names.count(pairs.names[i]) > 0;
+    if (residual.rejected) {
+      ++fit.num_rejected;
+    } else {
+      sum_horizontal += residual.offset.head<2>().squaredNorm();
+      sum_height += residual.offset.z() * residual.offset.z();
+      ++num_accepted;
+    }
+    fit.residuals.push_back(residual);
+  }
+  if (num_accepted > 0) {
+    fit.rms_horizontal = std::sqrt(sum_horizontal / num_accepted);
+    fit.rms_height = std::sqrt(sum_height / num_accepted);
+  }
+  return fit;
+}
+
+PriorFit FinalPriorFit(const PositionPriors& priors,
+                       const colmap::Reconstruction& model,
+                       std::vector<std::string> rejected) {
+  const PriorFit fit = MeasurePriorFit(priors, model, rejected);
+  for (const PriorResidual& r : fit.residuals) {
+    if (!r.rejected &&
+        r.offset.cwiseQuotient(priors.std_dev).norm() > kFarSigmas) {
+      rejected.push_back(r.image_name);
+    }
+  }
+  return MeasurePriorFit(priors, model, rejected);
+}
+
+PositionPriors AcceptedPriors(const PositionPriors& priors, const PriorFit& fit) {
+  PositionPriors accepted;
+  accepted.std_dev = priors.std_dev;
+  for (const PriorResidual& residual : fit.residuals) {
+    if (!residual.rejected) {
+      accepted.positions.emplace(residual.image_name,
+                                 priors.positions.at(residual.image_name));
+    }
+  }
+  return accepted;
+}
+
+size_t AddPriorResiduals(const PositionPriors& priors,
+                         colmap::Reconstruction* reconstruction,
+                         ceres::Problem* problem) {
+  size_t num_added = 0;
+  for (const colmap::image_t image_id : reconstruction->RegImageIds()) {
+    colmap::Image& image = reconstruction->Image(image_id);
+    const auto prior = priors.positions.find(image.Name());
+    if (prior == priors.positions.end()) continue;
+    double* qvec = image.Qvec().data();
+    double* tvec = image.Tvec().data();
+    // An image without observations in this problem has no pose in it.
+    if (!problem->HasParameterBlock(qvec) || !problem->HasParameterBlock(tvec)) {
+      continue;
+    }
+    problem->AddResidualBlock(CentrePriorCost::Create(prior->second, priors.std_dev),
+                              new ceres::CauchyLoss(kPriorLossSigmas), qvec,
+                              tvec);
+    ++num_added;
+  }
+  return num_added;
+}
+
+void AddPriorsToBundle(const PositionPriors* priors,
+                       colmap::BundleAdjustmentOptions* ba_options) {
+  if (priors == nullptr || priors->Empty()) return;
+  ba_options->add_residuals = [priors](colmap::Reconstruction* reconstruction,
+                                       ceres::Problem* problem) {
+    AddPriorResiduals(*priors, reconstruction, problem);
+  };
+}
+
+}  // namespace parallel_sfm
+}  // namespace colmap_ext
