@@ -29,6 +29,15 @@ constexpr double kAlignExtentShare = 0.01;
 // A prior still this many standard deviations (combined over the axes) from
 // its refined camera centre is named rejected.
 constexpr double kFarSigmas = 5;
+// The smooth part of the offsets: each image's averaged with this many
+// images before and after it in name (capture) order.
+constexpr int kSmoothHalfWindow = 4;
+// Priors that disagree smoothly by more than this share of the block's
+// extent (and their standard deviation) would bend it (PriorsBendModel).
+constexpr double kBendExtentShare = 1e-3;
+// An axis that sets the frame only is held in the BAs at this many times its
+// standard deviation.
+constexpr double kFrameOnlyScale = 1000;
 // Priors whose second principal extent is below this share of the first lie
 // on a line (one corridor strip): the roll about it is not theirs to fix.
 constexpr double kCollinearShare = 0.05;
@@ -102,7 +111,50 @@ double Extent(const std::vector<Eigen::Vector3d>& points) {
   return (hi - lo).norm();
 }
 
+// RMS over the accepted residuals (in name order) of their offsets averaged
+// over a window of neighbours: east-north and height.
+Eigen::Vector2d SmoothOffsetRms(std::vector<PriorResidual> residuals) {
+  residuals.erase(std::remove_if(residuals.begin(), residuals.end(),
+                                 [](const PriorResidual& r) { return r.rejected; }),
+                  residuals.end());
+  std::sort(residuals.begin(), residuals.end(),
+            [](const PriorResidual& a, const PriorResidual& b) {
+              return a.image_name < b.image_name;
+            });
+  const int n = static_cast<int>(residuals.size());
+  if (n == 0) return Eigen::Vector2d::Zero();
+  Eigen::Vector2d sum = Eigen::Vector2d::Zero();
+  for (int i = 0; i < n; ++i) {
+    const int lo = std::max(0, i - kSmoothHalfWindow);
+    const int hi = std::min(n - 1, i + kSmoothHalfWindow);
+    Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+    for (int j = lo; j <= hi; ++j) mean += residuals[j].offset;
+    mean /= static_cast<double>(hi - lo + 1);
+    sum += Eigen::Vector2d(mean.head<2>().squaredNorm(), mean.z() * mean.z());
+  }
+  return (sum / n).cwiseSqrt();
+}
+
 }  // namespace
+
+bool PriorsBendModel(const double smooth, const double std_dev,
+                     const double extent) {
+  return smooth > std::max(std_dev, kBendExtentShare * extent);
+}
+
+ModelPriors PriorsForRefinement(const PositionPriors& priors, const PriorFit& fit) {
+  ModelPriors model_priors{AcceptedPriors(priors, fit), fit.collinear};
+  model_priors.horizontal_in_bundle =
+      !PriorsBendModel(fit.smooth_horizontal, priors.std_dev.x(), fit.extent);
+  model_priors.height_in_bundle =
+      !PriorsBendModel(fit.smooth_height, priors.std_dev.z(), fit.extent);
+  // Such an axis still holds the gauge it fixes (a flat block's height and
+  // tilt), with a pull a million times weaker than its priors would have.
+  Eigen::Vector3d& std_dev = model_priors.priors.std_dev;
+  if (!model_priors.horizontal_in_bundle) std_dev.head<2>() *= kFrameOnlyScale;
+  if (!model_priors.height_in_bundle) std_dev.z() *= kFrameOnlyScale;
+  return model_priors;
+}
 
 bool GeoreferenceOptions::Check() const {
   CHECK_OPTION_GT(prior_position_std, 0.0);
@@ -192,6 +244,14 @@ PriorFit MeasurePriorFit(const PositionPriors& priors,
     fit.rms_horizontal = std::sqrt(sum_horizontal / num_accepted);
     fit.rms_height = std::sqrt(sum_height / num_accepted);
   }
+  const Eigen::Vector2d smooth = SmoothOffsetRms(fit.residuals);
+  fit.smooth_horizontal = smooth(0);
+  fit.smooth_height = smooth(1);
+  std::vector<Eigen::Vector3d> accepted;
+  for (size_t i = 0; i < pairs.names.size(); ++i) {
+    if (!fit.residuals[i].rejected) accepted.push_back(pairs.priors[i]);
+  }
+  fit.extent = accepted.empty() ? 0 : Extent(accepted);
   return fit;
 }
 

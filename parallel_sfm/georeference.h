@@ -70,6 +70,16 @@ struct PriorFit {
   double rms_horizontal = 0, rms_height = 0;
   // The robust similarity's scale (model units to metres).
   double scale = 1;
+  // The smooth part of the accepted offsets (m): each image's offset
+  // averaged with its neighbours in capture (name) order, RMS over the
+  // images; east-north and height. White GPS noise leaves about a third of
+  // its standard deviation; a receiver whose heights drift leaves the drift.
+  double smooth_horizontal = 0, smooth_height = 0;
+  // The extent of the accepted priors (m, the diagonal of their box).
+  double extent = 0;
+  // After the refinement: whether each axis held the centres in its BAs
+  // (ModelPriors) or set the frame only.
+  bool horizontal_in_bundle = true, height_in_bundle = true;
   std::vector<PriorResidual> residuals;  // one per image with a prior
 };
 
@@ -100,11 +110,26 @@ PriorFit FinalPriorFit(const PositionPriors& priors,
 PositionPriors AcceptedPriors(const PositionPriors& priors, const PriorFit& fit);
 
 // A georeferenced model's priors for its refinement: the accepted ones, and
-// whether they lie on a line (PriorFit::collinear).
+// whether they lie on a line (PriorFit::collinear). An axis whose priors
+// disagree smoothly with the model by more than they can bend it
+// (PriorsBendModel) sets the frame only: the similarity used it, and the BAs
+// hold it at 1,000 times its standard deviation (the gauge, no bend).
 struct ModelPriors {
   PositionPriors priors;
   bool collinear = false;
+  bool horizontal_in_bundle = true, height_in_bundle = true;
 };
+
+// Whether the smooth part of the priors' offsets on an axis (`smooth`, m)
+// exceeds both their standard deviation `std_dev` and 0.1 % of the block's
+// `extent`: then holding the centres to them would bend the model (a GPS
+// height drifting by tens of metres), while a model's own bend (a bowl of
+// 0.2 m over a 2 km block) stays below the extent's share.
+bool PriorsBendModel(double smooth, double std_dev, double extent);
+
+// The priors for the refinement of a model that AlignToPriors aligned with
+// `fit`: the accepted ones, each axis in the BAs unless PriorsBendModel.
+ModelPriors PriorsForRefinement(const PositionPriors& priors, const PriorFit& fit);
 
 // For colmap::BundleAdjustmentOptions::add_residuals: a residual block per
 // registered image with a prior whose pose is in the problem, the centre's

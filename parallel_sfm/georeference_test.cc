@@ -2,7 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <random>
 #include <set>
 #include <string>
 #include <unordered_map>
@@ -10,6 +12,7 @@
 
 #include "parallel_sfm/global_refinement.h"
 #include "parallel_sfm/synthetic_scene_test_util.h"
+#include "util/string.h"
 
 namespace colmap_ext {
 namespace parallel_sfm {
@@ -156,6 +159,61 @@ TEST(AddPriorResiduals, SkipsImagesWhosePoseIsNotInTheProblem) {
   problem.AddParameterBlock(image.Tvec().data(), 3);
   EXPECT_EQ(AddPriorResiduals(Priors(TrueCentres(scene), 5), &model, &problem), 1u);
   EXPECT_EQ(problem.NumResidualBlocks(), 1);
+}
+
+// `model` with its images named in capture order ("img_007": image 7 of the
+// scene, row by row), as a drone names them.
+void NameInCaptureOrder(colmap::Reconstruction* model) {
+  for (const colmap::image_t id : model->RegImageIds()) {
+    model->Image(id).SetName(colmap::StringPrintf("img_%03d", id - 1));
+  }
+}
+
+// Heights that drift smoothly along the flight by 40 m set the frame only;
+// white noise of the same size stays in the BAs.
+TEST(PriorsForRefinement, LetsDriftingHeightsSetTheFrameOnly) {
+  const testing::SyntheticScene scene(5, 8, 3000, 5);
+  colmap::Reconstruction truth = scene.Model(AllImages(scene));
+  NameInCaptureOrder(&truth);
+  std::mt19937 rng(7);
+  std::normal_distribution<double> normal(0, 5);
+  std::unordered_map<std::string, Eigen::Vector3d> drifting, noisy;
+  const int n = scene.NumImages();
+  for (int i = 0; i < n; ++i) {
+    const colmap::Image& image = truth.Image(i + 1);
+    const double t = static_cast<double>(i) / (n - 1);
+    drifting[image.Name()] =
+        image.ProjectionCenter() + Eigen::Vector3d(0, 0, 40 * std::sin(M_PI * t));
+    noisy[image.Name()] = image.ProjectionCenter() + Eigen::Vector3d(0, 0, normal(rng));
+  }
+  GeoreferenceOptions options;  // 5 m east-north, 10 m height
+  colmap::Reconstruction model = scene.Model(AllImages(scene), ArbitraryFrame());
+  NameInCaptureOrder(&model);
+  const PositionPriors drift_priors = PositionPriors::WithOptions(drifting, options);
+  const PriorFit drift_fit = AlignToPriors(drift_priors, &model);
+  ASSERT_TRUE(drift_fit.georeferenced);
+  EXPECT_EQ(drift_fit.num_rejected, 0u);
+  EXPECT_GT(drift_fit.smooth_height, 10);
+  const ModelPriors drift = PriorsForRefinement(drift_priors, drift_fit);
+  EXPECT_FALSE(drift.height_in_bundle);
+  EXPECT_TRUE(drift.horizontal_in_bundle);
+  EXPECT_EQ(drift.priors.std_dev.z(), 10000);
+  EXPECT_EQ(drift.priors.std_dev.x(), 5);
+
+  model = scene.Model(AllImages(scene), ArbitraryFrame());
+  NameInCaptureOrder(&model);
+  const PositionPriors noisy_priors = PositionPriors::WithOptions(noisy, options);
+  const PriorFit noisy_fit = AlignToPriors(noisy_priors, &model);
+  EXPECT_LT(noisy_fit.smooth_height, 5);
+  EXPECT_TRUE(PriorsForRefinement(noisy_priors, noisy_fit).height_in_bundle);
+  EXPECT_EQ(PriorsForRefinement(noisy_priors, noisy_fit).priors.std_dev.z(), 10);
+}
+
+TEST(PriorsBendModel, NeedsMoreThanTheDeviationAndThePermilleOfTheExtent) {
+  EXPECT_TRUE(PriorsBendModel(12, 10, 1000));
+  EXPECT_FALSE(PriorsBendModel(8, 10, 1000));
+  EXPECT_FALSE(PriorsBendModel(0.2, 0.1, 2000));  // a bowl under RTK priors
+  EXPECT_TRUE(PriorsBendModel(3, 0.1, 2000));
 }
 
 TEST(GeoreferenceOptions, RejectNonPositiveDeviations) {

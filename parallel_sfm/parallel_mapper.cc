@@ -4,6 +4,7 @@
 #include <memory>
 #include <mutex>
 #include <set>
+#include <tuple>
 #include <stdexcept>
 #include <unordered_set>
 
@@ -359,8 +360,21 @@ void ParallelMapper::RefineGeoreferenced(const colmap::DatabaseCache& cache,
                               : "in their frame, the BAs hold the centres to them")
                        : "too few to align: the model keeps COLMAP's frame")
             << std::endl;
-  const ModelPriors model_priors{AcceptedPriors(priors_, aligned),
-                                 aligned.collinear};
+  const ModelPriors model_priors = PriorsForRefinement(priors_, aligned);
+  for (const auto& [in_bundle, axis, smooth, std_dev] :
+       {std::make_tuple(model_priors.horizontal_in_bundle, "east-north",
+                        aligned.smooth_horizontal, priors_.std_dev.x()),
+        std::make_tuple(model_priors.height_in_bundle, "height",
+                        aligned.smooth_height, priors_.std_dev.z())}) {
+    if (in_bundle) continue;
+    std::cout << colmap::StringPrintf(
+                     "  Priors: their %s disagrees smoothly with the model "
+                     "(%.2f m RMS over neighbouring images, more than its "
+                     "%.2f m standard deviation): a drifting GPS; it sets the "
+                     "frame only, it does not bend the model",
+                     axis, smooth, std_dev)
+              << std::endl;
+  }
   const RefinementSummary s = RefineGlobally(
       options_.refinement, mapper_options_, cache, model, RefinementLines(stop_),
       aligned.georeferenced ? &model_priors : nullptr);
@@ -371,6 +385,10 @@ void ParallelMapper::RefineGeoreferenced(const colmap::DatabaseCache& cache,
   fit.georeferenced = aligned.georeferenced;
   fit.collinear = aligned.collinear;
   fit.scale = aligned.scale;
+  fit.smooth_horizontal = aligned.smooth_horizontal;
+  fit.smooth_height = aligned.smooth_height;
+  fit.horizontal_in_bundle = model_priors.horizontal_in_bundle;
+  fit.height_in_bundle = model_priors.height_in_bundle;
   std::cout << colmap::StringPrintf(
                    "  Camera centres to their accepted priors: RMS %.3f m "
                    "east-north, %.3f m height",

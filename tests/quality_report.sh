@@ -78,6 +78,9 @@ check "mapper page: the merges and the final refinement, its schedule (COLMAP's 
 check "mapper summary: each cluster's reprojection error, the refinement's camera shift" \
   test "$(json_value "$summary" 'all(0 < c["mean_reprojection_error"] < 2 for c in d["clusters"]) and d["models"][0]["final_refinement"]["camera_shift_max"] >= d["models"][0]["final_refinement"]["camera_shift_rms"] > 0')" = true
 check "mapper page: the camera-centre difference to the GPS priors" grep -q "images with priors; RMS difference" "$page"
+check "mapper page: the georeference, its origin, the offsets to the priors with no alignment" \
+  bash -c "grep -q '<h2>Georeference</h2>' '$page' && grep -q 'east-north-up metres about latitude' '$page' && \
+           grep -q 'camera centre minus its prior, no alignment' '$page'"
 check "matcher page: the similarity curves and the match graph on the priors" \
   python3 -c "import sys; t = open('$mreport/report.html').read(); sys.exit(not (t.count('fitted power law') == 1 and 'match graph on the image positions' in t))"
 # Every SVG is well-formed XML; nothing is fetched (no http, no script).
