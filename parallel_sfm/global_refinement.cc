@@ -252,11 +252,23 @@ void RunSchedule(const GlobalRefinementOptions& options,
                  const colmap::IncrementalMapperOptions& mapper_options,
                  const colmap::DatabaseCache& database_cache,
                  const colmap::Timer& timer, const RefinementMonitor& monitor,
-                 const ModelPriors* priors,
+                 const ModelPriors* priors, const ModelSource source,
                  colmap::Reconstruction* reconstruction,
                  RefinementSummary* summary) {
-  AddStep("merged", *reconstruction, timer, monitor, summary);
   colmap::IncrementalMapper mapper(&database_cache);
+  if (source == ModelSource::kOneCluster && options.all_points) {
+    // COLMAP's mapper made this model and nothing was merged into it: no
+    // cluster borders to triangulate across, one set of intrinsics. It ends
+    // as COLMAP's mapper ends (steps 1-3 only re-did what its mapper did).
+    AddStep("as mapped (one cluster)", *reconstruction, timer, monitor, summary);
+    mapper.BeginReconstruction(reconstruction);
+    RefineAllPoints(options, mapper_options, monitor, priors, &mapper,
+                    reconstruction, summary);
+    mapper.FilterImages(mapper_options.Mapper());
+    mapper.EndReconstruction(/*discard=*/false);
+    return;
+  }
+  AddStep("merged", *reconstruction, timer, monitor, summary);
   mapper.BeginReconstruction(reconstruction);
   // 1. Every point re-estimated with the merged cameras, nothing filtered:
   // each cluster calibrated its own intrinsics (focal lengths ~1 % apart
@@ -312,7 +324,7 @@ RefinementSummary RefineGlobally(
     const colmap::IncrementalMapperOptions& mapper_options,
     const colmap::DatabaseCache& database_cache,
     colmap::Reconstruction* reconstruction, const RefinementMonitor& monitor,
-    const ModelPriors* priors) {
+    const ModelPriors* priors, const ModelSource source) {
   colmap::Timer timer;
   timer.Start();
   RefinementSummary summary;
@@ -327,7 +339,7 @@ RefinementSummary RefineGlobally(
       CameraCentres(*reconstruction);
 
   RunSchedule(options, mapper_options, database_cache, timer, monitor, priors,
-              reconstruction, &summary);
+              source, reconstruction, &summary);
 
   UpdatePointErrors(reconstruction);
   AddStep(options.all_points ? "all points adjusted, filtered (final)"

@@ -194,18 +194,26 @@ TieAdjustmentResult AdjustOnTiePoints(
     const RefinementMonitor& monitor = {},
     BundleGauge gauge = BundleGauge::kColmap);
 
+// Where a model to refine comes from: merged from clusters, or one cluster's
+// model as COLMAP's mapper made it (no merge: no cluster borders, no other
+// cluster's intrinsics).
+enum class ModelSource { kMerged, kOneCluster };
+
 // `mapper_options` supplies the bundle-adjustment, triangulation and filter
 // settings, as for COLMAP's mapper; `database_cache` must hold every image
 // of `reconstruction` with its correspondences. With `priors` (the model
 // already aligned to them, AlignToPriors) every BA holds the camera centres
-// to them and leaves the gauge to them.
+// to them and leaves the gauge to them. A kOneCluster model that takes
+// COLMAP's refinement (all_points) skips steps 1-3: it ends as COLMAP's
+// mapper ends.
 [[nodiscard]] RefinementSummary RefineGlobally(
     const GlobalRefinementOptions& options,
     const colmap::IncrementalMapperOptions& mapper_options,
     const colmap::DatabaseCache& database_cache,
     colmap::Reconstruction* reconstruction,
     const RefinementMonitor& monitor = {},
-    const ModelPriors* priors = nullptr);
+    const ModelPriors* priors = nullptr,
+    ModelSource source = ModelSource::kMerged);
 
 }  // namespace parallel_sfm
 }  // namespace colmap_ext

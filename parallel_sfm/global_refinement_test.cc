@@ -297,6 +297,41 @@ TEST(RefineGlobally, ASmallModelTakesColmapsRefinementAndKeepsThePoints) {
   EXPECT_EQ(summary.points_dropped_reprojection, 0);
 }
 
+// One cluster's model (nothing merged into it) goes straight to COLMAP's
+// refinement: no re-estimation, no tie-point BA, the points kept.
+TEST(RefineGlobally, AOneClusterModelEndsAsColmapsMapperEnds) {
+  const testing::SyntheticScene scene(3, 6, 5000, 7);
+  std::set<int> all;
+  for (int i = 0; i < scene.NumImages(); ++i) all.insert(i);
+  colmap::Reconstruction model = scene.Model(all);
+  model.Camera(1).InitializeWithName("SIMPLE_RADIAL", 500, 640, 480);
+  const std::string path = ::testing::TempDir() + "/refine_one_cluster.db";
+  std::remove(path.c_str());
+  WriteDatabase(model, path);
+  colmap::DatabaseCache cache;
+  cache.Load(colmap::Database(path), 15, false, {});
+  std::remove(path.c_str());
+  colmap::Image& image = model.Image(5);
+  image.SetTvec(image.Tvec() + Eigen::Vector3d(0.3, 0, 0));
+  model.FilterAllPoints3D(std::numeric_limits<double>::max(), 0.0);  // errors
+  const size_t num_points = model.NumPoints3D();
+
+  std::vector<std::string> steps;
+  RefinementMonitor monitor;
+  monitor.on_step = [&](const RefinementStep& step) { steps.push_back(step.name); };
+  const RefinementSummary summary =
+      RefineGlobally(GlobalRefinementOptions(), colmap::IncrementalMapperOptions(),
+                     cache, &model, monitor, nullptr, ModelSource::kOneCluster);
+  ASSERT_FALSE(steps.empty());
+  EXPECT_EQ(steps.front(), "as mapped (one cluster)");
+  EXPECT_EQ(summary.tie_rounds, 0);
+  EXPECT_EQ(summary.point_passes, 0);
+  EXPECT_GE(summary.all_points_rounds, 1);
+  EXPECT_EQ(summary.all_points_adjustment.outcome, TieAdjustment::kConverged);
+  EXPECT_LT(summary.reproj_error_after, 0.05);
+  EXPECT_GE(model.NumPoints3D(), num_points);
+}
+
 // The merged model above under a monitor that records the steps' names.
 class MonitoredRefinement : public ::testing::Test {
  protected:

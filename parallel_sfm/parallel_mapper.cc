@@ -334,7 +334,8 @@ void ParallelMapper::RefineModels(std::vector<colmap::Reconstruction>* models) {
       continue;
     }
     const RefinementSummary s = RefineGlobally(
-        options_.refinement, mapper_options_, cache, &model, RefinementLines(stop_));
+        options_.refinement, mapper_options_, cache, &model, RefinementLines(stop_),
+        nullptr, Source());
     PrintRefinement(s, mapper_options_.Mapper(),
                     options_.refinement.colmap_refinement_max_images);
     report_.refinements.push_back(s);
@@ -377,7 +378,7 @@ void ParallelMapper::RefineGeoreferenced(const colmap::DatabaseCache& cache,
   }
   const RefinementSummary s = RefineGlobally(
       options_.refinement, mapper_options_, cache, model, RefinementLines(stop_),
-      aligned.georeferenced ? &model_priors : nullptr);
+      aligned.georeferenced ? &model_priors : nullptr, Source());
   PrintRefinement(s, mapper_options_.Mapper(),
                   options_.refinement.colmap_refinement_max_images);
   report_.refinements.push_back(s);
@@ -395,6 +396,13 @@ void ParallelMapper::RefineGeoreferenced(const colmap::DatabaseCache& cache,
                    fit.rms_horizontal, fit.rms_height)
             << std::endl;
   report_.prior_fits.push_back(std::move(fit));
+}
+
+ModelSource ParallelMapper::Source() const {
+  for (const MergeLogEntry& merge : report_.merges) {
+    if (merge.success) return ModelSource::kMerged;
+  }
+  return ModelSource::kOneCluster;
 }
 
 void ParallelMapper::ListImagesLeftOut(

@@ -108,6 +108,8 @@ class ParallelMapper {
                            colmap::Reconstruction* model);
 
   void CheckStop() const;
+  // kOneCluster when no merge succeeded: every model is one cluster's.
+  ModelSource Source() const;
   std::vector<ClusterModels> MapOrReuseClusters(
       const std::vector<Cluster>& clusters);
   void ListImagesLeftOut(const std::vector<colmap::Reconstruction>& models);
