@@ -186,23 +186,20 @@ PriorFit AlignToPriors(const PositionPriors& priors,
       estimator(ransac);
   const auto report = estimator.Estimate(pairs.centres, pairs.priors);
   if (!report.success || report.support.num_inliers < 3) return fit;
-  // A similarity needs the inliers to span a plane, not a line.
-  std::vector<Eigen::Vector3d> inliers;
+  std::vector<Eigen::Vector3d> inliers, inlier_centres;
   std::vector<std::string> rejected;
   for (size_t i = 0; i < pairs.names.size(); ++i) {
     if (report.inlier_mask[i]) {
       inliers.push_back(pairs.priors[i]);
+      inlier_centres.push_back(pairs.centres[i]);
     } else {
       rejected.push_back(pairs.names[i]);
     }
   }
+  // A similarity needs the inliers to span a plane, not a line.
   const Eigen::Vector3d extents = PrincipalExtents(inliers);
   // The similarity of all inliers (not RANSAC's best sample's): the same
   // inliers give the same model, whatever the random draws.
-  std::vector<Eigen::Vector3d> inlier_centres;
-  for (size_t i = 0; i < pairs.names.size(); ++i) {
-    if (report.inlier_mask[i]) inlier_centres.push_back(pairs.centres[i]);
-  }
   const std::vector<Eigen::Matrix3x4d> models =
       colmap::SimilarityTransformEstimator<3>().Estimate(inlier_centres, inliers);
   if (models.empty()) return fit;

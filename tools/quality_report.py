@@ -573,6 +573,16 @@ def prior_frame(images, centres):
     return common, priors_in_metres({n: priors[n] for n in common})
 
 
+def height_color(v):
+    """The colour of a vertical offset `v` in [-1, 1] of the largest: up red, down blue."""
+    return f"rgb({int(128 + 127 * max(v, 0))},{int(128 - 127 * abs(v))},{int(128 + 127 * max(-v, 0))})"
+
+
+def height_legend(vmax):
+    """The legend entries of height_color for offsets up to `vmax` metres."""
+    return [(f"up +{vmax:.3g} m", height_color(1)), (f"down -{vmax:.3g} m", height_color(-1))]
+
+
 def prior_differences(common, enu, align, centres):
     """The camera centres `align`ed to the priors `enu` of the `common`
     images, minus those priors; `align` is None without enough priors."""
@@ -585,10 +595,9 @@ def prior_differences(common, enu, align, centres):
                 [enu[n][0] for n in common], [enu[n][1] for n in common], width=560, height=460, equal=True)
     vmax = max(abs(diffs[n][2]) for n in common) or 1.0
     for n in common:
-        v = diffs[n][2] / vmax
-        color = f"rgb({int(128 + 127 * max(v, 0))},{int(128 - 127 * abs(v))},{int(128 + 127 * max(-v, 0))})"
+        color = height_color(diffs[n][2] / vmax)
         plot.dots([enu[n][:2]], color, 3.5)
-    plot.legend([(f"up +{vmax:.3g} m", "rgb(255,1,128)"), (f"down -{vmax:.3g} m", "rgb(128,1,255)")])
+    plot.legend(height_legend(vmax))
     return (f"<p>{len(common)} images with priors; RMS difference {rms:.3f} m, largest {max(norms):.3f} m "
             f"(a dome shows as a vertical pattern from the centre out).</p><div class=\"plots\">" + plot.svg() +
             histogram("|centre - prior| (m)", norms, "m", color="#8c564b") + "</div>")
@@ -623,12 +632,11 @@ def georeference_section(summary, centres):
                 width=560, height=460, equal=True)
     vmax = max((abs(r["up"]) for r in kept), default=0) or 1.0
     for r in kept:
-        v = r["up"] / vmax
-        color = f"rgb({int(128 + 127 * max(v, 0))},{int(128 - 127 * abs(v))},{int(128 + 127 * max(-v, 0))})"
+        color = height_color(r["up"] / vmax)
         plot.dots([centres[r["image"]][:2]], color, 3.5)
     for r in far:
         plot.dots([centres[r["image"]][:2]], "none", 5, stroke="#d62728")
-    plot.legend([(f"up +{vmax:.3g} m", "rgb(255,1,128)"), (f"down -{vmax:.3g} m", "rgb(128,1,255)"),
+    plot.legend([*height_legend(vmax),
                  ("rejected prior", "#d62728")])
     norms = [math.sqrt(r["east"] ** 2 + r["north"] ** 2 + r["up"] ** 2) for r in kept]
     body = head + "<div class=\"plots\">" + plot.svg() + histogram(

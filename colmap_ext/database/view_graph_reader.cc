@@ -33,11 +33,13 @@ DatabaseViewGraph ReadViewGraph(const colmap::Database& database,
         static_cast<double>(camera.Width()) * camera.Height();
   }
   std::vector<std::string> names;
+  std::vector<Eigen::Vector3d> tvec_priors;
   std::unordered_map<colmap::image_t, int> vertex_of;
   std::vector<double> area;
   for (const colmap::Image& image : database.ReadAllImages()) {
     vertex_of[image.ImageId()] = static_cast<int>(names.size());
     names.push_back(image.Name());
+    tvec_priors.push_back(image.TvecPrior());
     area.push_back(camera_area.at(image.CameraId()));
   }
 
@@ -75,7 +77,7 @@ DatabaseViewGraph ReadViewGraph(const colmap::Database& database,
   }
   return {parallel_sfm::ViewGraph(options, static_cast<int>(names.size()),
                                   std::move(edges)),
-          std::move(names), num_verified};
+          std::move(names), std::move(tvec_priors), num_verified};
 }
 
 }  // namespace colmap_ext

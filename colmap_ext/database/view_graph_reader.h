@@ -14,10 +14,13 @@ namespace colmap_ext {
 struct DatabaseViewGraph {
   parallel_sfm::ViewGraph graph;
   std::vector<std::string> image_names;  // per vertex
+  // Per vertex, the image's position prior as stored (images.prior_tx, ty,
+  // tz; NaN where NULL).
+  std::vector<Eigen::Vector3d> tvec_priors;
   size_t num_verified_pairs = 0;         // two-view geometries with inliers
 };
 
-// Reads images, cameras (for the image areas), two-view geometries and the
+// Reads images (with their priors), cameras (for the image areas), two-view geometries and the
 // keypoints of the images that have verified pairs. Never writes.
 DatabaseViewGraph ReadViewGraph(const colmap::Database& database,
                                 const parallel_sfm::ViewGraphOptions& options);

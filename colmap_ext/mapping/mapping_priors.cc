@@ -6,18 +6,13 @@
 
 namespace colmap_ext {
 
-MappingPriors ReadMappingPriors(const colmap::Database& database,
-                                const std::vector<std::string>& image_names,
-                                const retrieval::PriorUse mode) {
+MappingPriors ChooseMappingPriors(const std::vector<std::string>& image_names,
+                                  const std::vector<Eigen::Vector3d>& tvec_priors,
+                                  const retrieval::PriorUse mode) {
   MappingPriors result;
   if (mode == retrieval::PriorUse::kOff) {
     result.decision = "not georeferenced (--ParallelMapping.georeference off)";
     return result;
-  }
-  std::vector<Eigen::Vector3d> tvec_priors;
-  tvec_priors.reserve(image_names.size());
-  for (const std::string& name : image_names) {
-    tvec_priors.push_back(database.ReadImageWithName(name).TvecPrior());
   }
   const LocalPriors local = PriorsInLocalFrame(tvec_priors, /*is_gps=*/true);
   const retrieval::PriorGate gate(retrieval::PriorOptions(), local.positions);

@@ -13,7 +13,6 @@
 
 #include <Eigen/Core>
 
-#include "base/database.h"
 #include "colmap_ext/database/prior_frame.h"
 #include "retrieval/position_priors.h"
 
@@ -32,11 +31,12 @@ struct MappingPriors {
   bool Used() const { return !positions.empty(); }
 };
 
-// `image_names`: the view graph's images. Throws std::runtime_error for
-// `mode` on when fewer than 3 images have a usable GPS prior.
-MappingPriors ReadMappingPriors(const colmap::Database& database,
-                                const std::vector<std::string>& image_names,
-                                retrieval::PriorUse mode);
+// `image_names` and `tvec_priors`: the view graph's images and their priors
+// as stored (DatabaseViewGraph). Throws std::runtime_error for `mode` on
+// when fewer than 3 images have a usable GPS prior.
+MappingPriors ChooseMappingPriors(const std::vector<std::string>& image_names,
+                                  const std::vector<Eigen::Vector3d>& tvec_priors,
+                                  retrieval::PriorUse mode);
 
 // origin.txt beside a georeferenced model: the frame and its WGS84 origin,
 // as "key value" lines a user or script can read.

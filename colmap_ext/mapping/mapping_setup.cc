@@ -79,11 +79,9 @@ MappingSetup SetUpMapping(const colmap::OptionManager& manager,
                           const ParallelMapperCommandOptions& options,
                           const bool overwrite) {
   MappingSetup setup{ReadGraph(manager, options), {}, nullptr, nullptr};
-  {
-    colmap::Database database(*manager.database_path);
-    setup.priors = ReadMappingPriors(database, setup.view_graph.image_names,
+  setup.priors = ChooseMappingPriors(setup.view_graph.image_names,
+                                     setup.view_graph.tvec_priors,
                                      options.georeference_mode);
-  }
   std::cout << "  Position priors: " << setup.priors.decision << std::endl;
   setup.workspace = std::make_unique<MappingWorkspace>(
       WorkspacePath(options),
