@@ -1,6 +1,7 @@
 #include "retrieval/expansion_pairs.h"
 
 #include <algorithm>
+#include <functional>
 #include <map>
 #include <set>
 #include <tuple>
@@ -96,13 +97,16 @@ std::map<Pair, Support> CountSupport(
 bool ExpansionOptions::Check() const {
   CHECK_OPTION_GT(max_pairs_per_image, 0);
   CHECK_OPTION_GE(min_chained_matches, 0);
+  CHECK_OPTION_GT(num_strong_partners, 0);
+  CHECK_OPTION_GE(max_follow_up_rounds, 0);
   return true;
 }
 
 ImageIdPairs ExpansionCandidates(const std::vector<VerifiedPair>& verified,
                              const ExpansionOptions& options,
                              const std::function<bool(uint32_t, uint32_t)>& tried,
-                             const InlierKeypoints& inlier_keypoints) {
+                             const InlierKeypoints& inlier_keypoints,
+                             const std::function<bool(uint32_t)>& keeps) {
   CHECK(options.Check());
   const bool chained = options.min_chained_matches > 0;
   CHECK(!chained || inlier_keypoints)
@@ -116,8 +120,9 @@ ImageIdPairs ExpansionCandidates(const std::vector<VerifiedPair>& verified,
        CountSupport(verified, tried, chained ? inlier_keypoints : nullptr)) {
     if (s.chained < options.min_chained_matches) continue;
     const Ranked ranked(-s.chained, -s.num_common, -s.strength, pair);
-    per_image[pair.first].push_back(ranked);
-    per_image[pair.second].push_back(ranked);
+    for (const uint32_t image : {pair.first, pair.second}) {
+      if (!keeps || keeps(image)) per_image[image].push_back(ranked);
+    }
   }
   std::set<Pair> kept;
   for (auto& [image, candidates] : per_image) {
@@ -128,6 +133,38 @@ ImageIdPairs ExpansionCandidates(const std::vector<VerifiedPair>& verified,
     for (size_t i = 0; i < n; ++i) kept.insert(std::get<3>(candidates[i]));
   }
   return ImageIdPairs(kept.begin(), kept.end());
+}
+
+std::vector<uint32_t> ImagesGainingStrongPartners(
+    const std::vector<VerifiedPair>& before,
+    const std::vector<VerifiedPair>& added, const int num_strong) {
+  CHECK_GT(num_strong, 0);
+  std::set<Pair> known;
+  std::unordered_map<uint32_t, std::vector<int>> inliers;
+  for (const auto& p : before) {
+    if (p.image_id1 == p.image_id2) continue;
+    if (!known.insert(Ordered(p.image_id1, p.image_id2)).second) continue;
+    inliers[p.image_id1].push_back(p.num_inliers);
+    inliers[p.image_id2].push_back(p.num_inliers);
+  }
+  // Each image's num_strong-th strongest partner before (none: -1).
+  std::unordered_map<uint32_t, int> bar;
+  for (auto& [image, counts] : inliers) {
+    if (counts.size() < static_cast<size_t>(num_strong)) continue;
+    std::nth_element(counts.begin(), counts.begin() + (num_strong - 1),
+                     counts.end(), std::greater<int>());
+    bar[image] = counts[num_strong - 1];
+  }
+  std::set<uint32_t> gaining;
+  for (const auto& p : added) {
+    if (p.image_id1 == p.image_id2) continue;
+    if (known.count(Ordered(p.image_id1, p.image_id2))) continue;
+    for (const uint32_t image : {p.image_id1, p.image_id2}) {
+      const auto it = bar.find(image);
+      if (it == bar.end() || p.num_inliers > it->second) gaining.insert(image);
+    }
+  }
+  return std::vector<uint32_t>(gaining.begin(), gaining.end());
 }
 
 }  // namespace retrieval

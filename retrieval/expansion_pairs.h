@@ -35,6 +35,15 @@ struct ExpansionOptions {
   // replayed on seven surveys it keeps the strong partners that 15 keeps at
   // a higher precision; 40 starts to lose them (docs/design.md).
   int min_chained_matches = 30;
+  // After the rounds every image takes, further rounds for the images whose
+  // last round gave them a partner among their num_strong_partners
+  // strongest (ImagesGainingStrongPartners), > 0: an image whose strong
+  // partners lie beyond two triangles (across an orbit) keeps expanding
+  // while one that has its strong partners stops (docs/design.md, Expansion
+  // until the strong partners are found).
+  int num_strong_partners = 10;
+  // At most this many such rounds, >= 0 (0: none).
+  int max_follow_up_rounds = 8;
 
   [[nodiscard]] bool Check() const;
 };
@@ -45,11 +54,22 @@ struct ExpansionOptions {
 // needs `inlier_keypoints`), then its number of common verified neighbours,
 // then the sum over them of min(inliers(a, b), inliers(b, c)). Every image
 // keeps its best options.max_pairs_per_image candidates; a pair is kept when
-// either of its images keeps it. Sorted by (a, c).
+// either of its images keeps it. With `keeps`, only the images it is true of
+// keep candidates. Sorted by (a, c).
 ImageIdPairs ExpansionCandidates(const std::vector<VerifiedPair>& verified,
                              const ExpansionOptions& options,
                              const std::function<bool(uint32_t, uint32_t)>& tried,
-                             const InlierKeypoints& inlier_keypoints = nullptr);
+                             const InlierKeypoints& inlier_keypoints = nullptr,
+                             const std::function<bool(uint32_t)>& keeps = nullptr);
+
+// The images, ascending, to which one of the `added` verified pairs gives a
+// partner among their `num_strong` strongest: more inliers than their
+// num_strong-th strongest partner in `before`, or any partner when `before`
+// gives them fewer than num_strong. Pairs of `added` already in `before`
+// and self pairs count for nothing.
+std::vector<uint32_t> ImagesGainingStrongPartners(
+    const std::vector<VerifiedPair>& before,
+    const std::vector<VerifiedPair>& added, int num_strong);
 
 }  // namespace retrieval
 }  // namespace colmap_ext

@@ -116,6 +116,46 @@ TEST(ExpansionCandidates, TriedPairsReadNoKeypoints) {
   EXPECT_EQ(reads, 0);
 }
 
+TEST(ExpansionCandidates, OnlyTheImagesThatKeepChoose) {
+  // Image 4 alone keeps: its best, (1,4) over (3,4) by the smaller pair.
+  EXPECT_EQ(ExpansionCandidates(Graph(), Triangles(1), kNothingTried, nullptr,
+                                [](uint32_t image) { return image == 4; }),
+            (ImageIdPairs{{1, 4}}));
+  // Images 1 and 3 keep their shared best, (1,3), and nothing else.
+  EXPECT_EQ(ExpansionCandidates(Graph(), Triangles(1), kNothingTried, nullptr,
+                                [](uint32_t image) { return image == 1 || image == 3; }),
+            (ImageIdPairs{{1, 3}}));
+  EXPECT_TRUE(ExpansionCandidates(Graph(), Triangles(5), kNothingTried, nullptr,
+                                  [](uint32_t) { return false; })
+                  .empty());
+}
+
+TEST(ImagesGainingStrongPartners, StrongerThanTheWeakestOfTheStrongest) {
+  // Before, each image's partners' inliers: 0: 100, 20; 1: 100, 50;
+  // 2: 50, 30, 10; 3: 30, 20; 4: 10.
+  const std::vector<VerifiedPair> before = Graph();
+  // With 2 strong partners 0's bar is 20: a new partner of 60 enters its
+  // strongest two, one of 15 does not; 5 had none, so any counts for it.
+  EXPECT_EQ(ImagesGainingStrongPartners(before, {{0, 5, 60}}, 2),
+            (std::vector<uint32_t>{0, 5}));
+  EXPECT_EQ(ImagesGainingStrongPartners(before, {{0, 5, 15}}, 2),
+            (std::vector<uint32_t>{5}));
+  // 4 had one partner: any new one counts; for 0, equal is not stronger.
+  EXPECT_EQ(ImagesGainingStrongPartners(before, {{4, 0, 20}}, 2),
+            (std::vector<uint32_t>{4}));
+  // 1's bar is 50, 3's 20.
+  EXPECT_EQ(ImagesGainingStrongPartners(before, {{1, 3, 50}}, 2),
+            (std::vector<uint32_t>{3}));
+  // A pair known before, in either order, and self pairs give nothing.
+  EXPECT_TRUE(ImagesGainingStrongPartners(before, {{1, 0, 500}, {4, 4, 99}}, 2)
+                  .empty());
+  EXPECT_TRUE(ImagesGainingStrongPartners(before, {}, 2).empty());
+  // With one strong partner each image needs its best beaten: 3's best
+  // is 30, 1's is 100.
+  EXPECT_EQ(ImagesGainingStrongPartners(before, {{1, 3, 40}}, 1),
+            (std::vector<uint32_t>{3}));
+}
+
 TEST(ExpansionOptions, Ranges) {
   ExpansionOptions options;
   EXPECT_TRUE(options.Check());
@@ -124,6 +164,14 @@ TEST(ExpansionOptions, Ranges) {
   options.min_chained_matches = 0;
   options.max_pairs_per_image = 0;
   EXPECT_FALSE(options.Check());
+  options.max_pairs_per_image = 8;
+  options.num_strong_partners = 0;
+  EXPECT_FALSE(options.Check());
+  options.num_strong_partners = 10;
+  options.max_follow_up_rounds = -1;
+  EXPECT_FALSE(options.Check());
+  options.max_follow_up_rounds = 0;
+  EXPECT_TRUE(options.Check());
 }
 
 }  // namespace

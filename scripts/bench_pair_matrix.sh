@@ -32,7 +32,7 @@
 #      VARIANTS ("NAME OPTIONS...;..." our matcher with other options, a
 #      method each), COLMAP_OURS (build/colmap), SURVEY_SIMULATOR
 #      (build/tools/survey_simulator/survey_simulator), ROWSET ("full", or
-#      "small": the matrix's smallest rows, 15-24 images, no real sets),
+#      "small": the matrix's smallest rows, 16-24 images, no real sets),
 #      METHODS ("defaults priors_off paper vocab": ours with the defaults,
 #      use_priors off, the paper's configuration, the vocabulary tree),
 #      CHECK_TARGETS (0; 1: exit 1 unless on every row the defaults reach
@@ -81,6 +81,7 @@ if [[ "${ROWSET:-full}" == small ]]; then
     "small_nadir|--strips 3 --stations_per_strip 6 --gps_noise 5|none"
     "small_no_gps|--strips 3 --stations_per_strip 6 --gps_noise 5|nogps"
     "small_two_heights|--strips 4 --stations_per_strip 4 --altitude 80 --second_altitude 160 --gps_noise 5|none"
+    "small_orbit|--pattern orbit --strips 1 --stations_per_strip 24 --orbit_radius 80 --altitude 60 --gps_noise 5|none"
   )
 fi
 methods_asked=${METHODS:-defaults priors_off paper vocab}

@@ -72,9 +72,8 @@ check "the defaults raise the strong-partner recall over the paper's method ($pa
   python3 -c "import sys; sys.exit(0 if $strong10 > $paper_strong10 and $precision >= $paper_precision - 0.02 else 1)"
 check "the summary counts the retrieved pairs ($(json_value "$work/vlad.json" 'd["retrieval"]["pairs"]'))" \
   test "$(json_value "$work/vlad.json" 'd["retrieval"]["pairs"]')" -eq "$num_retrieved"
-check "... and the stages: matching, both expansion rounds and the top-up" \
-  test "$(json_value "$work/vlad.json" '[x["name"] for x in d["stages"]]')" = \
-       "['matching', 'expansion 1', 'expansion 2', 'top-up']"
+check "... and the stages: matching, both expansion rounds, their follow-ups, the top-up ($(json_value "$work/vlad.json" '[x["name"] for x in d["stages"]]'))" \
+  test "$(json_value "$work/vlad.json" '(lambda n: len(n) >= 4 and n == ["matching"] + ["expansion %d" % (i + 1) for i in range(len(n) - 2)] + ["top-up"])([x["name"] for x in d["stages"]])')" = true
 candidates=$(json_value "$work/vlad.json" 'd["stages"][0]["pretest"]["candidates"]')
 tested=$(json_value "$work/vlad.json" 'd["stages"][0]["pretest"]["tested"]')
 passed=$(json_value "$work/vlad.json" 'd["stages"][0]["pretest"]["passed"]')

@@ -49,10 +49,13 @@ check "the ranks pretested the retrieved pairs ($(pretest_of "$work/mpi.json"))"
 check "... with the one process's figures ($(pretest_of "$work/single.json"))" \
   test "$(pretest_of "$work/mpi.json")" = "$(pretest_of "$work/single.json")"
 
-# The expansion rounds (two by default) go to the ranks too.
-check "under MPI the expansion rounds and the top-up follow the matching" \
-  test "$(json_value "$work/mpi.json" '[x["name"] for x in d["stages"]]')" = \
-       "['matching', 'expansion 1', 'expansion 2', 'top-up']"
+# The expansion rounds (two by default, then follow-ups while images still
+# find strong partners) go to the ranks too, as many as in one process.
+stage_names() { json_value "$1" '[x["name"] for x in d["stages"]]'; }
+check "under MPI the expansion rounds and the top-up follow the matching ($(stage_names "$work/mpi.json"))" \
+  test "$(json_value "$work/mpi.json" '(lambda n: len(n) >= 4 and n == ["matching"] + ["expansion %d" % (i + 1) for i in range(len(n) - 2)] + ["top-up"])([x["name"] for x in d["stages"]])')" = true
+check "... the same stages as in one process" \
+  test "$(stage_names "$work/mpi.json")" = "$(stage_names "$work/single.json")"
 check "... and the first is matched on the ranks" \
   test "$(json_value "$work/mpi.json" 'd["stages"][1]["already_matched"] == 0 and d["stages"][1]["matched_now"] > 0 and len([n for n in d["stages"][1]["blocks_per_rank"] if n > 0]) > 1')" = true
 

@@ -4,6 +4,7 @@ exhaustively matched database, without matching anything: a pair's
 verification is the one the database holds.
 
   expansion_study.py EXHAUSTIVE_DB PAIRS [ROUNDS [CAP [MIN_CHAINED ...]]]
+  expansion_study.py --follow_up EXHAUSTIVE_DB PAIRS [ROUNDS [STRONG [MAX]]]
 
 PAIRS: the retrieved pairs ("name1 name2" lines, e.g. a retrieval_only
 match list). For the triangle rule (MIN_CHAINED 0: candidates ranked by
@@ -12,6 +13,12 @@ MIN_CHAINED (default 15: keypoints of a common neighbour inlier with both
 images, summed over the neighbours), each round prints
 "rule round pairs precision recall@5 recall@10" for the union so far
 (pair_metrics.py strong). CAP (8) candidates are kept per image and round.
+
+--follow_up replays the matcher's rule (retrieval/expansion_pairs.h): ROUNDS
+(2) rounds for every image with >= 30 chained matches, then up to MAX (8)
+follow-up rounds in which only the images the last round gave a partner
+among their STRONG (10) strongest keep candidates; each round prints
+"follow-up round pairs precision recall@5 recall@10 gaining".
 """
 import sqlite3
 import struct
@@ -74,7 +81,84 @@ def select(support, cap, min_chained):
     return kept
 
 
+def gaining(before, added, counts, strong, min_inliers=15):
+    """The images to which a verified pair of `added` (not in `before`)
+    gives a partner among their `strong` strongest: more inliers than their
+    strong-th strongest verified partner in `before`, or any while they have
+    fewer (ImagesGainingStrongPartners)."""
+    partners = defaultdict(list)
+    for a, b in before:
+        n = counts.get((a, b), 0)
+        if n >= min_inliers:
+            partners[a].append(n)
+            partners[b].append(n)
+    bar = {i: sorted(v, reverse=True)[strong - 1]
+           for i, v in partners.items() if len(v) >= strong}
+    images = set()
+    for a, b in set(added) - set(before):
+        n = counts.get((a, b), 0)
+        if n < min_inliers:
+            continue
+        images |= {i for i in (a, b) if n > bar.get(i, -1)}
+    return images
+
+
+def follow_up(retrieved, counts, keypoints, rounds=2, strong=10, max_follow_up=8,
+              cap=8, min_chained=30):
+    """[(round, tried pairs, gaining images)] of the matcher's expansion:
+    `rounds` for every image, then follow-ups for the gaining ones."""
+    tried, keep, out = set(retrieved), None, []
+    for round_ in range(1, rounds + max_follow_up + 1 if rounds else 1):
+        if round_ > rounds and not keep:
+            break
+        support = candidates(tried, counts, keypoints)
+        if keep is not None and round_ > rounds:
+            support = {p: s for p, s in support.items() if p[0] in keep or p[1] in keep}
+        new = select_for(support, cap, min_chained, keep if round_ > rounds else None)
+        before = set(tried)
+        tried |= new
+        keep = gaining(before, tried, counts, strong)
+        out.append((round_, set(tried), keep))
+    return out
+
+
+def select_for(support, cap, min_chained, keep):
+    """select(), with only the images of `keep` (None: all) choosing."""
+    if keep is None:
+        return select(support, cap, min_chained)
+    per_image = defaultdict(list)
+    for pair, (chained, common, strength) in support.items():
+        if chained < min_chained:
+            continue
+        for image in pair:
+            if image in keep:
+                per_image[image].append((-chained, -common, -strength, pair))
+    kept = set()
+    for ranked in per_image.values():
+        kept |= {r[3] for r in sorted(ranked)[:cap]}
+    return kept
+
+
+def main_follow_up(argv):
+    db, pairs_path = argv[0], argv[1]
+    rounds = int(argv[2]) if len(argv) > 2 else 2
+    strong = int(argv[3]) if len(argv) > 3 else 10
+    max_follow_up = int(argv[4]) if len(argv) > 4 else 8
+    counts = pm.inlier_counts(db)
+    retrieved = pm.read_pairs(pairs_path)
+    for round_, pairs, keep in [(0, set(retrieved), set())] + follow_up(
+            retrieved, counts, read_inlier_keypoints(db), rounds, strong, max_follow_up):
+        precision, (r5, r10) = pm.strong_scores(pairs, counts, [5, 10])
+        print(f"follow-up {round_} {len(pairs)} {precision:.3f} {r5:.3f} {r10:.3f} {len(keep)}")
+    return 0
+
+
 def main(argv):
+    if len(argv) > 1 and argv[1] == "--follow_up":
+        if len(argv) < 4:
+            print(__doc__, file=sys.stderr)
+            return 2
+        return main_follow_up(argv[2:])
     if len(argv) < 3:
         print(__doc__, file=sys.stderr)
         return 2

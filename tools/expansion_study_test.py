@@ -69,6 +69,28 @@ class ExpansionStudyTest(unittest.TestCase):
         self.assertEqual(es.select(support, 8, 15), {("a", "c")})
         self.assertEqual(es.select(support, 8, 0), {("a", "c"), ("a", "d"), ("c", "d")})
 
+    def test_gaining_images_beat_their_strongest(self):
+        # Before: a-b (40), b-c (40), b-d (40) verified. With 1 strong
+        # partner, a-c (30) beats neither a's best (40) nor c's (40); with
+        # 2, a and c had one partner each, so any new one counts.
+        before = self.tried
+        added = before | {("a", "c"), ("a", "d")}
+        self.assertEqual(es.gaining(before, added, self.counts, 1), set())
+        self.assertEqual(es.gaining(before, added, self.counts, 2), {"a", "c"})
+
+    def test_follow_up_rounds_only_for_gaining_images(self):
+        # Round 1 matches a-c (20 chained >= 15); round 2 has nothing left
+        # with 15 chained, and nobody gains afterwards: the rounds stop.
+        out = es.follow_up(self.tried, self.counts, self.keypoints, rounds=1,
+                           strong=2, max_follow_up=3, min_chained=15)
+        self.assertEqual(out[0][1], self.tried | {("a", "c")})
+        self.assertEqual(out[0][2], {"a", "c"})
+        self.assertEqual(len(out), 2)
+        self.assertEqual(out[1][1], out[0][1])
+        self.assertEqual(out[1][2], set())
+        # No rounds: no follow-ups either.
+        self.assertEqual(es.follow_up(self.tried, self.counts, self.keypoints, rounds=0), [])
+
 
 if __name__ == "__main__":
     unittest.main()

@@ -250,7 +250,14 @@ bool MatchingController::Match(const retrieval::ImageIndexPairs& pairs,
                            matcher, state)) {
     return false;
   }
-  for (int round = 1; round <= options_.expansion_rounds; ++round) {
+  // The rounds every image takes, then follow-ups while a round still gives
+  // images strong partners (none without expansion).
+  const int last_round =
+      options_.expansion_rounds == 0
+          ? 0
+          : options_.expansion_rounds + options_.expansion.max_follow_up_rounds;
+  for (int round = 1; round <= last_round; ++round) {
+    if (round > options_.expansion_rounds && state->gaining.empty()) break;
     if (!ExpandMatchGraph(options_, round, min_num_inliers_, *database_, matcher,
                           state)) {
       return false;

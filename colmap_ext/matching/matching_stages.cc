@@ -46,17 +46,34 @@ std::vector<uint32_t> InlierKeypoints(const colmap::Database& database,
   return keypoints;
 }
 
+// Round `round`'s candidates from the verified pairs so far (`verified`);
+// in a follow-up round only the images of `gaining` keep candidates.
 ImageIdPairs ExpansionPairs(const VladHnswMatchingOptions& options,
-                            const int min_num_inliers, const int round,
+                            const int round,
+                            const std::vector<retrieval::VerifiedPair>& verified,
                             const colmap::Database& database,
-                            const ChosenPairs& chosen) {
+                            const ChosenPairs& chosen,
+                            const std::vector<uint32_t>& gaining) {
+  const bool follow_up = round > options.expansion_rounds;
+  const std::unordered_set<uint32_t> keeping(gaining.begin(), gaining.end());
   const ImageIdPairs pairs = retrieval::ExpansionCandidates(
-      chosen.Verified(database, min_num_inliers), options.expansion,
+      verified, options.expansion,
       [&chosen](uint32_t a, uint32_t b) { return chosen.Contains(a, b); },
-      [&database](uint32_t b, uint32_t a) { return InlierKeypoints(database, b, a); });
+      [&database](uint32_t b, uint32_t a) { return InlierKeypoints(database, b, a); },
+      follow_up ? std::function<bool(uint32_t)>([&keeping](uint32_t image) {
+        return keeping.count(image) > 0;
+      })
+                : nullptr);
+  const std::string which =
+      follow_up ? colmap::StringPrintf(
+                      "%d, for the %zu image(s) the last round gave a partner "
+                      "among their %d strongest",
+                      round, gaining.size(),
+                      options.expansion.num_strong_partners)
+                : colmap::StringPrintf("%d/%d", round, options.expansion_rounds);
   colmap::PrintHeading1(colmap::StringPrintf(
-      "Match-graph expansion [%d/%d]: %zu pairs closing verified triangles%s",
-      round, options.expansion_rounds, pairs.size(),
+      "Match-graph expansion [%s]: %zu pairs closing verified triangles%s",
+      which.c_str(), pairs.size(),
       options.expansion.min_chained_matches > 0
           ? colmap::StringPrintf(" with >= %d chained matches",
                                  options.expansion.min_chained_matches)
@@ -204,11 +221,20 @@ bool MatchRetrievedPairs(const VladHnswMatchingOptions& options,
 bool ExpandMatchGraph(const VladHnswMatchingOptions& options, const int round,
                       const int min_num_inliers, const colmap::Database& database,
                       PairMatcher* matcher, MatchingState* state) {
-  const ImageIdPairs expansion =
-      ExpansionPairs(options, min_num_inliers, round, database, state->chosen);
+  const std::vector<retrieval::VerifiedPair> before =
+      state->chosen.Verified(database, min_num_inliers);
+  const ImageIdPairs expansion = ExpansionPairs(options, round, before, database,
+                                                state->chosen, state->gaining);
   state->chosen.Add(expansion);
-  return MatchStage(colmap::StringPrintf("Expansion %d", round), expansion,
-                    min_num_inliers, matcher, &state->stages);
+  state->gaining.clear();
+  if (!MatchStage(colmap::StringPrintf("Expansion %d", round), expansion,
+                  min_num_inliers, matcher, &state->stages)) {
+    return false;
+  }
+  state->gaining = retrieval::ImagesGainingStrongPartners(
+      before, state->chosen.Verified(database, min_num_inliers),
+      options.expansion.num_strong_partners);
+  return true;
 }
 
 bool TopUpWeakImages(const VladHnswMatchingOptions& options,

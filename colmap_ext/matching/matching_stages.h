@@ -56,6 +56,9 @@ class ChosenPairs {
 struct MatchingState {
   ChosenPairs chosen;  // matched, or to be
   ChosenPairs failed;  // failed their pretest
+  // After an expansion round: the images it gave a partner among their
+  // options.expansion.num_strong_partners strongest, ascending.
+  std::vector<uint32_t> gaining;
   std::vector<MatchingStageFigures> stages;
 };
 
@@ -66,8 +69,10 @@ struct MatchingState {
                                        const ImageIdPairs& pairs,
                                        int min_num_inliers, PairMatcher* matcher,
                                        MatchingState* state);
-// Expansion round `round` (of options.expansion_rounds): the pairs closing
-// verified triangles, chained by their inlier matches, matched.
+// Expansion round `round`: the pairs closing verified triangles, chained by
+// their inlier matches, matched; state->gaining then holds the images the
+// round gave a strong partner. Rounds past options.expansion_rounds are
+// follow-ups: only the images of state->gaining keep candidates.
 [[nodiscard]] bool ExpandMatchGraph(const VladHnswMatchingOptions& options,
                                     int round, int min_num_inliers,
                                     const colmap::Database& database,

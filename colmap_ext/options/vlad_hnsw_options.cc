@@ -114,7 +114,8 @@ void AddVladHnswMatchingOptions(OptionRegistry* manager,
   manager->AddDefaultOption("VladHnswMatching.expansion_rounds",
                             &options->expansion_rounds,
                             "rounds matching pairs that close verified "
-                            "triangles; 0 off (paper); not with retrieval_only");
+                            "triangles, then more for images still finding "
+                            "strong partners; 0 off (paper)");
   manager->AddDefaultOption("VladHnswMatching.pretest_num_features",
                             &options->matching.pretest.num_features,
                             "largest-scale features per image the pretest "

@@ -45,16 +45,18 @@ struct VladHnswMatchingOptions {
   std::string report_path;
   // Retrieve and write match_list_path only; leave the database untouched.
   bool retrieval_only = false;
-  // Rounds of match-graph expansion after matching the retrieved pairs: each
-  // matches pairs A-C that close verified A-B, B-C and are chained by their
-  // inlier matches (retrieval/expansion_pairs.h), >= 0. Not in the paper,
-  // which stops at retrieval (0). 2: strong-10 recall >= 0.99 on every row
-  // of the survey matrix but the orbit, whose weak partners lie across the
-  // circle; a third round there costs a dense survey more than it gives
-  // (docs/benchmarks.md).
+  // Rounds of match-graph expansion every image takes after matching the
+  // retrieved pairs: each matches pairs A-C that close verified A-B, B-C and
+  // are chained by their inlier matches (retrieval/expansion_pairs.h), >= 0.
+  // Not in the paper, which stops at retrieval (0). After them, up to
+  // expansion.max_follow_up_rounds more for the images whose last round
+  // still found them a partner among their expansion.num_strong_partners
+  // strongest (none when 0). 2: a third round for every image costs a dense
+  // survey more than it gives (docs/benchmarks.md).
   int expansion_rounds = 2;
   // Per round, candidates kept per image and the chained matches a
-  // candidate needs (constants: 8, and 30, twice the inliers a pair needs).
+  // candidate needs; the follow-ups' strong partners and their number
+  // (constants: 8, 30 (twice the inliers a pair needs), 10 and 8).
   retrieval::ExpansionOptions expansion;
   // Descriptor matching of the pairs: exact (ours: exact nearest neighbours,
   // ~8x faster than COLMAP's; docs/benchmarks.md) or colmap
