@@ -9,6 +9,7 @@
 #include "estimators/similarity_transform.h"
 #include "optim/loransac.h"
 #include "util/logging.h"
+#include "util/misc.h"
 
 namespace colmap_ext {
 namespace parallel_sfm {
@@ -133,6 +134,31 @@ Sim3Estimate EstimateSim3(const colmap::Reconstruction& a,
   return estimate;
 }
 
+double CameraDisplacement(const colmap::Reconstruction& b,
+                          const Eigen::Matrix3x4d& b_to_a) {
+  double sum_sq = 0;
+  size_t n = 0;
+  for (const colmap::image_t image_id : b.RegImageIds()) {
+    const Eigen::Vector3d c = b.Image(image_id).ProjectionCenter();
+    sum_sq += (b_to_a * c.homogeneous() - c).squaredNorm();
+    ++n;
+  }
+  return n == 0 ? 0 : std::sqrt(sum_sq / n);
+}
+
+double CommonCameraDistance(const colmap::Reconstruction& a,
+                            const colmap::Reconstruction& b) {
+  const std::vector<colmap::image_t> common = a.FindCommonRegImageIds(b);
+  if (common.empty()) return -1;
+  double sum_sq = 0;
+  for (const colmap::image_t image_id : common) {
+    sum_sq += (a.Image(image_id).ProjectionCenter() -
+               b.Image(image_id).ProjectionCenter())
+                  .squaredNorm();
+  }
+  return std::sqrt(sum_sq / common.size());
+}
+
 namespace {
 
 // Which models are still separate (not merged into another), the common
@@ -199,9 +225,27 @@ class MergeCandidates {
   std::set<std::pair<int, int>> failed_;
 };
 
-// Estimates the Sim3 of model b into model a and, when it holds, merges b
-// into a with COLMAP's track merging (patches/0003).
+// Merges b into a with COLMAP's track merging (patches/0003) by `b_to_a`,
+// counting what became of b's points.
+void MergeInto(const int a, const int b, const Eigen::Matrix3x4d& b_to_a,
+               std::vector<colmap::Reconstruction>* models, MergeLogEntry* entry) {
+  colmap::Reconstruction& into = (*models)[a];
+  entry->points_a = into.NumPoints3D();
+  entry->points_b = (*models)[b].NumPoints3D();
+  entry->counts = CountMergedPoints(into, (*models)[b]);
+  // No reprojection filter (see the top of model_merger.h).
+  into.MergeWithTransform((*models)[b], colmap::SimilarityTransform3(b_to_a),
+                          std::numeric_limits<double>::max());
+  entry->points_after = into.NumPoints3D();
+  entry->success = true;
+}
+
+// Estimates the Sim3 of model b into model a and, when it holds (and, for
+// two models in the priors' frame, agrees with it), merges b into a; two
+// models in the priors' frame whose Sim3 does not hold are merged as they
+// stand when their common images agree.
 MergeLogEntry TryMerge(const MergeOptions& options, const int a, const int b,
+                       const PriorFrames* frames,
                        std::vector<colmap::Reconstruction>* models) {
   MergeLogEntry entry;
   entry.model_a = a;
@@ -210,21 +254,42 @@ MergeLogEntry TryMerge(const MergeOptions& options, const int a, const int b,
   entry.num_common = sim3.num_common;
   entry.num_inliers = sim3.num_inliers;
   entry.relative_rms = sim3.relative_rms;
+  const bool in_prior_frame =
+      frames && frames->georeferenced[a] && frames->georeferenced[b];
+  bool holds = sim3.success;
   if (!sim3.success) {
     entry.reason = sim3.num_common < size_t(options.min_common_points)
                        ? "too few common points"
                        : "too few Sim3 inliers";
+  } else if (in_prior_frame) {
+    entry.sim3_displacement = CameraDisplacement((*models)[b], sim3.b_to_a);
+    if (entry.sim3_displacement > frames->tolerance) {
+      holds = false;
+      entry.reason = colmap::StringPrintf(
+          "the Sim3 moves the cameras %.2f m in the priors' frame (> %.2f m)",
+          entry.sim3_displacement, frames->tolerance);
+    }
+  }
+  if (holds) {
+    MergeInto(a, b, sim3.b_to_a, models, &entry);
     return entry;
   }
-  colmap::Reconstruction& into = (*models)[a];
-  entry.points_a = into.NumPoints3D();
-  entry.points_b = (*models)[b].NumPoints3D();
-  entry.counts = CountMergedPoints(into, (*models)[b]);
-  // No reprojection filter (see the top of model_merger.h).
-  into.MergeWithTransform((*models)[b], colmap::SimilarityTransform3(sim3.b_to_a),
-                          std::numeric_limits<double>::max());
-  entry.points_after = into.NumPoints3D();
-  entry.success = true;
+  if (!in_prior_frame) return entry;
+  entry.common_distance = CommonCameraDistance((*models)[a], (*models)[b]);
+  if (entry.common_distance < 0 || entry.common_distance > frames->tolerance) {
+    entry.reason += entry.common_distance < 0
+                        ? "; no common image to check the priors' frame"
+                        : colmap::StringPrintf(
+                              "; the common images are %.2f m apart in the "
+                              "priors' frame (> %.2f m)",
+                              entry.common_distance, frames->tolerance);
+    return entry;
+  }
+  MergeInto(a, b, Eigen::Matrix3x4d::Identity(), models, &entry);
+  entry.by_priors = true;
+  entry.reason += colmap::StringPrintf(
+      "; merged in the priors' frame (common images %.2f m apart)",
+      entry.common_distance);
   return entry;
 }
 
@@ -236,11 +301,13 @@ ModelMerger::ModelMerger(const MergeOptions& options) : options_(options) {
 
 std::vector<colmap::Reconstruction> ModelMerger::Merge(
     std::vector<colmap::Reconstruction> models,
-    const StopCallback& stop) {
+    const StopCallback& stop, const PriorFrames* frames) {
+  CHECK(!frames || (frames->georeferenced.size() == models.size() &&
+                    frames->tolerance > 0));
   MergeCandidates candidates(models);
   int a = -1, b = -1;
   while (!(stop && stop()) && candidates.Best(models, &a, &b)) {
-    log_.push_back(TryMerge(options_, a, b, &models));
+    log_.push_back(TryMerge(options_, a, b, frames, &models));
     if (log_.back().success) {
       candidates.Merged(models, a, b);
     } else {

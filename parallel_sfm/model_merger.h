@@ -9,6 +9,11 @@
 // the merged cameras only once the global refinement has adjusted them
 // together (global_refinement.h); a reprojection filter at this point
 // dropped a third of the points of a dense survey (docs/design.md).
+// With position priors (not in the paper) two models that are both in the
+// priors' frame are checked by it: a Sim3 that moves the cameras farther
+// than the priors allow is refused, and a pair whose Sim3 fails (or is
+// refused) is merged as it stands, in the priors' frame, when its common
+// images agree there.
 #pragma once
 
 #include <functional>
@@ -67,12 +72,35 @@ struct MergedPointCounts {
 MergedPointCounts CountMergedPoints(const colmap::Reconstruction& a,
                                     const colmap::Reconstruction& b);
 
+// Which input models the position priors put into their frame (metres;
+// georeference.h AlignToPriors), and how far apart (m) two such models'
+// cameras may be for the priors to vouch for a merge: about what the
+// priors' own errors allow.
+struct PriorFrames {
+  std::vector<bool> georeferenced;  // per input model
+  double tolerance = 0;             // > 0
+};
+
+// The RMS distance (m) a similarity `b_to_a` moves model b's camera centres.
+double CameraDisplacement(const colmap::Reconstruction& b,
+                          const Eigen::Matrix3x4d& b_to_a);
+
+// The RMS distance between the camera centres of the images registered in
+// both models; -1 when none is.
+double CommonCameraDistance(const colmap::Reconstruction& a,
+                            const colmap::Reconstruction& b);
+
 struct MergeLogEntry {
   int model_a = -1, model_b = -1;  // indices into the input models
   size_t num_common = 0, num_inliers = 0;
   double relative_rms = 0;
   bool success = false;
-  std::string reason;  // why it failed
+  // Merged in the priors' frame, as the models stood (no Sim3).
+  bool by_priors = false;
+  // With priors: how far the Sim3 moves b's cameras (m), how far apart
+  // the common images' centres are (m); -1 when not measured.
+  double sim3_displacement = -1, common_distance = -1;
+  std::string reason;  // why it failed, or why the priors merged it
   // Points of the two models before and of the merged model after, and how
   // the points of b went (above).
   size_t points_a = 0, points_b = 0, points_after = 0;
@@ -84,10 +112,12 @@ class ModelMerger {
   explicit ModelMerger(const MergeOptions& options);
 
   // Merges greedily, most common points first, until no candidate is left.
-  // Returns the resulting models, largest first.
+  // Returns the resulting models, largest first. With `frames` (one entry
+  // per model), pairs of models in the priors' frame are checked and, when
+  // their Sim3 does not hold, merged in it (top of this file).
   std::vector<colmap::Reconstruction> Merge(
       std::vector<colmap::Reconstruction> models,
-      const StopCallback& stop = nullptr);
+      const StopCallback& stop = nullptr, const PriorFrames* frames = nullptr);
 
   const std::vector<MergeLogEntry>& Log() const { return log_; }
 

@@ -23,10 +23,11 @@ Eigen::Matrix3x4d SomeSim3() {
 // the right 4; the middle two columns (images 2, 3, 8, 9) are in both.
 const std::set<int> kLeft = {0, 1, 2, 3, 6, 7, 8, 9};
 const std::set<int> kRight = {2, 3, 4, 5, 8, 9, 10, 11};
-std::vector<colmap::Reconstruction> TwoOverlappingModels(const SyntheticScene& scene) {
+std::vector<colmap::Reconstruction> TwoOverlappingModels(
+    const SyntheticScene& scene, const Eigen::Matrix3x4d& frame_b = SomeSim3()) {
   std::vector<colmap::Reconstruction> models;
   models.push_back(scene.Model(kLeft));
-  models.push_back(scene.Model(kRight, SomeSim3()));
+  models.push_back(scene.Model(kRight, frame_b));
   return models;
 }
 
@@ -133,6 +134,115 @@ TEST(ModelMerger, TooFewCommonPointsIsNotForced) {
   ASSERT_EQ(merger.Log().size(), 1u);
   EXPECT_FALSE(merger.Log()[0].success);
   EXPECT_EQ(merger.Log()[0].reason, "too few common points");
+}
+
+// A shift of the frame by `offset` metres east.
+Eigen::Matrix3x4d Shift(const double offset) {
+  Eigen::Matrix3x4d m = Eigen::Matrix3x4d::Identity();
+  m(0, 3) = offset;
+  return m;
+}
+
+PriorFrames BothInThePriorsFrame(const double tolerance) {
+  PriorFrames frames;
+  frames.georeferenced = {true, true};
+  frames.tolerance = tolerance;
+  return frames;
+}
+
+TEST(ModelMerger, ModelsInThePriorsFrameMergeWhereTheSim3Fails) {
+  const SyntheticScene scene(2, 6, 3000, 6);
+  MergeOptions options;
+  options.min_common_points = 100000;  // no Sim3 can hold
+  {
+    // Without priors: two models.
+    ModelMerger merger(options);
+    EXPECT_EQ(merger.Merge(TwoOverlappingModels(scene, Shift(0))).size(), 2u);
+  }
+  // Both in the priors' frame (here: the same frame, 0.3 m apart): merged
+  // as they stand, every image once.
+  ModelMerger merger(options);
+  const PriorFrames frames = BothInThePriorsFrame(1.0);
+  const auto merged =
+      merger.Merge(TwoOverlappingModels(scene, Shift(0.3)), nullptr, &frames);
+  ASSERT_EQ(merged.size(), 1u);
+  EXPECT_EQ(merged[0].NumRegImages(), 12u);
+  ASSERT_EQ(merger.Log().size(), 1u);
+  const MergeLogEntry& entry = merger.Log()[0];
+  EXPECT_TRUE(entry.success);
+  EXPECT_TRUE(entry.by_priors);
+  EXPECT_NEAR(entry.common_distance, 0.3, 1e-9);
+  EXPECT_NE(entry.reason.find("too few common points"), std::string::npos);
+  EXPECT_NE(entry.reason.find("merged in the priors' frame"), std::string::npos);
+  // A common image (index 2, id 3) keeps model a's pose (the larger model;
+  // here equal: the first), not b's 0.3 m east.
+  EXPECT_LT((merged[0].Image(3).ProjectionCenter() - Eigen::Vector3d(40, 0, 40)).norm(),
+            1e-9);
+}
+
+TEST(ModelMerger, PriorsFarApartKeepTheModelsSeparate) {
+  const SyntheticScene scene(2, 6, 3000, 7);
+  MergeOptions options;
+  options.min_common_points = 100000;
+  ModelMerger merger(options);
+  const PriorFrames frames = BothInThePriorsFrame(1.0);
+  const auto merged =
+      merger.Merge(TwoOverlappingModels(scene, Shift(5)), nullptr, &frames);
+  EXPECT_EQ(merged.size(), 2u);
+  ASSERT_EQ(merger.Log().size(), 1u);
+  EXPECT_FALSE(merger.Log()[0].success);
+  EXPECT_NEAR(merger.Log()[0].common_distance, 5, 1e-9);
+  EXPECT_NE(merger.Log()[0].reason.find("5.00 m apart"), std::string::npos);
+}
+
+TEST(ModelMerger, ASim3AgainstThePriorsIsRefused) {
+  const SyntheticScene scene(2, 6, 3000, 8);
+  // b 100 m off: its Sim3 from the points holds, but moves b's cameras by
+  // 100 m, which two models in the priors' frame cannot be apart.
+  {
+    ModelMerger merger{MergeOptions()};
+    const PriorFrames frames = BothInThePriorsFrame(10.0);
+    const auto merged =
+        merger.Merge(TwoOverlappingModels(scene, Shift(100)), nullptr, &frames);
+    EXPECT_EQ(merged.size(), 2u);
+    ASSERT_EQ(merger.Log().size(), 1u);
+    const MergeLogEntry& entry = merger.Log()[0];
+    EXPECT_FALSE(entry.success);
+    EXPECT_NEAR(entry.sim3_displacement, 100, 1e-6);
+    EXPECT_NE(entry.reason.find("the Sim3 moves the cameras 100.00 m"),
+              std::string::npos);
+  }
+  // Only one of them in the priors' frame: the Sim3 decides.
+  {
+    ModelMerger merger{MergeOptions()};
+    PriorFrames frames = BothInThePriorsFrame(10.0);
+    frames.georeferenced[1] = false;
+    const auto merged =
+        merger.Merge(TwoOverlappingModels(scene, Shift(100)), nullptr, &frames);
+    ASSERT_EQ(merged.size(), 1u);
+    EXPECT_TRUE(merger.Log()[0].success);
+    EXPECT_FALSE(merger.Log()[0].by_priors);
+  }
+  // A Sim3 that agrees with the priors' frame merges as without them.
+  {
+    ModelMerger merger{MergeOptions()};
+    const PriorFrames frames = BothInThePriorsFrame(10.0);
+    const auto merged =
+        merger.Merge(TwoOverlappingModels(scene, Shift(2)), nullptr, &frames);
+    ASSERT_EQ(merged.size(), 1u);
+    EXPECT_TRUE(merger.Log()[0].success);
+    EXPECT_FALSE(merger.Log()[0].by_priors);
+    EXPECT_NEAR(merger.Log()[0].sim3_displacement, 2, 1e-6);
+  }
+}
+
+TEST(ModelMerger, CameraDistances) {
+  const SyntheticScene scene(2, 6, 500, 9);
+  const colmap::Reconstruction a = scene.Model(kLeft);
+  const colmap::Reconstruction b = scene.Model(kRight, Shift(3));
+  EXPECT_NEAR(CommonCameraDistance(a, b), 3, 1e-9);
+  EXPECT_NEAR(CameraDisplacement(b, Shift(-4)), 4, 1e-9);
+  EXPECT_EQ(CommonCameraDistance(scene.Model({0, 1}), scene.Model({4, 5})), -1);
 }
 
 TEST(MergeOptions, Check) {

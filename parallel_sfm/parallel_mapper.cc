@@ -266,9 +266,14 @@ std::vector<colmap::Reconstruction> ParallelMapper::MergeModels(
   colmap::PrintHeading1("Merging the cluster models");
   // In the priors' frame before the merge, so that every merge joins two
   // metric models (those with fewer than 3 priors join as they are).
+  PriorFrames frames;
+  // Two models in the priors' frame may disagree by what the priors' own
+  // errors allow: 3 standard deviations (3D).
+  frames.tolerance = 3 * priors_.std_dev.norm();
   if (!priors_.Empty()) {
     for (size_t i = 0; i < models.size(); ++i) {
       const PriorFit fit = AlignToPriors(priors_, &models[i]);
+      frames.georeferenced.push_back(fit.georeferenced);
       std::cout << colmap::StringPrintf(
                        "  Model %zu: %s (%zu of %zu registered images with a "
                        "prior, %zu rejected)",
@@ -280,7 +285,8 @@ std::vector<colmap::Reconstruction> ParallelMapper::MergeModels(
     }
   }
   ModelMerger merger(options_.merge);
-  std::vector<colmap::Reconstruction> merged = merger.Merge(std::move(models), stop_);
+  std::vector<colmap::Reconstruction> merged = merger.Merge(
+      std::move(models), stop_, priors_.Empty() ? nullptr : &frames);
   CheckStop();
   report_.merges = merger.Log();
   for (const MergeLogEntry& m : report_.merges) {
@@ -288,7 +294,8 @@ std::vector<colmap::Reconstruction> ParallelMapper::MergeModels(
                      "  Merge model %d <- %d: %zu common points, %zu Sim3 "
                      "inliers, relative RMS %.4f: %s",
                      m.model_a + 1, m.model_b + 1, m.num_common, m.num_inliers,
-                     m.relative_rms, m.success ? "merged" : m.reason.c_str())
+                     m.relative_rms,
+                     m.success && !m.by_priors ? "merged" : m.reason.c_str())
               << std::endl;
     if (!m.success) continue;
     std::cout << colmap::StringPrintf(

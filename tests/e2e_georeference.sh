@@ -3,8 +3,9 @@
 # priors (ParallelMapping.georeference): a generated 40-image survey in
 # clusters of 12, its priors 2 m off per axis and two of them 100 m off;
 # the models in east-north-up metres about a stated origin, the far priors
-# named; without priors (or with georeference off) the model of a run
-# without this feature, byte for byte; on without priors is refused.
+# named; clusters no Sim3 merges joined in the priors' frame; without priors
+# (or with georeference off) the model of a run without this feature, byte
+# for byte; on without priors is refused.
 source "$(dirname "$0")/lib.sh"
 : "${GEOREFERENCE_TOOL:?set GEOREFERENCE_TOOL to the built georeference_tool}"
 work=$(mktemp -d)
@@ -70,6 +71,27 @@ check "georeference off on the database with priors gives the model without prio
   same_model "$work/off/0" "$work/none/0"
 check "... and its summary says so" \
   test "$(json_value "$work/off/summary.json" 'd["georeference"]["georeferenced"]')" = false
+
+# A merge no Sim3 can make (a common-point minimum no pair reaches): without
+# priors the clusters stay apart; in the priors' frame they merge as they
+# stand, and the refinement joins them.
+logged "$work/apart.log" pm --database_path "$work/no_priors.db" --output_path "$work/apart" \
+  --ParallelMapping.merge_min_common_points 1000000
+logged "$work/rescued.log" pm --database_path "$work/db.db" --output_path "$work/rescued" \
+  --ParallelMapping.merge_min_common_points 1000000
+grep -E "Merge model" "$work/rescued.log" | head -4 || true
+check "without priors the clusters that no Sim3 merges stay apart ($(json_value "$work/apart/summary.json" 'len(d["models"])') models)" \
+  test "$(json_value "$work/apart/summary.json" 'len(d["models"]) > 1')" = true
+check "with priors they merge in the priors' frame, into one model" \
+  test "$(json_value "$work/rescued/summary.json" 'len(d["models"]) == 1 and all(m["by_priors"] for m in d["merges"] if m["success"]) and any(m["success"] for m in d["merges"])')" = true
+check "... the log says why, with how far apart the common images were" \
+  grep -qE "too few common points; merged in the priors' frame \(common images [0-9.]+ m apart\)" "$work/rescued.log"
+read -r n rms _ <<<"$("$GEOREFERENCE_TOOL" check --model "$work/rescued/0" --truth "$work/survey/truth")"
+check "... every image registered ($n), within 1 m RMS of the truth unaligned ($rms m)" \
+  python3 -c "import sys; sys.exit(0 if $n == $num_images and $rms < 1.0 else 1)"
+check "... below 1 px" \
+  test "$(json_value "$work/rescued/summary.json" 'd["models"][0]["mean_reprojection_error"] < 1')" = true
+check_centres "$work/rescued/0" "$work/survey/truth" "$num_images" 0.3
 
 status=0
 pm --database_path "$work/no_priors.db" --output_path "$work/on" \

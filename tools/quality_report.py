@@ -676,7 +676,7 @@ def mapper_page(database, model_root, summary):
                      graph_plot("view graph coloured by cluster", images, geometries, positions, colors, rings)))
     merges = [[m["model_a"], m["model_b"], m["common_points"], m["inliers"],
                f"{m['inliers'] / m['common_points']:.3f}" if m["common_points"] else "-",
-               "yes" if m["success"] else "no",
+               ("yes, in the priors' frame" if m.get("by_priors") else "yes") if m["success"] else "no",
                " / ".join(str(m.get(k, "-")) for k in ("points_kept", "points_fused",
                                                       "points_dropped_conflicting")) if m["success"] else "",
                m.get("reason", "")] for m in summary.get("merges", [])]
