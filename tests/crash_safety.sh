@@ -113,12 +113,14 @@ kill_trial() {
     || { fail "kill $n: rerun failed"; tail -5 "$work/k2.log"; return 1; }
   db_consistent "$work/k.db" || { fail "kill $n: inconsistent after the rerun"; return 1; }
   cmp -s "$work/ref_list.txt" "$work/k_list.txt" || { fail "kill $n: other pairs retrieved"; return 1; }
-  expanded=$(json_value "$work/k2.json" 'd["stages"][1]["pairs"]')
+  # The expansion round and its follow-ups (images still finding strong
+  # partners), as the uninterrupted run had them.
+  expanded=$(json_value "$work/k2.json" 'sum(x["pairs"] for x in d["stages"][1:])')
   num_matched=$(sqlite3 "$work/k.db" 'SELECT COUNT(*) FROM matches;')
   [[ $num_matched -eq $((expected_retrieved + expanded)) ]] \
     || { fail "kill $n: $num_matched pairs matched, not $expected_retrieved + $expanded"; return 1; }
   match "$work/k.db" --VladHnswMatching.summary_path "$work/k3.json" >"$work/k3.log" 2>&1
-  [[ $(json_value "$work/k3.json" '[x["matched_now"] for x in d["stages"]]') == "[0, 0]" ]] \
+  [[ $(json_value "$work/k3.json" 'len(d["stages"]) >= 2 and all(x["matched_now"] == 0 for x in d["stages"])') == true ]] \
     || { fail "kill $n: a further run still matched pairs"; return 1; }
   differ=$(LC_ALL=C comm -3 "$work/ref.pairs" <(matched_pairs "$work/k.db") | wc -l)
   echo "kill $n, $d s after block $b of \"$start\": $kept pairs kept; rerun matched the rest, $expanded expansion pairs;" \
