@@ -65,16 +65,18 @@ def candidates(tried, counts, keypoints, min_inliers=15):
     return support
 
 
-def select(support, cap, min_chained):
+def select(support, cap, min_chained, keep=None):
     """Each image's `cap` best candidates (the chained count first unless
-    min_chained is 0) with at least min_chained chained matches."""
+    min_chained is 0) with at least min_chained chained matches; with
+    `keep`, only the images in it choose."""
     per_image = defaultdict(list)
     for pair, (chained, common, strength) in support.items():
         if chained < min_chained:
             continue
         rank = (-chained if min_chained > 0 else 0, -common, -strength, pair)
-        per_image[pair[0]].append(rank)
-        per_image[pair[1]].append(rank)
+        for image in pair:
+            if keep is None or image in keep:
+                per_image[image].append(rank)
     kept = set()
     for ranked in per_image.values():
         kept |= {r[3] for r in sorted(ranked)[:cap]}
@@ -111,32 +113,13 @@ def follow_up(retrieved, counts, keypoints, rounds=2, strong=10, max_follow_up=8
     for round_ in range(1, rounds + max_follow_up + 1 if rounds else 1):
         if round_ > rounds and not keep:
             break
-        support = candidates(tried, counts, keypoints)
-        if keep is not None and round_ > rounds:
-            support = {p: s for p, s in support.items() if p[0] in keep or p[1] in keep}
-        new = select_for(support, cap, min_chained, keep if round_ > rounds else None)
+        new = select(candidates(tried, counts, keypoints), cap, min_chained,
+                     keep if round_ > rounds else None)
         before = set(tried)
         tried |= new
         keep = gaining(before, tried, counts, strong)
         out.append((round_, set(tried), keep))
     return out
-
-
-def select_for(support, cap, min_chained, keep):
-    """select(), with only the images of `keep` (None: all) choosing."""
-    if keep is None:
-        return select(support, cap, min_chained)
-    per_image = defaultdict(list)
-    for pair, (chained, common, strength) in support.items():
-        if chained < min_chained:
-            continue
-        for image in pair:
-            if image in keep:
-                per_image[image].append((-chained, -common, -strength, pair))
-    kept = set()
-    for ranked in per_image.values():
-        kept |= {r[3] for r in sorted(ranked)[:cap]}
-    return kept
 
 
 def main_follow_up(argv):
