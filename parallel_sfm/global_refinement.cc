@@ -65,8 +65,8 @@ void AddStep(const std::string& name,
   ThrowIfStopped(monitor.stop);
 }
 
-// One bundle adjustment of all cameras on freshly selected tie points,
-// counted in `summary` (TieAdjustment is ordered from best to worst).
+// The bundle adjustment of all cameras on tie points selected now,
+// recorded in `summary`.
 void AdjustAndStep(const GlobalRefinementOptions& options,
                    const TiePointOptions& tie_options,
                    const colmap::IncrementalMapperOptions& mapper_options,
@@ -77,16 +77,9 @@ void AdjustAndStep(const GlobalRefinementOptions& options,
   UpdatePointErrors(reconstruction);
   const auto tie_points = SelectTiePoints(*reconstruction, tie_options);
   summary->num_tie_points = tie_points.size();
-  const TieAdjustmentResult result = AdjustOnTiePoints(
+  summary->tie_adjustment = AdjustOnTiePoints(
       RefinementBundleOptions(options, mapper_options, priors), tie_points,
       reconstruction, monitor, GaugeOf(priors));
-  // The worse outcome of the rounds so far, their iterations summed.
-  if (summary->tie_rounds == 0 ||
-      static_cast<int>(result.outcome) >
-          static_cast<int>(summary->tie_adjustment.outcome)) {
-    summary->tie_adjustment.outcome = result.outcome;
-  }
-  summary->tie_adjustment.iterations += result.iterations;
   ++summary->tie_rounds;
   UpdatePointErrors(reconstruction);
   AddStep("cameras adjusted on " + std::to_string(tie_points.size()) +
@@ -287,9 +280,7 @@ void RunSchedule(const GlobalRefinementOptions& options,
   // BA and four in ten of their points to the filter;
   // every point passed its cluster mapper's filters, and the Cauchy loss
   // copes with the rest.
-  TiePointOptions first_tie_options = options.tie_points;
-  first_tie_options.max_reproj_error = std::numeric_limits<double>::infinity();
-  AdjustAndStep(options, first_tie_options, mapper_options, timer, monitor,
+  AdjustAndStep(options, options.tie_points, mapper_options, timer, monitor,
                 priors, reconstruction, summary);
   // 3. Points that fit the adjusted cameras, tracks across the borders.
   ReestimateAndFilter(mapper_options, monitor, reconstruction, summary);
@@ -301,17 +292,10 @@ void RunSchedule(const GlobalRefinementOptions& options,
   AddStep("tracks completed, filtered", *reconstruction, timer, monitor,
           summary);
   if (options.all_points) {
-    // 5. (Optional) COLMAP's global refinement on all points, which has the
-    // tracks across the borders too, in place of step 4.
+    // 4. (Optional) COLMAP's global refinement on all points, which has the
+    // tracks across the borders too.
     RefineAllPoints(options, mapper_options, monitor, priors, &mapper,
                     reconstruction, summary);
-  } else {
-    // 4. The cameras adjusted again on tie points chosen now, with the
-    // tracks across the borders (which step 2 did not have) among them,
-    // now within TiePointOptions::max_reproj_error.
-    AdjustAndStep(options, options.tie_points, mapper_options, timer,
-                  monitor, priors, reconstruction, summary);
-    ReestimateAndFilter(mapper_options, monitor, reconstruction, summary);
   }
   mapper.FilterImages(mapper_options.Mapper());
   mapper.EndReconstruction(/*discard=*/false);

@@ -4,25 +4,26 @@
 //     re-estimated with the merged cameras, nothing dropped: the clusters
 //     calibrated their own intrinsics and overlap poses, so until the
 //     cameras are adjusted together a filter would drop good points.
-//  2. Tie points are selected (tie_points.h; without its error limit, as
-//     the clusters' intrinsics of a shared camera still disagree) and all
+//  2. Tie points are selected (tie_points.h: track length, reprojection
+//     error, image coverage, a cap per image; no error limit, as the
+//     clusters' intrinsics of a shared camera still disagree) and all
 //     cameras and intrinsics are bundle-adjusted on them (COLMAP's
 //     BundleAdjuster).
 //  3. Every point is re-estimated with the adjusted cameras and filtered as
 //     COLMAP's mapper does; COLMAP's track completion, merging and
 //     re-triangulation create the tracks across the cluster borders; points
-//     are re-estimated and filtered again.
-//  4. Tie points are selected again, now with the tracks across the
-//     borders, and the cameras adjusted on them once more; every point is
-//     re-estimated and filtered, and bad images filtered, so every point of
-//     the written model fits the final cameras.
-//  5. Optionally (GlobalRefinementOptions::all_points), in place of step 4,
-//     COLMAP's mapper's own global refinement: BA of all cameras and
-//     points, track completion, filter, until few observations change.
+//     are re-estimated and filtered again, and bad images filtered, so every
+//     point of the written model fits the final cameras. (A second
+//     tie-point BA here, with the tracks across the borders, brought the
+//     cameras a few per cent nearer the truth for a fifth to a third of
+//     the refinement's time: docs/benchmarks.md.)
+//  4. Optionally (GlobalRefinementOptions::all_points), COLMAP's mapper's
+//     own global refinement: BA of all cameras and points, track
+//     completion, filter, until few observations change.
 // All BAs are COLMAP's global BA under a Cauchy loss, with the direct sparse
 // solver up to a larger number of images (RefinementBundleOptions). A small
 // model (GlobalRefinementOptions::colmap_refinement_max_images) takes step
-// 5 with COLMAP's squared loss, run to convergence: its mapper's objective.
+// 4 with COLMAP's squared loss, run to convergence: its mapper's objective.
 #pragma once
 
 #include <functional>
@@ -44,10 +45,10 @@ namespace parallel_sfm {
 struct GlobalRefinementOptions {
   // Skip the whole step (to measure what it buys).
   bool enabled = true;
-  // In place of the second tie-point BA, COLMAP's global refinement of all
-  // cameras and points (its mapper's last step; the paper uses tie points
-  // only): at 1,000 images 0.0254 against 0.0362 m, 0.213 against 0.226
-  // px, for 44 % more refinement time (docs/benchmarks.md).
+  // After the tie-point BA, COLMAP's global refinement of all cameras and
+  // points (its mapper's last step; the paper uses tie points only): a
+  // little nearer the truth and a lower error at 1,000 images, for more
+  // refinement time (docs/benchmarks.md).
   bool all_points = false;
   // The refinement's bundle adjustments (tie points, all points) put their
   // residuals under a Cauchy loss of this scale (px, >= 0; 0: squared, as
@@ -58,10 +59,10 @@ struct GlobalRefinementOptions {
   // They stop when an iteration lowers the cost by less than this share
   // (>= 0; COLMAP's global BA: 0, which under the Cauchy loss runs to
   // Mapper.ba_global_max_num_iterations). 1e-4: at 1,000 images each
-  // iteration costs ~4 s whatever the points (the cameras' linear solve),
-  // and 1e-6 took the two tie-point BAs 58 iterations (242 s, 0.99x
-  // hierarchical_mapper's time) for camera centres 0.0229 against 0.0246 m
-  // with 1e-4 (23 iterations; mapper 0.0291).
+  // iteration costs ~4 s (the cameras' linear solve), and 1e-6 took two
+  // tie-point BAs 58 iterations (242 s, 0.99x hierarchical_mapper's time)
+  // for camera centres 0.0229 against 0.0246 m with 1e-4 (23 iterations;
+  // mapper 0.0291); 1e-3 leaves a bend (0.078 against 0.023 m).
   double function_tolerance = 1e-4;
   // Up to this many images (>= 0) they solve with the sparse direct Schur
   // solver, above it with preconditioned conjugate gradients (COLMAP 3.8's
@@ -122,8 +123,8 @@ struct RefinementSummary {
   size_t num_points_after = 0;
   double reproj_error_before = 0;
   double reproj_error_after = 0;
-  // The tie-point BAs (steps 2 and 4): the worse outcome, the iterations
-  // of both, and how many ran.
+  // The tie-point BA (step 2): how it ended, its iterations, and whether
+  // it ran (1) or the model went to COLMAP's refinement alone (0).
   TieAdjustmentResult tie_adjustment;
   int tie_rounds = 0;
   // GlobalRefinementOptions::all_points only (else kSkipped and 0): how

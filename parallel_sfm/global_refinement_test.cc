@@ -267,7 +267,7 @@ TEST(RefineGlobally, KeepsThePointsOfTheClusterWhoseCameraTheMergeDropped) {
       TiePointSchedule(), colmap::IncrementalMapperOptions(), cache, &model);
   EXPECT_FALSE(summary.colmap_refinement);
   EXPECT_EQ(summary.all_points_rounds, 0);
-  EXPECT_EQ(summary.tie_rounds, 2);
+  EXPECT_EQ(summary.tie_rounds, 1);
   EXPECT_NEAR(model.Camera(1).Params(3), 0, 1e-3);
   EXPECT_LT(summary.reproj_error_after, 0.05);
   EXPECT_GE(model.NumPoints3D(), num_points);

@@ -4,6 +4,7 @@
 // (a grid of cells) and a cap per image.
 #pragma once
 
+#include <limits>
 #include <unordered_set>
 
 #include "base/reconstruction.h"
@@ -12,10 +13,12 @@ namespace colmap_ext {
 namespace parallel_sfm {
 
 struct TiePointOptions {
-  // Points whose mean reprojection error exceeds this (px) are not used, > 0
-  // (the refinement's first selection, before the clusters' cameras are
-  // adjusted together, takes none of this limit: global_refinement.h).
-  double max_reproj_error = 2.0;
+  // Points whose mean reprojection error exceeds this (px, > 0) are not
+  // used. Infinite by default: the refinement chooses its tie points right
+  // after the merge, when a camera that several clusters share still has
+  // one cluster's intrinsics and the errors do not yet tell good points
+  // from bad (global_refinement.h); the error still orders the candidates.
+  double max_reproj_error = std::numeric_limits<double>::infinity();
   // Minimum track length (images observing the point), >= 2.
   int min_track_length = 3;
   // Each image is divided into grid_size x grid_size cells, >= 1.

@@ -23,6 +23,7 @@ TEST(TiePoints, CapCoverageAndErrorFilter) {
     if (model.Point3D(id).Error() > 2.0) bad.insert(id);
   }
   TiePointOptions options;
+  options.max_reproj_error = 2.0;
   options.max_points_per_image = 256;
   options.grid_size = 4;
   const auto selected = SelectTiePoints(model, options);
@@ -55,6 +56,35 @@ TEST(TiePoints, CapCoverageAndErrorFilter) {
     EXPECT_GE(cells[image_id].size() * 10, usable_cells[image_id].size() * 8)
         << "image " << image_id;
   }
+}
+
+// By default no error limit (the refinement selects before the clusters'
+// cameras agree): a badly reprojected point may be taken, but only after
+// the well reprojected ones of its track length.
+TEST(TiePoints, DefaultsLimitNoErrorButPreferLowErrors) {
+  const testing::SyntheticScene scene(3, 5, 20000, 5);
+  std::set<int> all;
+  for (int i = 0; i < scene.NumImages(); ++i) all.insert(i);
+  colmap::Reconstruction model = scene.Model(all);
+  size_t k = 0;
+  for (const auto id : model.Point3DIds()) {
+    model.Point3D(id).SetError(k++ % 10 == 0 ? 5.0 : 0.3);
+  }
+  TiePointOptions options;
+  options.min_points_per_image = 0;
+  options.grid_size = 1;
+  options.max_points_per_image = static_cast<int>(model.NumPoints3D());
+  size_t bad = 0;
+  for (const auto id : SelectTiePoints(model, options)) {
+    bad += model.Point3D(id).Error() > 2.0;
+  }
+  EXPECT_GT(bad, 0u);
+  // One in ten points reprojects badly; capped, far fewer of those taken.
+  options.max_points_per_image = 64;
+  const auto capped = SelectTiePoints(model, options);
+  size_t capped_bad = 0;
+  for (const auto id : capped) capped_bad += model.Point3D(id).Error() > 2.0;
+  EXPECT_LT(capped_bad * 40, capped.size());
 }
 
 TEST(TiePoints, EveryImageGetsItsMinimum) {

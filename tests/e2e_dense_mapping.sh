@@ -75,7 +75,7 @@ check "... with its rounds" grep -q "Global refinement on all points: [0-9]* rou
 read -r t_reg t_points t_track t_error <<<"$(stats "$work/tie_points/0")"
 echo "parallel_mapper, tie-point schedule: $t_reg images, $t_points points, track $t_track, $t_error px"
 check "tie points: the schedule, without the all-points refinement" \
-  test "$(json_value "$work/tie_points/summary.json" 'd["models"][0]["final_refinement"]["schedule"] == "tie_points" and d["models"][0]["final_refinement"]["all_points_adjustment"] == "not run" and d["models"][0]["final_refinement"]["tie_rounds"] == 2')" = true
+  test "$(json_value "$work/tie_points/summary.json" 'd["models"][0]["final_refinement"]["schedule"] == "tie_points" and d["models"][0]["final_refinement"]["all_points_adjustment"] == "not run" and d["models"][0]["final_refinement"]["tie_rounds"] == 1')" = true
 check "tie points: every image ($t_reg of $num_images)" test "$t_reg" -eq "$num_images"
 check "tie points: points within 3 % of mapper's ($t_points vs $m_points)" \
   within "$t_points" "$m_points" 0.03

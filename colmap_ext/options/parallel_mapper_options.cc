@@ -91,7 +91,7 @@ void AddRefinementOptions(OptionRegistry* m,
                       "final global BA on tie points (0 to skip)", kLater);
   m->AddDefaultOption(
       "ParallelMapping.global_ba_all_points", &r.all_points,
-      "COLMAP's refinement on all points instead of the 2nd tie-point BA",
+      "COLMAP's refinement on all points after the tie-point BA",
       kLater);
   m->AddDefaultOption("ParallelMapping.ba_cauchy_scale", &r.cauchy_scale,
                       "final BAs: Cauchy loss scale (px); 0: squared", kLater);
@@ -114,9 +114,6 @@ void AddRefinementOptions(OptionRegistry* m,
   m->AddDefaultOption("ParallelMapping.prior_height_std",
                       &o->georeference.prior_height_std,
                       "GPS priors: height std. dev. (m; RTK: 0.1)", kLater);
-  m->AddDefaultOption("ParallelMapping.tie_max_reproj_error",
-                      &r.tie_points.max_reproj_error,
-                      "tie points: max mean reprojection error (px)", kLater);
   m->AddDefaultOption("ParallelMapping.tie_min_track_length",
                       &r.tie_points.min_track_length,
                       "tie points: min track length, >= 2", kLater);
