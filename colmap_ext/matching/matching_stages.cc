@@ -222,7 +222,9 @@ bool ExpandMatchGraph(const VladHnswMatchingOptions& options, const int round,
                       const int min_num_inliers, const colmap::Database& database,
                       PairMatcher* matcher, MatchingState* state) {
   const std::vector<retrieval::VerifiedPair> before =
-      state->chosen.Verified(database, min_num_inliers);
+      state->verified ? std::move(*state->verified)
+                      : state->chosen.Verified(database, min_num_inliers);
+  state->verified.reset();
   const ImageIdPairs expansion = ExpansionPairs(options, round, before, database,
                                                 state->chosen, state->gaining);
   state->chosen.Add(expansion);
@@ -231,9 +233,9 @@ bool ExpandMatchGraph(const VladHnswMatchingOptions& options, const int round,
                   min_num_inliers, matcher, &state->stages)) {
     return false;
   }
+  state->verified = state->chosen.Verified(database, min_num_inliers);
   state->gaining = retrieval::ImagesGainingStrongPartners(
-      before, state->chosen.Verified(database, min_num_inliers),
-      options.expansion.num_strong_partners);
+      before, *state->verified, options.expansion.num_strong_partners);
   return true;
 }
 
@@ -246,7 +248,10 @@ bool TopUpWeakImages(const VladHnswMatchingOptions& options,
   const ChosenPairs& chosen = state->chosen;
   const ChosenPairs& failed = state->failed;
   const ImageIdPairs candidates = retrieval::TopUpCandidates(
-      ranking.images, chosen.Verified(database, min_num_inliers), options.topup,
+      ranking.images,
+      state->verified ? *state->verified
+                      : chosen.Verified(database, min_num_inliers),
+      options.topup,
       ranking.ranked,
       [&chosen, &failed](uint32_t a, uint32_t b) {
         return chosen.Contains(a, b) || failed.Contains(a, b);

@@ -59,6 +59,9 @@ struct MatchingState {
   // After an expansion round: the images it gave a partner among their
   // options.expansion.num_strong_partners strongest, ascending.
   std::vector<uint32_t> gaining;
+  // After an expansion round: the verified pairs among `chosen`, read from
+  // the database once for the round's gain and for the stage after it.
+  std::optional<std::vector<retrieval::VerifiedPair>> verified;
   std::vector<MatchingStageFigures> stages;
 };
 
