@@ -252,7 +252,7 @@ void RunSchedule(const GlobalRefinementOptions& options,
   if (source == ModelSource::kOneCluster && options.all_points) {
     // COLMAP's mapper made this model and nothing was merged into it: no
     // cluster borders to triangulate across, one set of intrinsics. It ends
-    // as COLMAP's mapper ends (steps 1-3 only re-did what its mapper did).
+    // as COLMAP's mapper ends (steps 1-2 only re-did what its mapper did).
     AddStep("as mapped (one cluster)", *reconstruction, timer, monitor, summary);
     mapper.BeginReconstruction(reconstruction);
     RefineAllPoints(options, mapper_options, monitor, priors, &mapper,
@@ -263,15 +263,9 @@ void RunSchedule(const GlobalRefinementOptions& options,
   }
   AddStep("merged", *reconstruction, timer, monitor, summary);
   mapper.BeginReconstruction(reconstruction);
-  // 1. Every point re-estimated with the merged cameras, nothing filtered:
-  // each cluster calibrated its own intrinsics (focal lengths ~1 % apart
-  // on nadir blocks) and its own poses of the overlap images, so the merged
-  // points disagree with the shared cameras until these are adjusted
-  // together, and a filter now would drop good points.
-  ReestimatePointsCounted(mapper_options, monitor, reconstruction, summary);
-  UpdatePointErrors(reconstruction);
-  AddStep("points re-estimated", *reconstruction, timer, monitor, summary);
-  // 2. The cameras of all clusters adjusted together on tie points. Their
+  // 1. The cameras of all clusters adjusted together on tie points (the
+  // points start where their clusters put them; the BA moves the tie
+  // points, step 2 the others). Their
   // reprojection errors do not tell good points from bad yet: a camera that
   // several clusters share (one camera for all images, as COLMAP's reader
   // makes for one drone) keeps the intrinsics of one cluster, so the points
@@ -282,7 +276,7 @@ void RunSchedule(const GlobalRefinementOptions& options,
   // copes with the rest.
   AdjustAndStep(options, options.tie_points, mapper_options, timer, monitor,
                 priors, reconstruction, summary);
-  // 3. Points that fit the adjusted cameras, tracks across the borders.
+  // 2. Points that fit the adjusted cameras, tracks across the borders.
   ReestimateAndFilter(mapper_options, monitor, reconstruction, summary);
   AddStep("points re-estimated, filtered", *reconstruction, timer, monitor,
           summary);
@@ -292,7 +286,7 @@ void RunSchedule(const GlobalRefinementOptions& options,
   AddStep("tracks completed, filtered", *reconstruction, timer, monitor,
           summary);
   if (options.all_points) {
-    // 4. (Optional) COLMAP's global refinement on all points, which has the
+    // 3. (Optional) COLMAP's global refinement on all points, which has the
     // tracks across the borders too.
     RefineAllPoints(options, mapper_options, monitor, priors, &mapper,
                     reconstruction, summary);

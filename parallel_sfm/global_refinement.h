@@ -1,15 +1,15 @@
 // The final global bundle adjustment of the merged model (paper Sec. III.E
 // step 4), which COLMAP's hierarchical_mapper lacks. In order:
-//  1. Every point of the merged model (which the merge did not filter) is
-//     re-estimated with the merged cameras, nothing dropped: the clusters
-//     calibrated their own intrinsics and overlap poses, so until the
-//     cameras are adjusted together a filter would drop good points.
-//  2. Tie points are selected (tie_points.h: track length, reprojection
+//  1. Tie points are selected (tie_points.h: track length, reprojection
 //     error, image coverage, a cap per image; no error limit, as the
 //     clusters' intrinsics of a shared camera still disagree) and all
 //     cameras and intrinsics are bundle-adjusted on them (COLMAP's
-//     BundleAdjuster).
-//  3. Every point is re-estimated with the adjusted cameras and filtered as
+//     BundleAdjuster), the points where their clusters put them. (The merge
+//     filters nothing: each cluster calibrated its own intrinsics and
+//     overlap poses, so until the cameras are adjusted together a filter
+//     would drop good points. Re-estimating every point before this BA
+//     changed nothing but its time: docs/benchmarks.md.)
+//  2. Every point is re-estimated with the adjusted cameras and filtered as
 //     COLMAP's mapper does; COLMAP's track completion, merging and
 //     re-triangulation create the tracks across the cluster borders; points
 //     are re-estimated and filtered again, and bad images filtered, so every
@@ -17,13 +17,13 @@
 //     tie-point BA here, with the tracks across the borders, brought the
 //     cameras a few per cent nearer the truth for a fifth to a third of
 //     the refinement's time: docs/benchmarks.md.)
-//  4. Optionally (GlobalRefinementOptions::all_points), COLMAP's mapper's
+//  3. Optionally (GlobalRefinementOptions::all_points), COLMAP's mapper's
 //     own global refinement: BA of all cameras and points, track
 //     completion, filter, until few observations change.
 // All BAs are COLMAP's global BA under a Cauchy loss, with the direct sparse
 // solver up to a larger number of images (RefinementBundleOptions). A small
 // model (GlobalRefinementOptions::colmap_refinement_max_images) takes step
-// 4 with COLMAP's squared loss, run to convergence: its mapper's objective.
+// 3 with COLMAP's squared loss, run to convergence: its mapper's objective.
 #pragma once
 
 #include <functional>
@@ -123,7 +123,7 @@ struct RefinementSummary {
   size_t num_points_after = 0;
   double reproj_error_before = 0;
   double reproj_error_after = 0;
-  // The tie-point BA (step 2): how it ended, its iterations, and whether
+  // The tie-point BA (step 1): how it ended, its iterations, and whether
   // it ran (1) or the model went to COLMAP's refinement alone (0).
   TieAdjustmentResult tie_adjustment;
   int tie_rounds = 0;

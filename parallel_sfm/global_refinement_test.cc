@@ -402,7 +402,7 @@ TEST_F(MonitoredRefinement, StopsWithinABundleAdjustment) {
   };
   EXPECT_THROW(Refine(), Stopped);
   EXPECT_EQ(tie_iterations_reported, 1);
-  EXPECT_EQ(steps_, (std::vector<std::string>{"merged", "points re-estimated"}));
+  EXPECT_EQ(steps_, (std::vector<std::string>{"merged"}));
 }
 
 }  // namespace

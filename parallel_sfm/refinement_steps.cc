@@ -125,6 +125,8 @@ void UpdatePointErrors(colmap::Reconstruction* reconstruction) {
   reconstruction->FilterAllPoints3D(std::numeric_limits<double>::max(), 0.0);
 }
 
+namespace {
+
 // One re-estimation of every point (cameras held), counted in `summary`.
 void ReestimatePointsCounted(
     const colmap::IncrementalMapperOptions& mapper_options,
@@ -135,6 +137,8 @@ void ReestimatePointsCounted(
     ++summary->point_passes_not_converged;
   }
 }
+
+}  // namespace
 
 // Re-estimates the points with the cameras held and filters them as
 // COLMAP's mapper does, until few observations change.

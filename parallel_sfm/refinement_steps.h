@@ -37,12 +37,6 @@ size_t FilterPoints(const colmap::IncrementalMapperOptions& mapper_options,
                     colmap::Reconstruction* reconstruction,
                     RefinementSummary* summary);
 
-// One re-estimation of every point (cameras held), counted in `summary`.
-void ReestimatePointsCounted(const colmap::IncrementalMapperOptions& mapper_options,
-                             const RefinementMonitor& monitor,
-                             colmap::Reconstruction* reconstruction,
-                             RefinementSummary* summary);
-
 // Re-estimates the points with the cameras held and filters them as
 // COLMAP's mapper does, until few observations change.
 void ReestimateAndFilter(const colmap::IncrementalMapperOptions& mapper_options,
