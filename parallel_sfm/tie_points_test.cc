@@ -10,16 +10,24 @@ namespace colmap_ext {
 namespace parallel_sfm {
 namespace {
 
-TEST(TiePoints, CapCoverageAndErrorFilter) {
+// A synthetic 3 x 5 block whose every tenth point reprojects badly (5 px;
+// the others 0.3 px).
+colmap::Reconstruction ModelWithBadPoints() {
   const testing::SyntheticScene scene(3, 5, 20000, 5);
   std::set<int> all;
   for (int i = 0; i < scene.NumImages(); ++i) all.insert(i);
   colmap::Reconstruction model = scene.Model(all);
-  // Mark some points as badly reprojected.
   size_t k = 0;
-  std::set<colmap::point3D_t> bad;
   for (const auto id : model.Point3DIds()) {
     model.Point3D(id).SetError(k++ % 10 == 0 ? 5.0 : 0.3);
+  }
+  return model;
+}
+
+TEST(TiePoints, CapCoverageAndErrorFilter) {
+  colmap::Reconstruction model = ModelWithBadPoints();
+  std::set<colmap::point3D_t> bad;
+  for (const auto id : model.Point3DIds()) {
     if (model.Point3D(id).Error() > 2.0) bad.insert(id);
   }
   TiePointOptions options;
@@ -62,14 +70,7 @@ TEST(TiePoints, CapCoverageAndErrorFilter) {
 // cameras agree): a badly reprojected point may be taken, but only after
 // the well reprojected ones of its track length.
 TEST(TiePoints, DefaultsLimitNoErrorButPreferLowErrors) {
-  const testing::SyntheticScene scene(3, 5, 20000, 5);
-  std::set<int> all;
-  for (int i = 0; i < scene.NumImages(); ++i) all.insert(i);
-  colmap::Reconstruction model = scene.Model(all);
-  size_t k = 0;
-  for (const auto id : model.Point3DIds()) {
-    model.Point3D(id).SetError(k++ % 10 == 0 ? 5.0 : 0.3);
-  }
+  const colmap::Reconstruction model = ModelWithBadPoints();
   TiePointOptions options;
   options.min_points_per_image = 0;
   options.grid_size = 1;

@@ -150,8 +150,19 @@ bool PretestAndMatchStage(const std::string& stage, const std::string& what,
   return complete;
 }
 
-}  // namespace
+// The verified pairs among the chosen: those the last expansion round read
+// (taken from the state), else read from the database now.
+std::vector<retrieval::VerifiedPair> TakeVerified(const colmap::Database& database,
+                                                  const int min_num_inliers,
+                                                  MatchingState* state) {
+  std::vector<retrieval::VerifiedPair> verified =
+      state->verified ? std::move(*state->verified)
+                      : state->chosen.Verified(database, min_num_inliers);
+  state->verified.reset();
+  return verified;
+}
 
+}  // namespace
 
 size_t NumMatchedNow(const std::vector<MatchingStageFigures>& stages) {
   size_t num_matched = 0;
@@ -222,9 +233,7 @@ bool ExpandMatchGraph(const VladHnswMatchingOptions& options, const int round,
                       const int min_num_inliers, const colmap::Database& database,
                       PairMatcher* matcher, MatchingState* state) {
   const std::vector<retrieval::VerifiedPair> before =
-      state->verified ? std::move(*state->verified)
-                      : state->chosen.Verified(database, min_num_inliers);
-  state->verified.reset();
+      TakeVerified(database, min_num_inliers, state);
   const ImageIdPairs expansion = ExpansionPairs(options, round, before, database,
                                                 state->chosen, state->gaining);
   state->chosen.Add(expansion);
@@ -248,9 +257,7 @@ bool TopUpWeakImages(const VladHnswMatchingOptions& options,
   const ChosenPairs& chosen = state->chosen;
   const ChosenPairs& failed = state->failed;
   const ImageIdPairs candidates = retrieval::TopUpCandidates(
-      ranking.images,
-      state->verified ? *state->verified
-                      : chosen.Verified(database, min_num_inliers),
+      ranking.images, TakeVerified(database, min_num_inliers, state),
       options.topup,
       ranking.ranked,
       [&chosen, &failed](uint32_t a, uint32_t b) {
