@@ -289,11 +289,11 @@ TEST(PairRetriever, PriorsVetoPairsTheyPlaceFarApart) {
                std::invalid_argument);
 }
 
-// With priors, the adaptive cut keeps its pairs less the far ones, and
-// topped up from the near ones: a strip whose VLADs also rank far stations
-// keeps no pair beyond 30 local spacings (20 m each), and every image keeps
-// at least its near neighbours (2 spacings: 2 either side, fewer at the ends).
-TEST(PairRetriever, PriorsVetoFarPairsAndTopUpNearOnes) {
+// With priors, the adaptive cut keeps its pairs less the far ones: a strip
+// whose VLADs also rank far stations keeps no pair beyond 30 local spacings
+// (20 m each), and the adaptive cut's pairs are those it keeps without
+// priors, less the far ones.
+TEST(PairRetriever, PriorsVetoFarPairsAndAddNone) {
   std::vector<PositionPrior> priors;
   for (int i = 0; i < 60; ++i) priors.emplace_back(Eigen::Vector3d(20.0 * i, 0, 100));
   StripSource source(60, 40, 200, 11);
@@ -308,13 +308,16 @@ TEST(PairRetriever, PriorsVetoFarPairsAndTopUpNearOnes) {
   EXPECT_TRUE(std::count(pairs.begin(), pairs.end(), std::make_pair(0, 30)));
   options.selection.mode = SelectionMode::kAdaptive;
   options.selection.min_num_pairs = 1;
-  PairRetriever adaptive(options, &source);
-  adaptive.SetPositionPriors(priors);
-  const ImageIndexPairs kept = adaptive.Run();
-  for (int i = 0; i + 2 < 60; ++i) {
-    EXPECT_TRUE(std::count(kept.begin(), kept.end(), std::make_pair(i, i + 1))) << i;
-    EXPECT_TRUE(std::count(kept.begin(), kept.end(), std::make_pair(i, i + 2))) << i;
+  StripSource same(60, 40, 200, 11);
+  PairRetriever without(options, &same);
+  ImageIndexPairs expected;
+  for (const auto& [a, b] : without.Run()) {
+    if (std::abs(a - b) <= 30) expected.emplace_back(a, b);
   }
+  StripSource again(60, 40, 200, 11);
+  PairRetriever adaptive(options, &again);
+  adaptive.SetPositionPriors(priors);
+  EXPECT_EQ(adaptive.Run(), expected);
 }
 
 TEST(PairRetriever, StopCallbackInterrupts) {

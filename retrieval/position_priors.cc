@@ -50,9 +50,7 @@ double Median(std::vector<double> values) {
 }  // namespace
 
 bool PriorOptions::Check() const {
-  CHECK_OPTION_GT(near_spacings, 0.0);
-  CHECK_OPTION_GT(veto_spacings, near_spacings);
-  CHECK_OPTION_GE(min_pairs, 0);
+  CHECK_OPTION_GT(veto_spacings, 1.0);
   CHECK_OPTION_GT(spacing_neighbors, 0);
   CHECK_OPTION_GT(outlier_spacings, 1.0);
   CHECK_OPTION_GT(max_images_per_position, 0);
@@ -68,9 +66,7 @@ PriorGate::PriorGate(const PriorOptions& options,
       spacing_(priors.size(), 0.0) {
   CHECK(options.Check());
   summary_.num_images = static_cast<int>(priors.size());
-  summary_.near_spacings = options.near_spacings;
   summary_.veto_spacings = options.veto_spacings;
-  summary_.min_pairs = options.min_pairs;
   for (size_t i = 0; i < priors.size(); ++i) {
     const PositionPrior& p = priors[i];
     // COLMAP stores a missing prior as NULL, which reads back as NaN.
@@ -176,47 +172,13 @@ bool PriorGate::Vetoed(const int query, const int neighbor) const {
              options_.veto_spacings * std::max(spacing_[query], spacing_[neighbor]);
 }
 
-bool PriorGate::Near(const int query, const int neighbor) const {
-  return usable_[neighbor] &&
-         Distance(query, neighbor) <= options_.near_spacings * spacing_[query];
-}
-
 std::vector<int> PriorGate::Choose(const int query,
                                    const std::vector<Neighbor>& ranked,
                                    const int cut) const {
   const int first = std::min(cut, static_cast<int>(ranked.size()));
   std::vector<int> chosen;
-  if (!Gated(query)) {
-    for (int k = 0; k < first; ++k) chosen.push_back(ranked[k].id);
-    return chosen;
-  }
   for (int k = 0; k < first; ++k) {
     if (!Vetoed(query, ranked[k].id)) chosen.push_back(ranked[k].id);
-  }
-  if (static_cast<int>(chosen.size()) >= options_.min_pairs) return chosen;
-  std::vector<Neighbor> near;
-  for (const Neighbor& n : ranked) {
-    if (Near(query, n.id)) near.push_back(n);
-  }
-  const int m = static_cast<int>(near.size());
-  std::vector<int> by_distance(m);
-  std::iota(by_distance.begin(), by_distance.end(), 0);
-  std::stable_sort(by_distance.begin(), by_distance.end(), [&](const int a, const int b) {
-    return Distance(query, near[a].id) < Distance(query, near[b].id);
-  });
-  std::vector<int> rank_sum(m);
-  for (int k = 0; k < m; ++k) rank_sum[k] = k;  // the VLAD rank
-  for (int r = 0; r < m; ++r) rank_sum[by_distance[r]] += r;
-  std::vector<int> fused(m);
-  std::iota(fused.begin(), fused.end(), 0);
-  std::stable_sort(fused.begin(), fused.end(), [&](const int a, const int b) {
-    return rank_sum[a] < rank_sum[b];
-  });
-  for (int r = 0; r < m && static_cast<int>(chosen.size()) < options_.min_pairs; ++r) {
-    const int id = near[fused[r]].id;
-    if (std::find(chosen.begin(), chosen.end(), id) == chosen.end()) {
-      chosen.push_back(id);
-    }
   }
   return chosen;
 }

@@ -1,15 +1,13 @@
 // Position priors (GPS) added to the VLAD selection. The priors only veto
-// pairs that cannot overlap and top up images whose VLAD cut is short: each
-// image keeps the paper's adaptive cut, less the neighbours whose priors lie
-// farther than veto_spacings local spacings (no nadir pair overlaps there);
-// an image left with fewer than min_pairs is topped up from the neighbours
-// within near_spacings (nearly all of which verify). The reach is the
-// survey's own: the local spacing of the priors around the image. They never
-// cap what the descriptor keeps, so a dense survey, relief and two flight
-// heights keep their strong pairs; rig cameras that share one position but
-// see other ground are chosen by their VLADs alone. Images without a usable
-// prior keep the VLAD-only selection. Not in the paper; the survey matrix of
-// docs/benchmarks.md measures it.
+// pairs that cannot overlap: each image keeps the paper's adaptive cut, less
+// the neighbours whose priors lie farther than veto_spacings local spacings
+// (no nadir pair overlaps there). The reach is the survey's own: the local
+// spacing of the priors around the image. They never cap nor add to what the
+// descriptor keeps, so a dense survey, relief and two flight heights keep
+// their strong pairs, and the pairs are never more than without priors; rig
+// cameras that share one position but see other ground are chosen by their
+// VLADs alone. Images without a usable prior keep the VLAD-only selection.
+// Not in the paper; the survey matrix of docs/benchmarks.md measures it.
 #pragma once
 
 #include <algorithm>
@@ -29,20 +27,12 @@ enum class PriorUse { kAuto, kOn, kOff };
 
 struct PriorOptions {
   PriorUse use = PriorUse::kAuto;
-  // The top-up's reach in local spacings (> 0): an image whose cut keeps
-  // fewer than min_pairs takes the best neighbours whose priors lie within
-  // this many times its local spacing. 2: the near pairs, nearly all of which
-  // verify on every row of the survey matrix.
-  double near_spacings = 2;
-  // The veto's reach in local spacings (> near_spacings): a neighbour whose
+  // The veto's reach in local spacings (> 1): a neighbour whose
   // prior lies farther than this many times the larger local spacing of the
   // two images is dropped. A nadir footprint is spacing / (1 - overlap)
   // long, so 30 spacings is beyond the diagonal of any footprint up to
   // 95 / 90 % overlap.
   double veto_spacings = 30;
-  // The top-up's target: pairs an image keeps at least, where that many
-  // neighbours lie within near_spacings (>= 0; 0: veto only).
-  int min_pairs = 15;
   // Local spacing: the median spacing (distance to the second nearest prior
   // at another position) over this many nearest images (> 0), so that
   // flights at other heights get their own scale.
@@ -73,13 +63,11 @@ struct PriorGateSummary {
   // chooses their pairs.
   int num_rig = 0;
   double median_spacing = 0;  // m, of the usable priors' spacings
-  double near_spacings = 0;   // the options (PriorOptions)
-  double veto_spacings = 0;
-  int min_pairs = 0;
+  double veto_spacings = 0;  // the option (PriorOptions)
   bool active = false;  // the gate is used (PriorUse and num_usable decide)
 };
 
-// Which neighbours the priors veto or add. Planar (x, y) distances, as
+// Which neighbours the priors veto. Planar (x, y) distances, as
 // COLMAP's spatial_matcher with ignore_z: the height of a GPS fix is its
 // worst axis.
 class PriorGate {
@@ -101,17 +89,10 @@ class PriorGate {
   // Whether `neighbor` is dropped from `query`'s pairs: both usable, the
   // query Gated(), farther apart than veto_spacings x the larger Spacing().
   bool Vetoed(int query, int neighbor) const;
-  // Whether `neighbor` is within reach of the query's top-up: usable, within
-  // near_spacings x Spacing(query).
-  bool Near(int query, int neighbor) const;
 
   // The adaptive selection with priors: of `ranked` (the query's VLAD
   // neighbours, nearest first), the first `cut` (the paper's cut) that are
-  // not Vetoed(); when fewer than min_pairs, topped up with the Near() ones
-  // ranked by the sum of their VLAD rank and their distance rank (either
-  // alone misjudges: the descriptor on repetitive ground, the distance on
-  // rig cameras that look elsewhere). Not Gated(): the first `cut`.
-  // Neighbour ids, no duplicates.
+  // not Vetoed(). Not Gated(): the first `cut`. Neighbour ids, in rank order.
   std::vector<int> Choose(int query, const std::vector<Neighbor>& ranked,
                           int cut) const;
 

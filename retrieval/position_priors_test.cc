@@ -74,38 +74,36 @@ TEST(PriorGate, EachFlightGetsItsOwnSpacingAndTheVetoTheLarger) {
   // 40 m, not within 30 x 10 m; the larger spacing decides.
   EXPECT_FALSE(gate.Vetoed(0, 39));
   EXPECT_FALSE(gate.Vetoed(39, 0));
-  // Near (2 spacings) is the query's own: 20 m low, 80 m high.
-  EXPECT_TRUE(gate.Near(0, 2));
-  EXPECT_FALSE(gate.Near(0, 3));
-  EXPECT_TRUE(gate.Near(20, 22));
-  EXPECT_FALSE(gate.Near(20, 23));
+  // Within the low flight its own spacing decides: 300 m.
+  EXPECT_FALSE(gate.Vetoed(0, 19));
+  const auto strip = Grid(40, 1, 10, 20);
+  EXPECT_TRUE(PriorGate(PriorOptions(), strip).Vetoed(0, 31));
 }
 
-TEST(PriorGate, ChooseKeepsTheCutLessVetoesAndTopsUpFromTheNearByRankSum) {
+TEST(PriorGate, ChooseKeepsTheCutLessVetoesAndAddsNothing) {
   const auto priors = Grid(40, 1, 10, 20);  // a strip, 10 m apart
-  PriorOptions options;
-  options.min_pairs = 3;
-  const PriorGate gate(options, priors);
+  const PriorGate gate(PriorOptions(), priors);
   // The descriptor ranks far image 35 first (repetitive ground) and image 1,
   // the nearest, only third.
   std::vector<Neighbor> ranked;
   for (const int id : {35, 6, 1, 5, 2, 3, 4, 7, 8}) {
     ranked.push_back({id, static_cast<float>(ranked.size())});
   }
-  // The cut (2) keeps 35 and 6; the veto drops 35 (350 m). One pair is short
-  // of 3: the near ones (within 20 m: 1 and 2) by rank sum (VLAD + distance
-  // rank among them: 1: 0 + 0, 2: 1 + 1).
-  EXPECT_EQ(gate.Choose(0, ranked, 2), (std::vector<int>{6, 1, 2}));
-  // A cut that keeps min_pairs after the veto is kept as it is, far pairs
-  // that can overlap too (6 and 5: 60 m, 50 m).
+  // The cut (2) keeps 35 and 6; the veto drops 35 (350 m) and nothing takes
+  // its place, however short the cut.
+  EXPECT_EQ(gate.Choose(0, ranked, 2), (std::vector<int>{6}));
+  // Far pairs that can overlap stay (6 and 5: 60 m, 50 m), in rank order.
   EXPECT_EQ(gate.Choose(0, ranked, 4), (std::vector<int>{6, 1, 5}));
-  // The top-up adds only what lies near: with min_pairs 15, the two.
-  options.min_pairs = 15;
-  EXPECT_EQ(PriorGate(options, priors).Choose(0, ranked, 2),
-            (std::vector<int>{6, 1, 2}));
-  // min_pairs 0: the veto alone.
-  options.min_pairs = 0;
-  EXPECT_EQ(PriorGate(options, priors).Choose(0, ranked, 2), (std::vector<int>{6}));
+  // Every pair is one of the cut's: never more than without priors.
+  for (int cut = 0; cut <= 9; ++cut) {
+    const std::vector<int> chosen = gate.Choose(0, ranked, cut);
+    std::vector<int> first(cut);
+    for (int k = 0; k < cut; ++k) first[k] = ranked[k].id;
+    for (const int id : chosen) {
+      EXPECT_NE(std::find(first.begin(), first.end(), id), first.end()) << cut;
+    }
+    EXPECT_EQ(chosen.size(), cut - (cut >= 1 ? 1u : 0u)) << cut;  // less 35
+  }
   // Without a usable prior the query keeps the paper's cut as it is.
   auto without = priors;
   without[0] = std::nullopt;
@@ -144,10 +142,9 @@ TEST(PriorGate, AnImageAloneAtItsPositionIsGatedBesideARig) {
   const PriorGate gate(PriorOptions(), priors);
   EXPECT_TRUE(gate.Gated(30));
   EXPECT_FALSE(gate.Gated(0));
-  // Its top-up takes rig cameras by their position like any other image.
-  const auto chosen = gate.Choose(30, AllBut(30, 31), 0);
-  EXPECT_FALSE(chosen.empty());
-  for (const int id : chosen) EXPECT_TRUE(gate.Near(30, id)) << id;
+  // Its veto applies to rig cameras like any other image's: at 30 x 15 m
+  // none of these 6 stations is beyond it, so it keeps its cut.
+  EXPECT_EQ(gate.Choose(30, AllBut(30, 31), 4), (std::vector<int>{0, 1, 2, 3}));
 }
 
 TEST(PriorGate, MissingSharedAndOutlyingPriorsAreNotUsedAndFallBack) {
@@ -168,10 +165,8 @@ TEST(PriorGate, MissingSharedAndOutlyingPriorsAreNotUsedAndFallBack) {
     EXPECT_FALSE(gate.Usable(unusable));
     // An image without a usable prior keeps its cut ...
     EXPECT_EQ(gate.Choose(unusable, AllBut(unusable, 42), 7).size(), 7u);
-    // ... and is never vetoed (nothing says it cannot overlap), nor added by
-    // a gated image's top-up (nothing says it is near).
+    // ... and is never vetoed (nothing says it cannot overlap).
     EXPECT_FALSE(gate.Vetoed(0, unusable));
-    EXPECT_FALSE(gate.Near(0, unusable));
   }
 }
 
@@ -196,9 +191,7 @@ TEST(PriorOptions, CheckRejectsOutOfRangeValues) {
   PriorOptions options;
   EXPECT_TRUE(options.Check());
   for (auto breaks : std::vector<void (*)(PriorOptions*)>{
-           [](PriorOptions* o) { o->near_spacings = 0; },
-           [](PriorOptions* o) { o->veto_spacings = 2; },
-           [](PriorOptions* o) { o->min_pairs = -1; },
+           [](PriorOptions* o) { o->veto_spacings = 1; },
            [](PriorOptions* o) { o->spacing_neighbors = 0; },
            [](PriorOptions* o) { o->outlier_spacings = 1; },
            [](PriorOptions* o) { o->max_images_per_position = 0; }}) {

@@ -22,6 +22,37 @@ bool TopUpOptions::Check() const {
   return true;
 }
 
+namespace {
+
+// The images of `images` outside the largest connected part of the graph of
+// `verified` pairs (the first of the largest when several are as large).
+std::unordered_set<uint32_t> OutsideLargestPart(
+    const std::vector<uint32_t>& images, const std::vector<VerifiedPair>& verified) {
+  std::unordered_map<uint32_t, uint32_t> parent;
+  for (const uint32_t image : images) parent[image] = image;
+  const auto find = [&parent](uint32_t image) {
+    while (parent[image] != image) image = parent[image] = parent[parent[image]];
+    return image;
+  };
+  for (const VerifiedPair& pair : verified) {
+    if (!parent.count(pair.image_id1) || !parent.count(pair.image_id2)) continue;
+    parent[find(pair.image_id1)] = find(pair.image_id2);
+  }
+  std::unordered_map<uint32_t, size_t> size;
+  uint32_t largest = images.empty() ? 0 : find(images.front());
+  for (const uint32_t image : images) {
+    const uint32_t root = find(image);
+    if (++size[root] > size[largest]) largest = root;
+  }
+  std::unordered_set<uint32_t> outside;
+  for (const uint32_t image : images) {
+    if (find(image) != largest) outside.insert(image);
+  }
+  return outside;
+}
+
+}  // namespace
+
 ImageIdPairs TopUpCandidates(
     const std::vector<uint32_t>& images, const std::vector<VerifiedPair>& verified,
     const TopUpOptions& options,
@@ -39,7 +70,11 @@ ImageIdPairs TopUpCandidates(
     const auto it = partners.find(image);
     return it == partners.end() ? size_t{0} : it->second.size();
   };
+  // Images cut off from the largest part are weak however many partners
+  // they have among themselves (a second flight at another height that no
+  // pair joins to the first).
   std::unordered_set<uint32_t> weak;
+  if (options.min_partners > 0) weak = OutsideLargestPart(images, verified);
   for (const uint32_t image : images) {
     const size_t n = count(image);
     if (static_cast<int>(n) >= options.min_partners) continue;

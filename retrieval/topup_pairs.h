@@ -17,7 +17,7 @@ namespace retrieval {
 
 struct TopUpOptions {
   // Images with fewer verified partners than this are weak, >= 0 (0: none
-  // is) ...
+  // is, not even those below) ...
   int min_partners = 8;
   // ... if they also have fewer than this share of the median count of
   // their partners' own partners, in [0, 1] (0: min_partners alone). An
@@ -36,8 +36,10 @@ struct TopUpOptions {
 // The top-up candidates, each pair once (first < second), in the order of
 // `images` and then of each one's ranking. `ranked(image, count)` gives an
 // image's `count` most similar images, best first; `tried(a, b)` whether a
-// pair was matched or chosen already. An image without partners is weak
-// (min_partners > 0). `num_weak_images`, if given, counts the weak images.
+// pair was matched or chosen already. An image without partners is weak,
+// and so is every image outside the largest connected part of the verified
+// pairs' graph (min_partners > 0). `num_weak_images`, if given, counts the
+// weak images.
 ImageIdPairs TopUpCandidates(
     const std::vector<uint32_t>& images, const std::vector<VerifiedPair>& verified,
     const TopUpOptions& options,

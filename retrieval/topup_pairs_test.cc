@@ -160,6 +160,41 @@ TEST(TopUpCandidates, AnImageWithoutPartnersIsWeakAtAnyRatio) {
   EXPECT_EQ(num_weak, 1);
 }
 
+// Two flights that no verified pair joins: 1-4 (each with 3 partners) and
+// 5-7 (each with 2, as many as their own partners have: not weak by count).
+TEST(TopUpCandidates, ImagesCutOffFromTheLargestPartAreWeak) {
+  const std::vector<uint32_t> images = {1, 2, 3, 4, 5, 6, 7};
+  const std::vector<VerifiedPair> verified = {
+      {1, 2, 90}, {1, 3, 80}, {1, 4, 70}, {2, 3, 60}, {2, 4, 50}, {3, 4, 40},
+      {5, 6, 90}, {5, 7, 80}, {6, 7, 70}};
+  const auto ranked = [&images](uint32_t, int) { return images; };
+  const auto tried = [&verified](uint32_t a, uint32_t b) {
+    for (const auto& p : verified) {
+      if (std::minmax(a, b) == std::minmax(p.image_id1, p.image_id2)) return true;
+    }
+    return false;
+  };
+  int num_weak = -1;
+  const ImageIdPairs pairs =
+      TopUpCandidates(images, verified, Options(2, 7, 0.75), ranked, tried, &num_weak);
+  EXPECT_EQ(num_weak, 3);
+  // Every pair across the two parts, and none within either.
+  EXPECT_EQ(pairs.size(), 12u);
+  for (const auto& [a, b] : pairs) EXPECT_TRUE(a <= 4 && b >= 5) << a << "-" << b;
+  // Joined by one pair, the second flight is one part with the first: its
+  // images are not weak (2-3 partners, as their partners).
+  auto joined = verified;
+  joined.push_back({4, 5, 30});
+  EXPECT_TRUE(TopUpCandidates(images, joined, Options(2, 7, 0.75), ranked, tried,
+                              &num_weak)
+                  .empty());
+  EXPECT_EQ(num_weak, 0);
+  // Without a top-up (min_partners 0) nothing is weak, cut off or not.
+  EXPECT_TRUE(
+      TopUpCandidates(images, verified, Options(0, 7), ranked, tried, &num_weak).empty());
+  EXPECT_EQ(num_weak, 0);
+}
+
 TEST(TopUpOptions, Check) {
   EXPECT_TRUE(Options(0, 1).Check());
   EXPECT_FALSE(Options(-1, 1).Check());

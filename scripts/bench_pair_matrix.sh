@@ -26,7 +26,7 @@
 #      truth of each row, kept between runs outside the repository; default
 #      /var/cache/colmap_ext/pair_matrix), MAX_FEATURES (4096, generated
 #      rows), STOCK_EXHAUSTIVE (0; 1 also times stock exhaustive_matcher on
-#      each row, once per cache entry), MAP ("defaults": the methods whose
+#      each row, once per cache entry, cached ones too), MAP ("defaults": the methods whose
 #      pairs stock mapper maps, of defaults priors_off paper vocab spatial;
 #      "" for none), VOCAB_WORDS (16384), COLMAP_STOCK (/usr/bin/colmap),
 #      VARIANTS ("NAME OPTIONS...;..." our matcher with other options, a
@@ -37,8 +37,10 @@
 #      use_priors off, the paper's configuration, the vocabulary tree),
 #      CHECK_TARGETS (0; 1: exit 1 unless on every row the defaults reach
 #      issue 40's targets: precision >= 0.95 and strong-10 >= 0.99 with GPS,
-#      0.90 / 0.98 without, strong-10 >= use_priors off's, and mapper
-#      registering on their pairs what it registers on every pair),
+#      0.90 / 0.98 without, strong-10 >= use_priors off's, mapper
+#      registering on their pairs what it registers on every pair, and on
+#      rows of 100 images or more where stock exhaustive_matcher was timed,
+#      the whole matcher <= 0.1x its time),
 #      PREPARE_ONLY (0; 1: only make the rows' features and truth, and print
 #      "NAME DIR POST" for each, for scripts/bench_mapping_matrix.sh)
 set -euo pipefail
@@ -127,13 +129,17 @@ prepare_row() {
       --database_path "$dir/exhaustive.db" "${every_pair[@]}" \
       --VladHnswMatching.fixed_num_neighbors $((n - 1)) --VladHnswMatching.num_neighbors $((n - 1)) \
       >"$dir/exhaustive.log" 2>&1
-    if [[ "${STOCK_EXHAUSTIVE:-0}" == 1 ]]; then
-      cp "$dir/features.db" "$dir/stock_exhaustive.db"
-      /usr/bin/time -f "%e %M" -o "$dir/stock_exhaustive.time" "$stock" exhaustive_matcher \
-        --database_path "$dir/stock_exhaustive.db" --SiftMatching.use_gpu 0 \
-        >"$dir/stock_exhaustive.log" 2>&1
-    fi
     touch "$dir/done"
+  fi
+  # Stock exhaustive_matcher, timed once per cache entry (also on an entry
+  # made without it); written complete or not at all.
+  if [[ "${STOCK_EXHAUSTIVE:-0}" == 1 && ! -f "$dir/stock_exhaustive.time" ]]; then
+    echo "[matrix] $name: stock exhaustive_matcher (timed)" >&2
+    cp "$dir/features.db" "$dir/stock_exhaustive.db"
+    /usr/bin/time -f "%e %M" -o "$dir/stock_exhaustive.time.tmp" "$stock" exhaustive_matcher \
+      --database_path "$dir/stock_exhaustive.db" --SiftMatching.use_gpu 0 \
+      >"$dir/stock_exhaustive.log" 2>&1
+    mv "$dir/stock_exhaustive.time.tmp" "$dir/stock_exhaustive.time"
   fi
   echo "$dir"
 }
@@ -267,13 +273,25 @@ for entry in "${rows[@]}"; do
     [[ -n "${registered[$m]:-}" ]] && reg="${registered[$m]} / ${registered[exhaustive]}"
     echo "| $name | $num_images | $label | $n | $p | $r10 | $all | $t | $reg |" | tee -a "$table"
     case $m in
-      defaults) defaults_row=("$p" "$r10" "${registered[defaults]:-}" "${registered[exhaustive]:-}") ;;
+      defaults) defaults_row=("$p" "$r10" "${registered[defaults]:-}" "${registered[exhaustive]:-}" "$t") ;;
       priors_off) off_r10=$r10 ;;
     esac
   done
   unset registered
   if [[ "${CHECK_TARGETS:-0}" == 1 ]]; then
     read -r min_p min_r10 <<<"$([[ $post == nogps ]] && echo "0.90 0.98" || echo "0.95 0.99")"
+    # The time target, where stock exhaustive_matcher was timed: the whole
+    # matcher <= 0.1x its time on rows of 100 images or more.
+    if [[ -f "$dir/stock_exhaustive.time" && $num_images -ge 100 ]]; then
+      stock_seconds=$(cut -d' ' -f1 "$dir/stock_exhaustive.time")
+      if python3 -c "import sys; sys.exit(not float(sys.argv[1]) <= 0.1 * float(sys.argv[2]))" \
+           "${defaults_row[4]}" "$stock_seconds"; then
+        echo "[matrix] $name: time target met (${defaults_row[4]} s <= 0.1 x exhaustive_matcher's $stock_seconds s)" >&2
+      else
+        echo "[matrix] $name: TIME TARGET MISSED (${defaults_row[4]} s > 0.1 x exhaustive_matcher's $stock_seconds s)" >&2
+        missed=$((${missed:-0} + 1))
+      fi
+    fi
     if python3 -c "import sys; p, r, off = map(float, sys.argv[1:4]); sys.exit(not (p >= $min_p and r >= $min_r10 and r >= off))" \
          "${defaults_row[0]}" "${defaults_row[1]}" "$off_r10" &&
        [[ -z "$to_map" || "${defaults_row[2]}" == "${defaults_row[3]}" ]]; then

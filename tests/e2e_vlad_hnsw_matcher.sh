@@ -26,7 +26,7 @@ check "the reference matched every pair" \
 check "... saying after each block the time elapsed and left" \
   progress_lines "$work/exhaustive.log" "^Matching block \[([0-9]+)/([0-9]+)\] in "
 # The defaults: VLAD's adaptive cut, less the pairs beyond 30 local spacings
-# of the GPS priors, topped up to 15 from those within 2, pretested; then two
+# of the GPS priors, pretested; then two
 # rounds of expansion chained by their verified matches, then the top-up of
 # the weakly connected images.
 "$COLMAP" vlad_hnsw_matcher --database_path "$work/db.db" \
@@ -108,18 +108,18 @@ check "matched pairs: recall >= 0.9 against the footprint-overlap truth ($recall
 check "match list has one 'name1 name2' line per pair" \
   bash -c "awk 'NF != 2 { exit 1 }' '$work/pairs.txt'"
 
-# The priors only veto and top up (retrieval/position_priors.h): the
-# defaults retrieve every pair that VLAD alone retrieves (none lies beyond
-# 30 local spacings here), and more where an image's cut is short.
+# The defaults retrieve exactly the pairs VLAD alone retrieves: the priors
+# only veto (retrieval/position_priors.h), and no pair lies beyond 30 local
+# spacings here.
 "$COLMAP" vlad_hnsw_matcher --database_path "$work/features.db" --VladHnswMatching.retrieval_only 1 \
   --VladHnswMatching.use_priors off \
   --VladHnswMatching.match_list_path "$work/off_pairs.txt" >"$work/off.log" 2>&1
 sort "$work/off_pairs.txt" >"$work/off_sorted.txt"
 sort "$work/pairs.txt" >"$work/defaults_sorted.txt"
-check "the defaults retrieve every pair of use_priors off ($(wc -l <"$work/off_pairs.txt")) and more ($num_retrieved)" \
-  test -z "$(LC_ALL=C comm -23 "$work/off_sorted.txt" "$work/defaults_sorted.txt")" -a "$num_retrieved" -gt "$(wc -l <"$work/off_pairs.txt")"
+check "the defaults retrieve the pairs of use_priors off ($(wc -l <"$work/off_pairs.txt")), no more ($num_retrieved)" \
+  cmp -s "$work/off_sorted.txt" "$work/defaults_sorted.txt"
 check "... and the log says how the priors chose them" \
-  grep -q "beyond 30 local spacings vetoed, images with fewer than 15 pairs topped up from those within 2.0" "$work/vlad.log"
+  grep -q "VLAD's pairs beyond 30 local spacings vetoed$" "$work/vlad.log"
 
 # Our exact matching against COLMAP's own matcher (matches_importer, FLANN)
 # on the same pairs: the pairs COLMAP verifies we verify, with as many

@@ -459,15 +459,13 @@ def descriptor_table(summary):
 
 def prior_gate_table(summary):
     """How the position priors chose the pairs (run_summary.cc:
-    retrieval.priors): the veto's and the top-up's reach."""
+    retrieval.priors): the veto's reach."""
     priors = summary.get("retrieval", {}).get("priors")
     if not priors or not priors.get("gated"):
         return ""
-    return table(["priors", "veto beyond (local spacings)", "top-up to (pairs)",
-                  "top-up within (local spacings)", "median spacing (m)"],
+    return table(["priors", "veto beyond (local spacings)", "median spacing (m)"],
                  [[f"{priors['usable'] - priors['rig']} images gated",
-                   f"{priors['veto_spacings']:.0f}", str(priors["min_pairs"]),
-                   f"{priors['near_spacings']:.1f}", f"{priors['median_spacing']:.2f}"]])
+                   f"{priors['veto_spacings']:.0f}", f"{priors['median_spacing']:.2f}"]])
 
 
 def pretested(stage):

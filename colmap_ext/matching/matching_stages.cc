@@ -265,8 +265,9 @@ bool TopUpWeakImages(const VladHnswMatchingOptions& options,
       },
       &num_weak);
   colmap::PrintHeading1(colmap::StringPrintf(
-      "Top-up: %d image(s) with fewer than %d verified partners%s; %zu new "
-      "pairs among their %d most similar images",
+      "Top-up: %d image(s) with fewer than %d verified partners%s, or cut "
+      "off from the largest part; %zu new pairs among their %d most similar "
+      "images",
       num_weak, options.topup.min_partners,
       options.topup.partner_ratio > 0
           ? colmap::StringPrintf(" and than %.2f x their partners' median",

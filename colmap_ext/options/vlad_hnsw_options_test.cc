@@ -24,9 +24,7 @@ TEST(VladHnswMatchingOptions, DefaultsAreThePapers) {
   EXPECT_EQ(r.index.type, retrieval::IndexType::kAuto);
   EXPECT_EQ(r.pca.dim, -1);
   EXPECT_DOUBLE_EQ(r.pca.eigen_power, 0);
-  EXPECT_EQ(r.priors.near_spacings, 2);
   EXPECT_EQ(r.priors.veto_spacings, 30);
-  EXPECT_EQ(r.priors.min_pairs, 15);
   EXPECT_EQ(r.auto_max_raw_images, 2000);
   EXPECT_EQ(r.auto_max_exact_images, 100000);
   EXPECT_EQ(r.selection.fixed_num_neighbors, 30);

@@ -58,12 +58,10 @@ void ReportPriors(const VladHnswMatchingOptions& options,
     std::cout << colmap::StringPrintf(
                      "Priors: %d of %d images gated by their position prior "
                      "(median spacing %.2f m): VLAD's pairs beyond %.0f local "
-                     "spacings vetoed, images with fewer than %d pairs topped "
-                     "up from those within %.1f",
+                     "spacings vetoed",
                      summary->num_usable - summary->num_rig,
                      summary->num_images, summary->median_spacing,
-                     summary->veto_spacings, summary->min_pairs,
-                     summary->near_spacings)
+                     summary->veto_spacings)
               << std::endl;
   }
   if (summary->num_rig > 0) {

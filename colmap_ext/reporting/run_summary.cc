@@ -62,9 +62,7 @@ void WriteRetrieval(const MatcherSummary& s, JsonWriter* json) {
         .Field("outliers", p.num_outliers)
         .Field("rig", p.num_rig)
         .Field("median_spacing", p.median_spacing)
-        .Field("near_spacings", p.near_spacings)
         .Field("veto_spacings", p.veto_spacings)
-        .Field("min_pairs", p.min_pairs)
         .EndObject();
   }
   const auto& t = s.retrieval_seconds;
