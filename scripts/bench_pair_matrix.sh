@@ -36,8 +36,9 @@
 #      METHODS ("defaults priors_off paper vocab": ours with the defaults,
 #      use_priors off, the paper's configuration, the vocabulary tree),
 #      CHECK_TARGETS (0; 1: exit 1 unless on every row the defaults reach
-#      issue 40's targets: precision >= 0.95 and strong-10 >= 0.99 with GPS,
-#      0.90 / 0.98 without, strong-10 >= use_priors off's, mapper
+#      issue 40's targets: precision >= 0.95 and strong-10 >= 0.99 with GPS
+#      (half of the images with a prior), 0.90 / 0.98 without, no more
+#      matched pairs than use_priors off, strong-10 >= use_priors off's, mapper
 #      registering on their pairs what it registers on every pair, and on
 #      rows of 100 images or more where stock exhaustive_matcher was timed,
 #      the whole matcher <= 0.1x its time),
@@ -273,13 +274,16 @@ for entry in "${rows[@]}"; do
     [[ -n "${registered[$m]:-}" ]] && reg="${registered[$m]} / ${registered[exhaustive]}"
     echo "| $name | $num_images | $label | $n | $p | $r10 | $all | $t | $reg |" | tee -a "$table"
     case $m in
-      defaults) defaults_row=("$p" "$r10" "${registered[defaults]:-}" "${registered[exhaustive]:-}" "$t") ;;
-      priors_off) off_r10=$r10 ;;
+      defaults) defaults_row=("$p" "$r10" "${registered[defaults]:-}" "${registered[exhaustive]:-}" "$t" "$n") ;;
+      priors_off) off_r10=$r10; off_n=$n ;;
     esac
   done
   unset registered
   if [[ "${CHECK_TARGETS:-0}" == 1 ]]; then
-    read -r min_p min_r10 <<<"$([[ $post == nogps ]] && echo "0.90 0.98" || echo "0.95 0.99")"
+    # With GPS: at least half of the images have a prior (as use_priors
+    # auto decides); a real set may have none (copr).
+    with_gps=$(sqlite3 "$db" 'SELECT 2 * SUM(prior_tx IS NOT NULL) >= COUNT(*) FROM images;')
+    read -r min_p min_r10 <<<"$([[ $with_gps == 1 ]] && echo "0.95 0.99" || echo "0.90 0.98")"
     # The time target, where stock exhaustive_matcher was timed: the whole
     # matcher <= 0.1x its time on rows of 100 images or more.
     if [[ -f "$dir/stock_exhaustive.time" && $num_images -ge 100 ]]; then
@@ -292,12 +296,12 @@ for entry in "${rows[@]}"; do
         missed=$((${missed:-0} + 1))
       fi
     fi
-    if python3 -c "import sys; p, r, off = map(float, sys.argv[1:4]); sys.exit(not (p >= $min_p and r >= $min_r10 and r >= off))" \
-         "${defaults_row[0]}" "${defaults_row[1]}" "$off_r10" &&
+    if python3 -c "import sys; p, r, off, n, off_n = map(float, sys.argv[1:6]); sys.exit(not (p >= $min_p and r >= $min_r10 and r >= off and n <= off_n))" \
+         "${defaults_row[0]}" "${defaults_row[1]}" "$off_r10" "${defaults_row[5]}" "$off_n" &&
        [[ -z "$to_map" || "${defaults_row[2]}" == "${defaults_row[3]}" ]]; then
-      echo "[matrix] $name: targets met (precision ${defaults_row[0]} >= $min_p, strong-10 ${defaults_row[1]} >= $min_r10 and >= use_priors off's $off_r10, mapped ${defaults_row[2]:--} / ${defaults_row[3]:--})" >&2
+      echo "[matrix] $name: targets met (precision ${defaults_row[0]} >= $min_p, strong-10 ${defaults_row[1]} >= $min_r10 and >= use_priors off's $off_r10, ${defaults_row[5]} pairs <= its $off_n, mapped ${defaults_row[2]:--} / ${defaults_row[3]:--})" >&2
     else
-      echo "[matrix] $name: TARGETS MISSED (precision ${defaults_row[0]} >= $min_p, strong-10 ${defaults_row[1]} >= $min_r10 and >= use_priors off's $off_r10, mapped ${defaults_row[2]:--} / ${defaults_row[3]:--})" >&2
+      echo "[matrix] $name: TARGETS MISSED (precision ${defaults_row[0]} >= $min_p, strong-10 ${defaults_row[1]} >= $min_r10 and >= use_priors off's $off_r10, ${defaults_row[5]} pairs <= its $off_n, mapped ${defaults_row[2]:--} / ${defaults_row[3]:--})" >&2
       missed=$((${missed:-0} + 1))
     fi
   fi

@@ -6,8 +6,9 @@
 # pair matched for the truth. On every row our
 # defaults must reach issue 40's targets: matched precision >= 0.95 and
 # strong-10 recall >= 0.99 with GPS (0.90 / 0.98 without), never below
-# use_priors off's strong-10, and stock mapper registering on their pairs
-# every image it registers on every pair. The full matrix is the benchmark.
+# use_priors off's strong-10 and with no more matched pairs than it, and
+# stock mapper registering on their pairs every image it registers on every
+# pair. The full matrix is the benchmark.
 source "$(dirname "$0")/lib.sh"
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT

@@ -24,8 +24,9 @@ check "matcher summary: verified pairs as logged ($logged)" \
 check "matcher summary: a similarity curve per sampled image, with its cut" \
   test "$(json_value "$mreport/summary.json" 'len(d["retrieval"]["similarity_curves"]) == 4 and all(c["cut"] > 0 and len(c["scores"]) > 0 for c in d["retrieval"]["similarity_curves"])')" = true
 veto=$(grep -oP '^Priors: .*beyond \K[0-9]+(?= local spacings vetoed)' "$work/vlad.log" || echo -)
-check "matcher report: the priors' veto as logged ($veto spacings)" \
-  grep -q "images gated</td><td>$veto</td><td>15</td>" "$mreport/report.html"
+spacing=$(grep -oP '^Priors: .*median spacing \K[0-9.]+(?= m)' "$work/vlad.log" || echo -)
+check "matcher report: the priors' veto as logged ($veto spacings, median spacing $spacing m)" \
+  grep -q "images gated</td><td>$veto</td><td>$spacing</td></tr>" "$mreport/report.html"
 descriptors=$(grep -oP '^Global descriptors: \K[0-9]+-D VLADs, [a-z]+(?= search)' "$work/vlad.log" || echo -)
 check "matcher report: the global descriptors and the search as logged ($descriptors)" \
   grep -q "<td>${descriptors%%,*}</td><td>${descriptors##*, }</td>" "$mreport/report.html"
