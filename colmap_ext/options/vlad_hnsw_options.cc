@@ -83,7 +83,7 @@ void AddSelectionOptions(OptionRegistry* m,
 
 void AddPriorOptions(OptionRegistry* m, VladHnswMatchingOptions* o) {
   m->AddDefaultOption("VladHnswMatching.use_priors", &o->use_priors,
-                      "GPS priors veto far VLAD pairs, top up short ones: auto, on or off (paper)");
+                      "GPS priors veto VLAD pairs that cannot overlap: auto, on or off (paper)");
   m->AddDefaultOption("VladHnswMatching.prior_is_gps", &o->prior_is_gps,
                       "priors are latitude, longitude, height; 0: metres");
 }
